@@ -1,0 +1,93 @@
+"""Fast exact integrals in ``q`` of the integrands that the derivation produces.
+
+SymPy's general ``integrate`` spends minutes in ``heurisch`` on
+``q^n exp(-c q^2)``; these integrands are always sums of
+``poly(q) * exp(-c q^2)`` (Gaussian kernels) or polynomials, which have exact
+closed forms: ``int q^n e^{-c q^2} = -q^{n-1} e^{-c q^2}/(2c) + (n-1)/(2c) int q^{n-2} e^{-c q^2}``.
+Anything else falls back to ``sympy.integrate``.
+"""
+
+import functools
+
+import sympy as sp
+
+from .symbols import q
+
+__all__ = ["integrate_q"]
+
+
+def _gaussian_moment(n, c, a, b):
+    """``int_a^b q^n exp(-c q^2) dq`` exactly."""
+    if n == 0:
+        r = sp.sqrt(c)
+        return sp.sqrt(sp.pi) / (2 * r) * (sp.erf(r * b) - sp.erf(r * a))
+    if n == 1:
+        return (sp.exp(-c * a ** 2) - sp.exp(-c * b ** 2)) / (2 * c)
+    boundary = (a ** (n - 1) * sp.exp(-c * a ** 2) - b ** (n - 1) * sp.exp(-c * b ** 2)) / (2 * c)
+    return boundary + sp.Rational(n - 1) / (2 * c) * _gaussian_moment(n - 2, c, a, b)
+
+
+def _split_gaussian(term):
+    """``(coefficient, n, c)`` if ``term = coefficient * q**n * exp(-c q**2)``, else ``None``."""
+    coeff, n, c = sp.Integer(1), 0, sp.Integer(0)
+    for f in sp.Mul.make_args(term):
+        if not f.has(q):
+            coeff *= f
+        elif isinstance(f, sp.exp):
+            poly = sp.Poly(sp.expand(f.args[0]), q) if f.args[0].is_polynomial(q) else None
+            if poly is None or poly.degree() != 2 or poly.coeff_monomial(q) != 0:
+                return None
+            c += -poly.coeff_monomial(q ** 2)
+            coeff *= sp.exp(poly.coeff_monomial(1))
+        else:
+            base, e = f.as_base_exp()
+            if base == q and e.is_Integer and e >= 0:
+                n += int(e)
+            else:
+                return None
+    return coeff, n, c
+
+
+def _mask_constants(expr):
+    """Replace q-free, non-rational subexpressions by dummies.
+
+    Expanding ``exp(-9 q^2) / (exp(-9) + c)`` makes SymPy fold the exponential
+    into the denominator; with the constant masked the expansion stays a sum of
+    ``c q^n exp(-9 q^2)``.
+    """
+    mapping = {}
+
+    def visit(e):
+        if not e.has(q):
+            return e if e.is_Rational else mapping.setdefault(e, sp.Dummy())
+        if e.is_Atom:
+            return e
+        return e.func(*[visit(arg) for arg in e.args])
+
+    masked = visit(expr)
+    return masked, {d: e for e, d in mapping.items()}
+
+
+@functools.lru_cache(maxsize=4096)
+def integrate_q(expr, a, b):
+    """``int_a^b expr dq`` (exact)."""
+    masked, constants = _mask_constants(sp.sympify(expr))
+    expr = sp.expand(masked)
+    if expr.is_polynomial(q):
+        anti = sp.Poly(expr, q).integrate().as_expr()
+        return (anti.subs(q, b) - anti.subs(q, a)).xreplace(constants)
+    total = 0
+    for term in sp.Add.make_args(expr):
+        if not term.has(q):
+            total += term * (b - a)
+            continue
+        split = _split_gaussian(term)
+        if split is not None and split[2] != 0:
+            coeff, n, c = split
+            total += coeff * _gaussian_moment(n, c, a, b)
+        elif split is not None:
+            coeff, n, _ = split
+            total += coeff * (b ** (n + 1) - a ** (n + 1)) / (n + 1)
+        else:
+            total += sp.integrate(term.xreplace(constants), (q, a, b))
+    return total.xreplace(constants)

@@ -1,0 +1,761 @@
+r"""Expansions of the lattice multiplier in ``phi`` and in ``1/K``.
+
+Every lattice sum of :mod:`symsph.lattice` is ``L = phi sum_{j>=1} F(j phi)``
+with ``F = sum A(K) T(nu kappa q) r(q)`` piecewise smooth between the kernel's
+breakpoints ``b`` (``kappa = 2 pi/K``, ``T`` one of ``1, cos, sin,
+sin^2(./2)``).  Summing each piece exactly with the Bernoulli-polynomial
+Euler--Maclaurin formula gives
+
+.. math::
+
+    L = \int_0^1 F\,dq - \phi F(0^+)
+        - \sum_{k\ge1} \frac{\phi^k}{k!} \sum_b B_k(x_b)\, J_b^{(k-1)}(K),
+    \qquad x_b = \lceil b/\phi \rceil - b/\phi ,
+
+where ``J_b^(n) = F^(n)(b+) - F^(n)(b-)`` (with ``F(0-) = F(1+) = 0``).
+For polynomial pieces and ``k dx < 2 pi`` the series converges and is exact;
+summed over ``k`` it is the closed form of ``sum_j j^n z^j`` with its
+continuum pole split off (see :func:`closed_form`).  Hence:
+
+* ``1/phi`` integer: the edge and the origin sit on the lattice (``x = 0``),
+  ``B_k(0) = 0`` for odd ``k >= 3``, so jumps in *even* derivatives of ``F``
+  drop out and the order is set by the first *odd* derivative that jumps.
+  Interior breakpoints ``b = r/s`` sit at ``x_b`` that depend on ``N mod s``.
+* ``1/phi`` not an integer: ``x_1`` is arbitrary and even-derivative jumps
+  at the edge contribute, so ``order_phi_generic`` can be one less.
+* ``phi -> 0`` leaves the continuum transform ``M_0(K)``; its Taylor series in
+  ``kappa = 2 pi/K`` gives ``order_K``.
+* The coefficients grow like ``K^a_k`` as ``K -> oo``: ``a_k > 0`` makes the
+  convergence conditional (``K^a phi^k -> 0``).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import mpmath
+import sympy as sp
+
+from . import lattice
+from .errors import SchemeError
+from .kernels import Kernel
+from .lattice import KernelDerivative
+from ._integrals import integrate_q
+from .symbols import K, kappa, phi, q
+
+__all__ = ["Term", "ConcreteTerm", "ConcreteSum", "ConcreteMultiplier", "concretise",
+           "trig_derivative", "Orders", "analyse", "closed_form", "continuum_transform"]
+
+TRIG_KINDS = ("one", "cos", "sin", "sin2")
+_X = sp.Symbol("x")   # fractional lattice offset
+_Y = sp.Symbol("y")
+
+
+def trig_derivative(kind, l, y):
+    """``d^l T / dy^l`` at ``y`` for ``T`` = 1, cos, sin or sin^2(y/2)."""
+    if kind == "one":
+        return sp.Integer(1 if l == 0 else 0)
+    if kind == "cos":
+        return sp.cos(y + l * sp.pi / 2)
+    if kind == "sin":
+        return sp.sin(y + l * sp.pi / 2)
+    if l == 0:
+        return sp.sin(y / 2) ** 2
+    return -sp.cos(y + l * sp.pi / 2) / 2
+
+
+@dataclass(frozen=True)
+class Term:
+    """``prefactor(K) * T(nu * 2 pi q / K) * radial(q)``."""
+
+    prefactor: sp.Expr
+    kind: str
+    nu: int
+    radial: sp.Expr
+
+
+def _classify_trig(factor):
+    """``(kind, nu)`` of a trigonometric factor in ``q``, or ``None``."""
+    base, power = factor.as_base_exp()
+    if isinstance(base, (sp.sin, sp.cos)):
+        nu = sp.simplify(base.args[0] / (2 * sp.pi * q / K))
+        if isinstance(base, sp.sin) and power == 2:
+            nu2 = 2 * nu
+            if nu2.is_integer and nu2 > 0:
+                return "sin2", int(nu2)
+        if power == 1 and nu.is_integer and nu > 0:
+            return ("sin" if isinstance(base, sp.sin) else "cos"), int(nu)
+    return None
+
+
+def decompose(F):
+    """Split a lattice integrand into :class:`Term` objects."""
+    grouped = {}
+    for term in sp.Add.make_args(sp.expand(F, trig=False)):
+        pref, kind, nu, radial = sp.Integer(1), "one", 0, sp.Integer(1)
+        for factor in sp.Mul.make_args(term):
+            if not factor.has(q):
+                pref *= factor
+                continue
+            if factor.has(K):
+                cls = _classify_trig(factor)
+                if cls is None or kind != "one":
+                    raise SchemeError(f"lattice integrand term {term} is not of the form "
+                                      "A(K) T(nu 2 pi q/K) r(q)")
+                kind, nu = cls
+            else:
+                radial *= factor
+        key = (pref, kind, nu)
+        grouped[key] = grouped.get(key, 0) + radial
+    return tuple(Term(p, kd, nu, sp.factor_terms(r)) for (p, kd, nu), r in grouped.items())
+
+
+def _limit_at(expr, point):
+    value = expr.subs(q, point)
+    if value.has(sp.nan, sp.zoo, sp.oo, -sp.oo):
+        value = sp.limit(expr, q, point, "+")
+    return value
+
+
+@dataclass(frozen=True)
+class ConcreteTerm:
+    """A :class:`Term` with the kernel substituted: ``r(q)`` on each kernel piece."""
+
+    prefactor: sp.Expr
+    kind: str
+    nu: int
+    pieces: tuple   # ((a, b, r_i(q)), ...)
+
+    @property
+    def polynomial(self):
+        return all(r.is_polynomial(q) for _, _, r in self.pieces)
+
+    @property
+    def degree(self):
+        return max(sp.degree(r, q) if r != 0 else 0 for _, _, r in self.pieces) if self.polynomial else None
+
+    @property
+    def breakpoints(self):
+        return tuple([self.pieces[0][0]] + [p[1] for p in self.pieces])
+
+    @functools.cached_property
+    def origin_value(self):
+        return _limit_at(self.pieces[0][2], self.pieces[0][0])
+
+    def jumps(self, m_max):
+        """``{b: ([r^(m)]_b for m = 0..m_max)}`` (right minus left limits)."""
+        cache = self.__dict__.setdefault("_jump_cache", {})
+        if m_max not in cache:
+            derivs = []
+            for a, b, r in self.pieces:
+                d, left, right = r, [], []
+                for m in range(m_max + 1):
+                    left.append(_limit_at(d, a))
+                    right.append(_limit_at(d, b))
+                    d = sp.diff(d, q)
+                    if self.polynomial:
+                        d = sp.expand(d)
+                derivs.append((left, right))
+            out = {}
+            bps = self.breakpoints
+            for i, bp in enumerate(bps):
+                right = derivs[i][0] if i < len(self.pieces) else [0] * (m_max + 1)
+                left = derivs[i - 1][1] if i > 0 else [0] * (m_max + 1)
+                vals = [sp.nsimplify(r - l) if self.polynomial else sp.simplify(r - l)
+                        for r, l in zip(right, left)]
+                out[bp] = tuple(vals)
+            cache[m_max] = out
+        return cache[m_max]
+
+    def jump_of_F(self, b, n, m_max=None):
+        """``[F^(n)]_b`` of this term as a function of ``K``."""
+        jumps = self.jumps(max(n, m_max or 0))[b]
+        omega = self.nu * 2 * sp.pi / K
+        y = omega * b
+        total = 0
+        for m in range(n + 1):
+            if jumps[m] != 0:
+                total += sp.binomial(n, m) * jumps[m] * omega ** (n - m) * trig_derivative(self.kind, n - m, y)
+        return self.prefactor * total
+
+    def continuum(self):
+        """``int_0^1 A T r dq`` in closed form (polynomial pieces) or as an ``Integral``."""
+        omega = self.nu * 2 * sp.pi / K
+        total = 0
+        for a, b, r in self.pieces:
+            if r == 0:
+                continue
+            if self.kind == "one":
+                total += integrate_q(r, a, b)
+                continue
+            if not r.is_polynomial(q):
+                total += sp.Integral(r * trig_derivative(self.kind, 0, omega * q), (q, a, b))
+                continue
+            # int r e^{i w q} = [e^{i w q} sum_m (-1)^m r^(m) / (i w)^{m+1}]  (finite for polynomials)
+            deg = sp.degree(r, q)
+            re_part, im_part = 0, 0
+            d = r
+            for m in range(deg + 1):
+                for end, sign in ((b, 1), (a, -1)):
+                    val = d.subs(q, end)
+                    if val != 0:
+                        phase = omega * end - (m + 1) * sp.pi / 2
+                        re_part += sign * (-1) ** m * val * sp.cos(phase) / omega ** (m + 1)
+                        im_part += sign * (-1) ** m * val * sp.sin(phase) / omega ** (m + 1)
+                d = sp.diff(d, q)
+            if self.kind == "cos":
+                total += re_part
+            elif self.kind == "sin":
+                total += im_part
+            else:
+                total += integrate_q(r, a, b) / 2 - re_part / 2
+        return self.prefactor * total
+
+    def kappa_series(self, order):
+        """Taylor series of ``int A T r dq`` in ``kappa`` up to ``kappa**order`` (exact)."""
+        pre = sp.expand(self.prefactor.subs(K, 2 * sp.pi / kappa))
+        coeff, e = pre.as_coeff_exponent(kappa)
+        if coeff.has(kappa):
+            raise SchemeError(f"prefactor {self.prefactor} is not a power of K")
+        tseries = sp.series(trig_derivative(self.kind, 0, self.nu * kappa * q), kappa, 0,
+                            int(order - e + 1)).removeO()
+        total = 0
+        for coeff_pow in sp.Poly(sp.expand(tseries), kappa).terms():
+            (p,), c = coeff_pow
+            moment = sum(integrate_q(c * r, a, b) for a, b, r in self.pieces if r != 0)
+            total += moment * kappa ** p
+        return sp.expand(pre * total)
+
+
+@dataclass(frozen=True)
+class ConcreteSum:
+    """A lattice sum with the kernel substituted."""
+
+    terms: tuple
+
+    @property
+    def breakpoints(self):
+        return self.terms[0].breakpoints
+
+    @property
+    def polynomial(self):
+        return all(t.polynomial for t in self.terms)
+
+    @functools.cached_property
+    def origin_value(self):
+        """``F(0+)``."""
+        return sum(t.prefactor * trig_derivative(t.kind, 0, 0) * t.origin_value for t in self.terms)
+
+    def em_coefficient(self, k, offsets, bernoulli=sp.bernoulli):
+        """Coefficient of ``phi^k`` in ``L - int F``; ``offsets`` maps breakpoint -> ``x_b``."""
+        total = -self.origin_value if k == 1 else sp.Integer(0)
+        for b in self.breakpoints:
+            jump = sum(t.jump_of_F(b, k - 1) for t in self.terms)
+            if jump != 0:
+                total -= bernoulli(k, offsets[b]) * jump / sp.factorial(k)
+        return total
+
+    def continuum(self):
+        return sum(t.continuum() for t in self.terms)
+
+    def kappa_series(self, order):
+        return sp.expand(sum(t.kappa_series(order) for t in self.terms))
+
+    def integrand_pieces(self):
+        """``((a, b, F_i(q, K)), ...)``: the full integrand on each kernel piece."""
+        out = []
+        for i, (a, b, _) in enumerate(self.terms[0].pieces):
+            expr = sum(t.prefactor * trig_derivative(t.kind, 0, t.nu * 2 * sp.pi * q / K) * t.pieces[i][2]
+                       for t in self.terms)
+            out.append((a, b, expr))
+        return tuple(out)
+
+
+@dataclass(frozen=True)
+class ConcreteMultiplier:
+    """``M = combination(phi, K, L_i)`` for one (scheme, kernel)."""
+
+    scheme: str
+    kernel: str
+    combination: sp.Expr
+    symbols: tuple
+    sums: tuple
+
+    @property
+    def breakpoints(self):
+        return self.sums[0].breakpoints
+
+    @property
+    def residue_modulus(self):
+        """``lcm`` of the denominators of the interior breakpoints."""
+        dens = [sp.Rational(b).q for b in self.breakpoints[1:-1]]
+        return int(functools.reduce(sp.ilcm, dens, 1))
+
+    @property
+    def polynomial(self):
+        return all(s.polynomial for s in self.sums)
+
+
+def concretise(multiplier, kern: Kernel):
+    """Substitute a kernel into a :class:`~symsph.lattice.LatticeMultiplier`."""
+    sums = []
+    for ls in multiplier.sums:
+        terms = []
+        for term in decompose(ls.integrand):
+            pieces = []
+            for a, b, e in kern.pieces:
+                r = lattice.concrete_integrand(term.radial, e)
+                r = sp.cancel(r) if kern.is_polynomial else r
+                pieces.append((a, b, sp.expand(r) if r.is_polynomial(q) else r))
+            terms.append(ConcreteTerm(term.prefactor, term.kind, term.nu, tuple(pieces)))
+        sums.append(ConcreteSum(tuple(terms)))
+    first = kern.pieces[0].expr
+    combination = multiplier.combination.replace(
+        lambda e: isinstance(e, KernelDerivative),
+        lambda e: _limit_at(sp.diff(first, q, int(e.args[0])), e.args[1]))
+    return ConcreteMultiplier(multiplier.scheme, kern.name, sp.expand(combination),
+                              multiplier.symbols, tuple(sums))
+
+
+# ---- orders ------------------------------------------------------------------------------
+
+def _integer_offsets(bps, residue, modulus):
+    """``x_b`` for ``1/phi = N`` with ``N = residue (mod modulus)``."""
+    n = residue + modulus  # only N mod the denominators matters
+    return {b: sp.ceiling(b * n) - b * n for b in bps}
+
+
+def _generic_offsets(bps, residue, modulus, f):
+    n = residue + modulus
+    return {b: mpmath.ceil(mpmath.mpf(b.p) / b.q * (n + f)) - mpmath.mpf(b.p) / b.q * (n + f) for b in bps}
+
+
+_TEST_K = (mpmath.mpf("3.3"), mpmath.mpf("17.9"), mpmath.mpf("230.7"))
+_GENERIC_F = (lambda: (mpmath.sqrt(2) - 1) / 2, lambda: (mpmath.sqrt(5) - 1) / 2, lambda: mpmath.pi - 3)
+K_MAX_ORDER = 24
+
+
+@dataclass
+class _Expansion:
+    """``M - M_0 = sum_k C_k(K, offsets) phi^k`` as a polynomial in placeholders."""
+
+    cm: ConcreteMultiplier
+    coefficients: dict = field(default_factory=dict)   # k -> expr in I_i, c_i_k, K
+    I_syms: tuple = ()
+
+    def build(self, k_max):
+        I_syms = tuple(sp.Symbol(f"I_{i}") for i in range(len(self.cm.symbols)))
+        c = {(i, kk): sp.Symbol(f"c_{i}_{kk}") for i in range(len(I_syms)) for kk in range(1, k_max + 1)}
+        eps = sp.Symbol("eps")
+        rep = {L: I + sum(c[(i, kk)] * eps ** kk for kk in range(1, k_max + 1))
+               for i, (L, I) in enumerate(zip(self.cm.symbols, I_syms))}
+        expanded = sp.expand(self.cm.combination.subs(phi, eps).subs(rep))
+        poly = sp.Poly(expanded, eps)
+        self.I_syms, self.c_syms = I_syms, c
+        self.coefficients = {kk: poly.coeff_monomial(eps ** kk) for kk in range(0, k_max + 1)}
+        return self
+
+    def coefficient(self, k, offsets, bernoulli=sp.bernoulli):
+        """``C_k(K)`` for given offsets; continuum values left as ``I_i``."""
+        expr = self.coefficients[k]
+        rep = {}
+        for (i, kk), sym in self.c_syms.items():
+            if expr.has(sym):
+                rep[sym] = self.cm.sums[i].em_coefficient(kk, offsets, bernoulli)
+        return expr.subs(rep)
+
+
+def _continuum_mp(csum, Kv):
+    """``int_0^1 F dq`` by mpmath quadrature (independent of the closed forms)."""
+    total = mpmath.mpf(0)
+    for a, b, expr in csum.integrand_pieces():
+        f = sp.lambdify(q, expr.subs(K, Kv), "mpmath")
+        total += mpmath.quad(f, [mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q])
+    return total
+
+
+class _Numerics:
+    """Memoised mpmath evaluation of expansion coefficients.
+
+    A coefficient is declared zero when its values at 50 and 100 digits do not
+    agree (a true value agrees to ~45 digits; rounding noise does not): the
+    probabilistic identity test that replaces an expensive ``simplify``.
+    """
+
+    def __init__(self, exp_obj):
+        self.exp, self.cm = exp_obj, exp_obj.cm
+        self._fn, self._I = {}, {}
+
+    def _lambdified(self, key, expr):
+        if key not in self._fn:
+            syms = sorted(expr.free_symbols, key=str)
+            self._fn[key] = (syms, sp.lambdify(syms, expr, "mpmath"))
+        return self._fn[key]
+
+    def _call(self, key, expr, env):
+        syms, f = self._lambdified(key, expr)
+        return f(*[env[str(s)] for s in syms])
+
+    def I(self, Kv):
+        key = (str(Kv), mpmath.mp.dps)
+        if key not in self._I:
+            self._I[key] = [_continuum_mp(s, Kv) for s in self.cm.sums]
+        return self._I[key]
+
+    def em(self, i, k, offsets, Kv):
+        csum = self.cm.sums[i]
+        total = mpmath.mpf(0)
+        if k == 1:
+            total -= self._call(("origin", i), sp.sympify(csum.origin_value), {"K": Kv})
+        for b in csum.breakpoints:
+            jump = sum(t.jump_of_F(b, k - 1) for t in csum.terms) if ("jump", i, b, k) not in self._fn \
+                else None
+            key = ("jump", i, b, k)
+            if jump is not None:
+                self._lambdified(key, sp.sympify(jump))
+            syms, f = self._fn[key]
+            if not syms and f() == 0:
+                continue
+            total -= mpmath.bernpoly(k, offsets[b]) * f(*[Kv for _ in syms]) / mpmath.factorial(k)
+        return total
+
+    def coefficient(self, k, offsets_of, Kv):
+        expr = self.exp.coefficients[k]
+        env = {"K": Kv}
+        Ivals = self.I(Kv)
+        offsets = offsets_of()
+        for s in expr.free_symbols:
+            name = str(s)
+            if name.startswith("I_"):
+                env[name] = Ivals[int(name[2:])]
+            elif name.startswith("c_"):
+                _, i, kk = name.split("_")
+                env[name] = self.em(int(i), int(kk), offsets, Kv)
+        return self._call(("coef", k), expr, env)
+
+    def nonzero(self, k, offsets_of, Kv):
+        with mpmath.workdps(50):
+            v1 = self.coefficient(k, offsets_of, mpmath.mpf(Kv))
+        with mpmath.workdps(100):
+            v2 = self.coefficient(k, offsets_of, mpmath.mpf(Kv))
+        return abs(v2) > mpmath.mpf(10) ** -90 and abs(v1 - v2) <= mpmath.mpf(10) ** -20 * abs(v2), v2
+
+
+@dataclass(frozen=True)
+class Orders:
+    """Orders of approximation of one (scheme, kernel) as plain data."""
+
+    scheme: str
+    kernel: str
+    order_phi: int | None
+    order_phi_by_residue: dict
+    residue_modulus: int
+    order_phi_generic: int | None
+    order_K: int | None
+    converges: bool
+    unconditional: bool
+    condition: str | None
+    leading_term: str
+    leading_term_latex: str
+    leading_term_large_K: str
+    leading_term_generic: str
+    leading_term_generic_latex: str
+    leading_term_K: str
+    leading_term_K_latex: str
+    continuum_bias: str | None
+    growth_exponents: dict
+    smoothness: object
+    edge_smoothness: object
+    kernel_order: object
+
+    def as_record(self):
+        def plain(v):
+            if isinstance(v, float) and math.isinf(v):
+                return "inf"
+            return v
+        return {key: plain(getattr(self, key)) for key in self.__dataclass_fields__}
+
+
+def _lowest_nonzero(values_by_k):
+    for k in sorted(values_by_k):
+        if values_by_k[k]:
+            return k
+    return None
+
+
+class BernoulliB(sp.Function):
+    """Unevaluated Bernoulli polynomial ``B_k(x)`` (for readable generic leading terms)."""
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, k, x):
+        if x.is_Number:
+            return sp.bernoulli(k, x)
+
+    def _latex(self, printer, exp=None):
+        k, x = self.args
+        s = r"B_{%s}\left(%s\right)" % (printer._print(k), printer._print(x))
+        return s if exp is None else r"%s^{%s}" % (s, exp)
+
+    def _sympystr(self, printer):
+        return "B_%s(%s)" % (printer._print(self.args[0]), printer._print(self.args[1]))
+
+
+def _bernoulli_poly(k, x):
+    """``B_k(x)`` as an explicit polynomial in ``x`` (any expression)."""
+    t = sp.Dummy("t")
+    return sp.bernoulli(k, t).subs(t, x)
+
+
+def offset_symbols(bps):
+    """``{b: x_b}`` with ``x_b = ceiling(b/phi) - b/phi`` the lattice offset at breakpoint ``b``."""
+    return {b: sp.Symbol("x_{%s}" % sp.Rational(b), nonnegative=True) for b in bps}
+
+
+def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
+    """Orders of approximation, leading terms and the convergence verdict."""
+    bps = cm.breakpoints
+    L = cm.residue_modulus
+    k_max = K_MAX_ORDER
+    exp_obj = _Expansion(cm).build(k_max)
+    num = _Numerics(exp_obj)
+
+    def integer(rho):
+        return lambda: {b: mpmath.mpf(v.p) / v.q for b, v in _integer_offsets(bps, rho, L).items()}
+
+    def generic(rho, fgen):
+        return lambda: _generic_offsets(bps, rho, L, fgen())
+
+    # integer 1/phi, per residue class of N
+    by_residue = {}
+    for rho in range(L):
+        by_residue[rho] = None
+        for k in range(1, k_max + 1):
+            if progress:
+                progress(f"{cm.scheme}/{cm.kernel}: phi^{k}, N mod {L} = {rho}")
+            if any(num.nonzero(k, integer(rho), Kv)[0] for Kv in _TEST_K):
+                by_residue[rho] = k
+                break
+    orders = [v for v in by_residue.values() if v is not None]
+    order_phi = min(orders) if orders else None
+    # generic 1/phi
+    order_generic = None
+    for k in range(1, k_max + 1):
+        if any(num.nonzero(k, generic(rho, fgen), Kv)[0]
+               for rho in range(L) for fgen in _GENERIC_F for Kv in _TEST_K[1:]):
+            order_generic = k
+            break
+    # growth in K of the coefficients (max over residues): a_k > 0 means conditional
+    growth, lead_growth = {}, {}
+    for k in range(order_phi or 1, min(k_max, (order_phi or 1) + 4) + 1):
+        exps = {}
+        for rho in range(L):
+            ok1, c1 = num.nonzero(k, integer(rho), 10 ** 6)
+            ok2, c2 = num.nonzero(k, integer(rho), 10 ** 8)
+            if ok1 and ok2:
+                exps[rho] = int(round(float(mpmath.log(abs(c2 / c1)) / mpmath.log(100))))
+        if exps:
+            growth[k] = max(exps.values())
+        if k == order_phi:
+            lead_growth = exps
+    # leading term, integer 1/phi (exact in K)
+    lowest = [rho for rho, k in by_residue.items() if k == order_phi]
+    leading_by_residue = {}
+    for rho in lowest:
+        offs = _integer_offsets(bps, rho, L)
+        expr = exp_obj.coefficient(order_phi, offs)
+        expr = expr.subs({I: s.continuum() for I, s in zip(exp_obj.I_syms, cm.sums)})
+        leading_by_residue[rho] = _tidy(expr)
+    if len(set(map(sp.srepr, leading_by_residue.values()))) == 1:
+        lead = next(iter(leading_by_residue.values()))
+    else:
+        from .symbols import N as Nsym
+        lead = sp.Piecewise(*[(e, sp.Eq(sp.Mod(Nsym, L), rho)) for rho, e in leading_by_residue.items()],
+                            (sp.nan, True))
+    leading = lead * phi ** order_phi if order_phi else sp.Integer(0)
+    # K -> oo behaviour of the leading coefficient
+    large_K = _large_K_term(exp_obj, cm, bps, L, lowest, order_phi, lead_growth)
+    # generic leading term with symbolic offsets x_b = ceiling(b/phi) - b/phi
+    generic, generic_readable = sp.Integer(0), sp.Integer(0)
+    if order_generic:
+        syms = offset_symbols(bps)
+        expr = exp_obj.coefficient(order_generic, syms, BernoulliB)
+        expr = expr.subs({I: s.continuum() for I, s in zip(exp_obj.I_syms, cm.sums)})
+        expr = expr.subs({syms[0]: 0})    # the origin is always a lattice point
+        generic_readable = sp.factor_terms(sp.collect(sp.expand(expr), list(expr.atoms(BernoulliB)))) \
+            * phi ** order_generic
+        explicit = generic_readable.replace(lambda e: isinstance(e, BernoulliB),
+                                            lambda e: _bernoulli_poly(int(e.args[0]), e.args[1]))
+        generic = explicit.subs({syms[b]: sp.ceiling(b / phi) - b / phi for b in bps})
+    # continuum: 1/K expansion
+    order_K, lead_K, bias = _continuum_order(cm, exp_obj)
+    max_growth = max(growth.values()) if growth else 0
+    converges = order_K is not None and order_K > 0 and order_phi is not None
+    unconditional = converges and max_growth <= 0
+    condition = None
+    if converges and not unconditional:
+        k_star = max(growth, key=lambda kk: (growth[kk] / kk, -kk))
+        condition = f"K**{growth[k_star]}*phi**{k_star} -> 0"
+    elif not converges:
+        if order_K is not None and order_K < 0:
+            condition = f"does not converge: the continuum limit grows like K**{-order_K}"
+        elif bias is not None:
+            condition = "does not converge: the continuum limit keeps a bias as K -> oo"
+        else:
+            condition = "does not converge"
+    return Orders(
+        scheme=cm.scheme, kernel=cm.kernel,
+        order_phi=order_phi,
+        order_phi_by_residue={f"N mod {L} = {rho}": v for rho, v in by_residue.items()},
+        residue_modulus=L,
+        order_phi_generic=order_generic,
+        order_K=order_K, converges=converges, unconditional=unconditional, condition=condition,
+        leading_term=sp.sstr(leading), leading_term_latex=sp.latex(leading),
+        leading_term_large_K=sp.sstr(large_K),
+        leading_term_generic=sp.sstr(generic),
+        leading_term_generic_latex=sp.latex(generic_readable),
+        leading_term_K=sp.sstr(lead_K), leading_term_K_latex=sp.latex(lead_K),
+        continuum_bias=sp.sstr(bias) if bias else None,
+        growth_exponents={str(k): v for k, v in growth.items()},
+        smoothness=kern.smoothness, edge_smoothness=kern.edge_smoothness,
+        kernel_order=kern.order)
+
+
+def _tidy(expr):
+    """A readable exact form (targeted rewrites only: ``simplify`` can take minutes)."""
+    expr = sp.expand(expr)
+    expr = sp.collect(expr, [sp.sin(sp.pi / K) ** 2], evaluate=True) if expr.has(sp.sin) else expr
+    return sp.factor_terms(expr)
+
+
+def _large_K_term(exp_obj, cm, bps, L, residues, order_phi, growth_by_residue):
+    """Leading ``K -> oo`` behaviour ``c K^a phi^p`` of the leading ``phi`` term (exact)."""
+    if not order_phi:
+        return sp.Integer(0)
+    values = {}
+    for rho in residues:
+        a = growth_by_residue.get(rho, 0)
+        offs = _integer_offsets(bps, rho, L)
+        expr = exp_obj.coefficient(order_phi, offs)
+        series_I = {I: s.kappa_series(4 + 2 * max(a, 0)).subs(kappa, 2 * sp.pi / K)
+                    for I, s in zip(exp_obj.I_syms, cm.sums)}
+        expr = sp.expand(expr.subs(series_I)).subs(K, 2 * sp.pi / kappa)
+        ser = sp.series(expr * (2 * sp.pi / kappa) ** (-a), kappa, 0, 1).removeO().subs(kappa, 0)
+        coeff = sp.nsimplify(sp.simplify(ser)) if cm.polynomial else sp.simplify(ser)
+        values[rho] = coeff * K ** a
+    if len(set(map(sp.srepr, values.values()))) == 1:
+        lead = next(iter(values.values()))
+    else:
+        from .symbols import N as Nsym
+        lead = sp.Piecewise(*[(v, sp.Eq(sp.Mod(Nsym, L), r)) for r, v in values.items()], (sp.nan, True))
+    return lead * phi ** order_phi
+
+
+def _continuum_order(cm, exp_obj, order=12):
+    """``(order_K, leading term of M_0 - 1 in K, bias)`` from the exact kappa series.
+
+    ``order_K = p`` means ``M_0 - 1 ~ c (2 pi/K)^p``; ``p = 0`` is a bias that
+    survives ``K -> oo`` and ``p < 0`` a continuum limit that grows with ``K``.
+    """
+    m0 = exp_obj.coefficients[0].subs(
+        {I: s.kappa_series(order) for I, s in zip(exp_obj.I_syms, cm.sums)})
+    m0 = sp.expand(sp.expand(m0) - 1)
+    by_power = {}
+    for term in sp.Add.make_args(m0):
+        c, p = term.as_coeff_exponent(kappa)
+        by_power[p] = by_power.get(p, 0) + c
+    for p in sorted(by_power):
+        c = sp.nsimplify(by_power[p]) if cm.polynomial else sp.simplify(by_power[p])
+        if c != 0 and abs(sp.N(c, 30)) > 1e-28:
+            lead = sp.factor_terms(c * (2 * sp.pi / K) ** p)
+            return int(p), lead, (c if p == 0 else None)
+    return None, sp.Integer(0), None
+
+
+# ---- closed forms ------------------------------------------------------------------------
+
+_T = sp.Symbol("t")
+
+
+@functools.lru_cache(maxsize=None)
+def _G_derivative(m):
+    """``d^m/dt^m [exp(x t)/(exp(t) - 1) - 1/t]`` (the Bernoulli generating function minus its pole)."""
+    return sp.diff(sp.exp(_X * _T) / (sp.exp(_T) - 1) - 1 / _T, _T, m)
+
+
+def _boundary_kernel(kind, m, x, theta_, y):
+    """``sum_l B_{m+l+1}(x)/((m+l+1) l!) theta^l T^(l)(y)`` in closed form."""
+    bern = sp.bernoulli(m + 1, x) / (m + 1)
+    if kind == "one":
+        return bern
+    g = _G_derivative(m).subs(_X, x).subs(_T, sp.I * theta_)
+    e = sp.exp(sp.I * y) * g
+    if kind == "cos":
+        return sp.re(e)
+    if kind == "sin":
+        return sp.im(e)
+    return (bern - sp.re(e)) / 2
+
+
+def closed_form(cm: ConcreteMultiplier, phi_value=None, K_value=None):
+    """Exact closed form of ``M`` for polynomial kernels (``N``, ``phi``, ``K`` explicit).
+
+    Each piece sum ``sum_j p(j phi) z^j`` (``z = exp(i theta)``,
+    ``theta = k dx``) is ``[z^j R(j)]`` with ``R = (zE - 1)^{-1} p``; writing
+    ``1/(e^t - 1) = 1/t + G_0(t)`` splits off the continuum integral exactly and
+    leaves boundary terms in ``G_x(t) = e^{xt}/(e^t - 1) - 1/t``, which has no
+    pole at ``t = 0``: nothing cancels as ``theta -> 0``.  With numeric
+    ``phi_value`` and ``K_value`` the result is a number (for testing).
+    """
+    if not cm.polynomial:
+        raise SchemeError(f"closed form needs polynomial pieces; {cm.kernel} with {cm.scheme} has none")
+    ph = phi if phi_value is None else sp.nsimplify(phi_value)
+    Kk = K if K_value is None else sp.nsimplify(K_value)
+    theta_ = 2 * sp.pi * ph / Kk
+    values = []
+    for s in cm.sums:
+        total = s.continuum().subs(K, Kk) - ph * s.origin_value.subs(K, Kk)
+        for t in s.terms:
+            jumps = t.jumps(t.degree)
+            for b, js in jumps.items():
+                x = sp.ceiling(b / ph) - b / ph
+                for m, jm in enumerate(js):
+                    if jm != 0:
+                        kern_ = _boundary_kernel(t.kind, m, x, t.nu * theta_, t.nu * 2 * sp.pi * b / Kk)
+                        total -= t.prefactor.subs(K, Kk) * jm * ph ** (m + 1) / sp.factorial(m) * kern_
+        values.append(total)
+    return cm.combination.subs(phi, ph).subs(K, Kk).subs(dict(zip(cm.symbols, values)))
+
+
+def continuum_transform(multiplier):
+    """The ``phi -> 0`` limit as an integral transform of the (abstract) kernel.
+
+    Each lattice sum tends to ``int_0^1 F(q) dq``; integrating by parts until the
+    kernel itself appears gives ``int_0^1 w(q) Phi(q; K) dq`` plus boundary
+    terms in ``w^(m)(0)`` and ``w^(m)(1)`` (zero for kernels that are smooth at
+    the origin and vanish with their derivatives at the edge).  Returns a list of
+    ``(Phi, boundary)`` pairs, one per lattice sum.
+    """
+    out = []
+    for ls in multiplier.sums:
+        Phi, boundary = 0, 0
+        for term in decompose(ls.integrand):
+            kds = list(term.radial.atoms(KernelDerivative))
+            if len(kds) != 1:
+                raise SchemeError("continuum transform needs one kernel derivative per term")
+            n = int(kds[0].args[0])
+            g = term.prefactor * trig_derivative(term.kind, 0, term.nu * 2 * sp.pi * q / K) * \
+                term.radial.subs(kds[0], 1)
+            # int g w^(n) = sum_{i<n} (-1)^i [g^(i) w^(n-1-i)]_0^1 + (-1)^n int g^(n) w
+            for i in range(n):
+                gi = sp.diff(g, q, i)
+                for end, sign in ((1, 1), (0, -1)):
+                    gv = _limit_at(gi, end)
+                    if gv != 0:
+                        boundary += sign * (-1) ** i * gv * lattice.wd(n - 1 - i, end)
+            Phi += (-1) ** n * sp.diff(g, q, n)
+        out.append((sp.simplify(Phi), sp.simplify(boundary)))
+    return out

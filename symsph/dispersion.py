@@ -1,0 +1,143 @@
+"""The dispersion relation of one (scheme, kernel): derivation, orders, evaluators.
+
+Everything is computed on first use and memoised; the orders analysis (the
+expensive step) is also cached on disk (:mod:`symsph.cache`).
+
+>>> import symsph
+>>> d = symsph.dispersion("difference", "wendland_c2")
+>>> d.order_phi, d.order_phi_generic, d.order_K, d.unconditional
+(2, 2, 2, True)
+>>> d.leading_term
+'-5*K**2*phi**2*sin(pi/K)**2/(2*pi**2)'
+>>> round(float(d.multiplier(500.0, 0.01)), 12)
+0.999742094021
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import sympy as sp
+
+from . import asymptotics, cache, lattice
+from .kernels import kernel as get_kernel
+from .numeric import Evaluator
+from .reference import ReferenceEvaluator
+from .schemes import scheme as get_scheme
+from .symbols import K, N, j, phi, q
+
+__all__ = ["Dispersion", "dispersion", "orders"]
+
+
+class Dispersion:
+    """Dispersion analysis of ``scheme`` with ``kernel`` (names or objects)."""
+
+    def __init__(self, scheme, kernel):
+        self.scheme = get_scheme(scheme)
+        self.kernel = get_kernel(kernel)
+
+    def __repr__(self):
+        return f"<Dispersion {self.scheme.name} x {self.kernel.name}>"
+
+    # ---- symbolic ---------------------------------------------------------------------
+    @functools.cached_property
+    def lattice(self):
+        """The :class:`~symsph.lattice.LatticeMultiplier` (abstract kernel ``w``)."""
+        return lattice.derive(self.scheme)
+
+    @functools.cached_property
+    def concrete(self):
+        """The :class:`~symsph.asymptotics.ConcreteMultiplier` (kernel substituted)."""
+        return asymptotics.concretise(self.lattice, self.kernel)
+
+    @property
+    def abstract_expression(self):
+        """``M(K, phi)`` as lattice sums over an abstract kernel ``w``."""
+        return self.lattice.expression
+
+    @functools.cached_property
+    def expression(self):
+        """``M(K, phi)`` as exact finite lattice sums with this kernel (``N = floor(1/phi)``)."""
+        kern_pieces = self.kernel
+        rep = {}
+        for sym, ls in zip(self.lattice.symbols, self.lattice.sums):
+            coeff, rest = ls.integrand.as_independent(q, as_Add=False)
+            rest = rest.replace(lambda e: isinstance(e, lattice.KernelDerivative),
+                                lambda e: kern_pieces.derivative_expression(int(e.args[0])).subs(q, e.args[1]))
+            rep[sym] = phi * coeff * sp.Sum(rest.subs(q, j * phi), (j, 1, N))
+        return self.concrete.combination.subs(rep)
+
+    @functools.cached_property
+    def continuum(self):
+        """``M_0(K) = lim_{phi -> 0} M`` in closed form (an integral for non-polynomial kernels)."""
+        values = {s: cs.continuum() for s, cs in zip(self.concrete.symbols, self.concrete.sums)}
+        return self.concrete.combination.subs(phi, 0).subs(values)
+
+    @property
+    def continuum_transform(self):
+        """``[(Phi_i, boundary_i)]``: ``L_i -> int_0^1 w Phi_i dq + boundary_i`` (abstract kernel)."""
+        return asymptotics.continuum_transform(self.lattice)
+
+    def closed_form(self, phi_value=None, K_value=None):
+        """Exact closed form of ``M`` (polynomial kernels); numeric when values are given."""
+        return asymptotics.closed_form(self.concrete, phi_value, K_value)
+
+    # ---- orders -----------------------------------------------------------------------
+    @functools.cached_property
+    def orders(self):
+        """:class:`~symsph.asymptotics.Orders` (cached on disk by content)."""
+        return orders(self.scheme, self.kernel)
+
+    order_phi = property(lambda self: self.orders.order_phi)
+    order_phi_generic = property(lambda self: self.orders.order_phi_generic)
+    order_K = property(lambda self: self.orders.order_K)
+    unconditional = property(lambda self: self.orders.unconditional)
+    condition = property(lambda self: self.orders.condition)
+    leading_term = property(lambda self: self.orders.leading_term)
+
+    # ---- numbers ----------------------------------------------------------------------
+    @functools.cached_property
+    def _evaluator(self):
+        return Evaluator(self.concrete)
+
+    @functools.cached_property
+    def _reference(self):
+        return ReferenceEvaluator(self.concrete)
+
+    def multiplier(self, K_value, phi_value, precision=None):
+        """``M(K, phi)``: float64 (broadcasting), or mpmath at ``precision`` digits."""
+        if precision is not None:
+            return self._reference.evaluate(K_value, phi_value, precision, "multiplier")
+        return self._evaluator.multiplier(K_value, phi_value)
+
+    def error(self, K_value, phi_value, precision=None):
+        """``B = M - 1`` without cancellation: float64, or mpmath at ``precision`` digits."""
+        if precision is not None:
+            return self._reference.evaluate(K_value, phi_value, precision, "error")
+        return self._evaluator.error(K_value, phi_value)
+
+    def continuum_error(self, K_value):
+        """``M_0(K) - 1``, the error left when ``phi -> 0``."""
+        return self._evaluator.continuum_minus_one(np.asarray(K_value, dtype=float))
+
+
+@functools.lru_cache(maxsize=None)
+def _dispersion(scheme_obj, kernel_obj):
+    return Dispersion(scheme_obj, kernel_obj)
+
+
+def dispersion(scheme, kernel):
+    """The (memoised) :class:`Dispersion` of ``scheme`` with ``kernel``."""
+    return _dispersion(get_scheme(scheme), get_kernel(kernel))
+
+
+def orders(scheme, kernel, progress=None):
+    """:class:`~symsph.asymptotics.Orders` of one (scheme, kernel), from cache when possible."""
+    sch, kern = get_scheme(scheme), get_kernel(kernel)
+
+    def compute():
+        cm = asymptotics.concretise(lattice.derive(sch), kern)
+        return asymptotics.analyse(cm, kern, progress=progress)
+
+    return cache.cached("orders", (sch.name, sch.content_key, kern.name, kern.content_key), compute)

@@ -1,0 +1,89 @@
+"""High-precision reference: the exact lattice sum evaluated with mpmath.
+
+This path shares only the derived lattice integrands ``F_i(q; K)`` with the
+fast evaluators: it sums ``phi * sum_{j=1}^{N} F_i(j phi)`` term by term at the
+requested precision (no continuum split, no Euler--Maclaurin series, no
+closed form), so it is the yardstick the orders and the float evaluators are
+tested against.  Its cost grows like ``N = floor(1/phi)``.
+
+The lattice geometry follows :mod:`symsph.numeric`: a float ``1/phi`` within
+``SNAP_ULPS`` ulps of an integer ``n`` means ``phi = 1/n`` exactly; other
+floats are taken at their exact binary value.
+"""
+
+from __future__ import annotations
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from .numeric import SNAP_ULPS, validate_inputs
+from .symbols import K, phi, q
+
+__all__ = ["ReferenceEvaluator"]
+
+
+class ReferenceEvaluator:
+    """mpmath lattice sums for one :class:`~symsph.asymptotics.ConcreteMultiplier`."""
+
+    def __init__(self, cm):
+        self.cm = cm
+        self._pieces = []
+        for s in cm.sums:
+            pieces = []
+            for a, b, expr in s.integrand_pieces():
+                pieces.append((sp.Rational(a), sp.Rational(b), sp.lambdify((q, K), expr, "mpmath")))
+            self._pieces.append(pieces)
+        self._E = sp.lambdify((K, phi) + tuple(cm.symbols), cm.combination, "mpmath")
+
+    @staticmethod
+    def exact_phi(ph):
+        """``phi`` as an mpmath number (snapped to ``1/n`` near integer ``1/phi``)."""
+        inv = 1.0 / float(ph)
+        n = round(inv)
+        if n >= 1 and abs(inv - n) <= SNAP_ULPS * np.finfo(float).eps * inv:
+            return mpmath.mpf(1) / n, n
+        p = mpmath.mpf(float(ph))
+        return p, int(mpmath.floor(1 / p))
+
+    def _lattice_sum(self, pieces, Kv, ph, N):
+        tol = mpmath.mpf(SNAP_ULPS) * mpmath.mpf(2) ** -52
+        bounds = [(mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q, f) for a, b, f in pieces]
+        total = mpmath.mpf(0)
+        for jj in range(1, N + 1):
+            x = jj * ph
+            for a, b, f in bounds:
+                # a lattice point within a few ulps of a breakpoint lies on it (right piece)
+                if (x >= a or abs(x - a) <= tol * a) and x < b and not abs(x - b) <= tol * b:
+                    total += f(x, Kv)
+                    break
+        return ph * total
+
+    def multiplier(self, K_value, phi_value, dps=50):
+        """``M`` at ``dps`` significant digits (scalar)."""
+        with mpmath.workdps(dps + 10):
+            ph, N = self.exact_phi(phi_value)
+            Kv = mpmath.mpf(float(K_value)) if not isinstance(K_value, mpmath.mpf) else K_value
+            sums = [self._lattice_sum(p, Kv, ph, N) for p in self._pieces]
+            value = self._E(Kv, ph, *sums)
+        return +value
+
+    def error(self, K_value, phi_value, dps=50):
+        """``B = M - 1`` to ``dps`` significant digits (precision raised when ``B`` is tiny)."""
+        extra = 10
+        for _ in range(6):
+            with mpmath.workdps(dps + extra):
+                B = self.multiplier(K_value, phi_value, dps + extra) - 1
+                if B == 0 or mpmath.log10(abs(B)) > -extra + 5:
+                    return +B
+                extra = int(-mpmath.log10(abs(B))) + 20
+        return +B
+
+    def evaluate(self, K_in, phi_in, dps=50, what="multiplier"):
+        """Vectorised wrapper: an object array of mpmath numbers (or a scalar)."""
+        Kv, ph = validate_inputs(K_in, phi_in)
+        fn = self.multiplier if what == "multiplier" else self.error
+        out = np.empty(Kv.shape, dtype=object)
+        for idx in np.ndindex(Kv.shape):
+            out[idx] = fn(Kv[idx], ph[idx], dps)
+        return out if out.ndim else out[()]

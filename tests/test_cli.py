@@ -1,0 +1,46 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from symsph.cli import derive_orders_main
+
+REQUIRED = {"scheme", "kernel", "order_phi", "order_phi_generic", "order_K", "unconditional", "leading_term"}
+
+
+def test_json_subset(capsys):
+    assert derive_orders_main(["--scheme", "difference", "--kernel", "wendland_c2",
+                               "--kernel", "cubic_spline", "--json", "--quiet", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    records = json.loads(out)
+    assert [(r["scheme"], r["kernel"]) for r in records] == [("difference", "wendland_c2"),
+                                                             ("difference", "cubic_spline")]
+    for r in records:
+        assert REQUIRED <= set(r)
+        assert isinstance(r["unconditional"], bool) and isinstance(r["leading_term"], str)
+
+
+def test_table_default_format(capsys):
+    assert derive_orders_main(["--scheme", "brookshaw", "--kernel", "wendland_c4", "--quiet", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "order_phi" in out.splitlines()[0] and "brookshaw" in out
+
+
+@pytest.mark.parametrize("args,word", [(["--scheme", "laplace"], "scheme"), (["--kernel", "m4"], "kernel"),
+                                       (["--jobs", "0"], "jobs")])
+def test_bad_names_one_line_and_nonzero(args, word, capsys):
+    code = derive_orders_main(args + ["--quiet"]) if "--jobs" not in args else None
+    if code is None:
+        with pytest.raises(SystemExit) as exc:
+            derive_orders_main(args)
+        code = exc.value.code
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and word in err and len(err.splitlines()) == 1
+
+
+def test_console_script_runs():
+    """The installed entry point exits 2 with one line on a bad name and no traceback."""
+    proc = subprocess.run([sys.executable, "-m", "symsph.cli", "--scheme", "nope"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "valid schemes" in proc.stderr
