@@ -13,7 +13,7 @@ import sympy as sp
 
 from .symbols import q
 
-__all__ = ["integrate_q"]
+__all__ = ["integrate_q", "derivatives_at"]
 
 
 def _gaussian_moment(n, c, a, b):
@@ -69,8 +69,9 @@ def _mask_constants(expr):
 
 
 @functools.lru_cache(maxsize=4096)
-def integrate_q(expr, a, b):
-    """``int_a^b expr dq`` (exact)."""
+def integrate_q(expr, a, b, fast_only=False):
+    """``int_a^b expr dq`` (exact); with ``fast_only`` return ``None`` rather than
+    fall back to ``sympy.integrate``."""
     masked, constants = _mask_constants(sp.sympify(expr))
     expr = sp.expand(masked)
     if expr.is_polynomial(q):
@@ -88,6 +89,50 @@ def integrate_q(expr, a, b):
         elif split is not None:
             coeff, n, _ = split
             total += coeff * (b ** (n + 1) - a ** (n + 1)) / (n + 1)
+        elif fast_only:
+            return None
         else:
             total += sp.integrate(term.xreplace(constants), (q, a, b))
     return total.xreplace(constants)
+
+
+def _exp_polynomial_form(expr):
+    """``{g: P}`` with ``expr = sum P(q) exp(g(q))`` (``g`` polynomial), or ``None``."""
+    masked, constants = _mask_constants(sp.sympify(expr))
+    parts = {}
+    for term in sp.Add.make_args(sp.expand(masked)):
+        g, rest = sp.Integer(0), sp.Integer(1)
+        for f in sp.Mul.make_args(term):
+            if isinstance(f, sp.exp) and f.has(q):
+                if not f.args[0].is_polynomial(q):
+                    return None
+                g += f.args[0]
+            else:
+                rest *= f
+        if not rest.is_polynomial(q):
+            return None
+        parts[g] = parts.get(g, 0) + rest
+    return {g: (sp.Poly(P, q), constants) for g, P in parts.items()}
+
+
+def derivatives_at(expr, point, m_max):
+    """``[d^m expr/dq^m at point for m = 0..m_max]`` exactly.
+
+    Sums of ``P(q) exp(g(q))`` use ``(P e^g)' = (P' + g' P) e^g`` on polynomials
+    (fast and exact); anything else falls back to repeated differentiation.
+    """
+    form = _exp_polynomial_form(expr)
+    if form is not None:
+        values = [0] * (m_max + 1)
+        for g, (P, constants) in form.items():
+            gp = sp.Poly(sp.diff(g, q), q)
+            eg = sp.exp(g.subs(q, point)) if g != 0 else 1
+            for m in range(m_max + 1):
+                values[m] += (P.as_expr().subs(q, point) * eg).xreplace(constants)
+                P = P.diff(q) + gp * P
+        return [sp.expand(v) for v in values]
+    values, d = [], expr
+    for m in range(m_max + 1):
+        values.append(d.subs(q, point))
+        d = sp.expand(sp.diff(d, q))
+    return values

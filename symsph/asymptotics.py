@@ -42,7 +42,7 @@ from . import lattice
 from .errors import SchemeError
 from .kernels import Kernel
 from .lattice import KernelDerivative
-from ._integrals import integrate_q
+from ._integrals import derivatives_at, integrate_q
 from .symbols import K, kappa, phi, q
 
 __all__ = ["Term", "ConcreteTerm", "ConcreteSum", "ConcreteMultiplier", "concretise",
@@ -150,20 +150,19 @@ class ConcreteTerm:
         if m_max not in cache:
             derivs = []
             for a, b, r in self.pieces:
-                d, left, right = r, [], []
-                for m in range(m_max + 1):
-                    left.append(_limit_at(d, a))
-                    right.append(_limit_at(d, b))
-                    d = sp.diff(d, q)
-                    if self.polynomial:
-                        d = sp.expand(d)
+                left = derivatives_at(r, a, m_max)
+                right = derivatives_at(r, b, m_max)
+                for vals, point in ((left, a), (right, b)):
+                    if any(v.has(sp.nan, sp.zoo, sp.oo, -sp.oo) for v in vals):
+                        # removable singularity at the endpoint (e.g. w'(q)/q at q = 0)
+                        vals[:] = [_limit_at(sp.diff(r, q, m), point) for m in range(m_max + 1)]
                 derivs.append((left, right))
             out = {}
             bps = self.breakpoints
             for i, bp in enumerate(bps):
                 right = derivs[i][0] if i < len(self.pieces) else [0] * (m_max + 1)
                 left = derivs[i - 1][1] if i > 0 else [0] * (m_max + 1)
-                vals = [sp.nsimplify(r - l) if self.polynomial else sp.simplify(r - l)
+                vals = [sp.nsimplify(r - l) if self.polynomial else sp.expand(r - l)
                         for r, l in zip(right, left)]
                 out[bp] = tuple(vals)
             cache[m_max] = out
@@ -553,10 +552,12 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
     for k in range(order_phi or 1, min(k_max, (order_phi or 1) + 4) + 1):
         exps = {}
         for rho in range(L):
-            ok1, c1 = num.nonzero(k, integer(rho), 10 ** 6)
-            ok2, c2 = num.nonzero(k, integer(rho), 10 ** 8)
+            # moderate K: a coefficient that decays like K^-4 is still far above the
+            # working precision there (at K = 1e8 it would drown in cancellation)
+            ok1, c1 = num.nonzero(k, integer(rho), 10 ** 3)
+            ok2, c2 = num.nonzero(k, integer(rho), 10 ** 4)
             if ok1 and ok2:
-                exps[rho] = int(round(float(mpmath.log(abs(c2 / c1)) / mpmath.log(100))))
+                exps[rho] = int(round(float(mpmath.log(abs(c2 / c1)) / mpmath.log(10))))
         if exps:
             growth[k] = max(exps.values())
         if k == order_phi:
@@ -700,32 +701,92 @@ def _boundary_kernel(kind, m, x, theta_, y):
     return (bern - sp.re(e)) / 2
 
 
-def closed_form(cm: ConcreteMultiplier, phi_value=None, K_value=None):
-    """Exact closed form of ``M`` for polynomial kernels (``N``, ``phi``, ``K`` explicit).
+def _polynomial_and_pole(r):
+    """``(P, c)`` with ``r = P(q) + c/q`` and ``P`` a polynomial, or ``None``."""
+    if r.is_polynomial(q):
+        return sp.expand(r), sp.Integer(0)
+    r = sp.cancel(r)
+    c = sp.cancel(r * q).subs(q, 0)
+    P = sp.cancel(r - c / q)
+    return (sp.expand(P), c) if P.is_polynomial(q) else None
 
-    Each piece sum ``sum_j p(j phi) z^j`` (``z = exp(i theta)``,
-    ``theta = k dx``) is ``[z^j R(j)]`` with ``R = (zE - 1)^{-1} p``; writing
+
+def _piece_integral(kind, nu, P, a, b):
+    """``int_a^b P(q) T(nu kappa q) dq`` in closed form for a polynomial ``P``."""
+    omega = nu * 2 * sp.pi / K
+    if kind == "one":
+        return integrate_q(P, a, b)
+    re_part, im_part, d = 0, 0, P
+    for m in range(sp.degree(P, q) + 1 if P != 0 else 0):
+        for end, sign in ((b, 1), (a, -1)):
+            val = d.subs(q, end)
+            if val != 0:
+                phase = omega * end - (m + 1) * sp.pi / 2
+                re_part += sign * (-1) ** m * val * sp.cos(phase) / omega ** (m + 1)
+                im_part += sign * (-1) ** m * val * sp.sin(phase) / omega ** (m + 1)
+        d = sp.diff(d, q)
+    if kind == "cos":
+        return re_part
+    if kind == "sin":
+        return im_part
+    return integrate_q(P, a, b) / 2 - re_part / 2
+
+
+def _pole_sum(kind, nu, A_idx, B_idx, theta_):
+    """``sum_{j=A}^{B} T(nu j theta) / j`` via harmonic numbers and the Lerch transcendent."""
+    z = sp.exp(sp.I * nu * theta_)
+    harmonic = sp.harmonic(B_idx) - sp.harmonic(A_idx - 1)
+    if kind == "one":
+        return harmonic
+    lerch = z ** A_idx * sp.lerchphi(z, 1, A_idx) - z ** (B_idx + 1) * sp.lerchphi(z, 1, B_idx + 1)
+    if kind == "cos":
+        return sp.re(lerch)
+    if kind == "sin":
+        return sp.im(lerch)
+    return (harmonic - sp.re(lerch)) / 2
+
+
+def closed_form(cm: ConcreteMultiplier, phi_value=None, K_value=None):
+    """Exact closed form of ``M`` in ``N``, ``phi`` and ``K`` (piecewise polynomial kernels).
+
+    On each kernel piece ``sum_j p(j phi) z^j`` (``z = exp(i theta)``,
+    ``theta = k dx``) is ``[z^j R(j)]`` with ``R = (zE - 1)^{-1} p``.  Writing
     ``1/(e^t - 1) = 1/t + G_0(t)`` splits off the continuum integral exactly and
     leaves boundary terms in ``G_x(t) = e^{xt}/(e^t - 1) - 1/t``, which has no
-    pole at ``t = 0``: nothing cancels as ``theta -> 0``.  With numeric
-    ``phi_value`` and ``K_value`` the result is a number (for testing).
+    pole at ``t = 0``, so nothing cancels as ``theta -> 0``.  Pieces of the form
+    ``P(q) + c/q`` (Brookshaw's ``w'(q)/q`` away from the origin) add
+    ``c sum_j T(j theta)/j``, written with harmonic numbers and the Lerch
+    transcendent.  With numeric ``phi_value`` and ``K_value`` the result is a
+    number (for testing).
     """
-    if not cm.polynomial:
-        raise SchemeError(f"closed form needs polynomial pieces; {cm.kernel} with {cm.scheme} has none")
     ph = phi if phi_value is None else sp.nsimplify(phi_value)
     Kk = K if K_value is None else sp.nsimplify(K_value)
     theta_ = 2 * sp.pi * ph / Kk
     values = []
     for s in cm.sums:
-        total = s.continuum().subs(K, Kk) - ph * s.origin_value.subs(K, Kk)
+        total = -ph * s.origin_value.subs(K, Kk)
         for t in s.terms:
-            jumps = t.jumps(t.degree)
-            for b, js in jumps.items():
-                x = sp.ceiling(b / ph) - b / ph
-                for m, jm in enumerate(js):
-                    if jm != 0:
-                        kern_ = _boundary_kernel(t.kind, m, x, t.nu * theta_, t.nu * 2 * sp.pi * b / Kk)
-                        total -= t.prefactor.subs(K, Kk) * jm * ph ** (m + 1) / sp.factorial(m) * kern_
+            pref = t.prefactor.subs(K, Kk)
+            for a, b, r in t.pieces:
+                split = _polynomial_and_pole(r)
+                if split is None:
+                    raise SchemeError(f"no closed form for the piece {r} of {cm.scheme} x {cm.kernel}")
+                P, c = split
+                if P != 0:
+                    part = _piece_integral(t.kind, t.nu, P, a, b).subs(K, Kk)
+                    d = P
+                    for m in range(sp.degree(P, q) + 1):
+                        for end, sign in ((b, 1), (a, -1)):
+                            val = d.subs(q, end)
+                            if val != 0:
+                                x = sp.ceiling(end / ph) - end / ph
+                                kern_ = _boundary_kernel(t.kind, m, x, t.nu * theta_, t.nu * 2 * sp.pi * end / Kk)
+                                part += sign * val * ph ** (m + 1) / sp.factorial(m) * kern_
+                        d = sp.diff(d, q)
+                    total += pref * part
+                if c != 0:
+                    A_idx, B_idx = sp.ceiling(a / ph), sp.ceiling(b / ph) - 1
+                    total += pref * c * _pole_sum(t.kind, t.nu, A_idx, B_idx, theta_)
         values.append(total)
     return cm.combination.subs(phi, ph).subs(K, Kk).subs(dict(zip(cm.symbols, values)))
 

@@ -77,6 +77,31 @@ def _order_cell(o):
     return str(o.order_phi)
 
 
+def _display(text):
+    """Short form of an exact expression for the table (the JSON keeps the exact string)."""
+    import sympy as sp
+    from .symbols import K as Ksym, N as Nsym, phi as phisym
+    expr = sp.sympify(text, locals={"K": Ksym, "N": Nsym, "phi": phisym})
+
+    def short(e):
+        if e.has(sp.erf) or any(isinstance(a, sp.exp) and not a.free_symbols for a in e.atoms(sp.exp)):
+            e = sp.N(e, 4)
+        return sp.sstr(e)
+
+    pw = [p for p in sp.Mul.make_args(expr) if isinstance(p, sp.Piecewise)]
+    if not pw:
+        return short(expr)
+    rest = sp.Mul(*[f for f in sp.Mul.make_args(expr) if not isinstance(f, sp.Piecewise)])
+    cases = []
+    for value, cond in pw[0].args:
+        if cond is sp.true:
+            continue
+        residues = [c.rhs for c in (cond.args if isinstance(cond, sp.Or) else (cond,))]
+        modulus = (cond.args[0] if isinstance(cond, sp.Or) else cond).lhs.args[1]
+        cases.append(f"N%{modulus}={','.join(map(str, residues))}: {short(rest * value)}")
+    return "; ".join(cases)
+
+
 def _format_table(rows):
     header = ["scheme", "kernel", "C^s", "order_phi", "generic", "order_K", "convergence",
               "leading phi term (K -> oo)"]
@@ -85,7 +110,7 @@ def _format_table(rows):
         conv = "unconditional" if o.unconditional else (o.condition or "")
         smooth = "inf" if o.smoothness == float("inf") else str(o.smoothness)
         body.append([o.scheme, o.kernel, smooth, _order_cell(o), str(o.order_phi_generic),
-                     str(o.order_K), conv, o.leading_term_large_K])
+                     str(o.order_K), conv, _display(o.leading_term_large_K)])
     widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header) - 1)]
     lines = []
     for r in [header] + body:

@@ -9,8 +9,10 @@ expensive step) is also cached on disk (:mod:`symsph.cache`).
 (2, 2, 2, True)
 >>> d.leading_term
 '-5*K**2*phi**2*sin(pi/K)**2/(2*pi**2)'
->>> round(float(d.multiplier(500.0, 0.01)), 12)
-0.999742094021
+>>> M = d.multiplier(500.0, 0.01)                # float64
+>>> M_ref = d.multiplier(500.0, 0.01, precision=30)  # exact lattice sum, 30 digits
+>>> bool(abs(M - float(M_ref)) < 1e-15)
+True
 """
 
 from __future__ import annotations

@@ -367,7 +367,7 @@ def _normalised(shape):
     return sp.simplify(c) * shape
 
 
-def high_order(base, name=None):
+def high_order(base, name=None, check=True):
     """Fourth-order kernel ``w4(q) = (8 w(2q) - w(q)) / 3`` with zero second moment."""
     pieces = []
     cuts = sorted(set([b / 2 for b in base.breakpoints] + list(base.breakpoints)))
@@ -378,7 +378,8 @@ def high_order(base, name=None):
         expr = -outer / 3 + (8 * inner[0].subs(q, 2 * q) / 3 if inner else 0)
         pieces.append((a, b, sp.expand(expr)))
     return Kernel(name or f"{base.name}_ho4", pieces, pysph_radius_scale=base.pysph_radius_scale,
-                  description=f"fourth-order kernel (8 w(2q) - w(q))/3 built from {base.name}")
+                  description=f"fourth-order kernel (8 w(2q) - w(q))/3 built from {base.name}",
+                  check=check)
 
 
 def _builtin_definition(name):
@@ -434,9 +435,11 @@ def kernel(name):
     if name in _registry:
         return _registry[name]
     if name in _BASE_NAMES:
-        _registry[name] = Kernel(name, **_builtin_definition(name))
+        # built-ins skip run-time validation (tests/test_kernels.py checks them); user
+        # kernels are always validated
+        _registry[name] = Kernel(name, check=False, **_builtin_definition(name))
     elif name in _HO4_NAMES:
-        _registry[name] = high_order(kernel(name[:-4]), name)
+        _registry[name] = high_order(kernel(name[:-4]), name, check=False)
     else:
         raise UnknownNameError("kernel", name, KERNELS)
     return _registry[name]

@@ -273,8 +273,14 @@ class _TermData:
             moment = 0
             if c != 0:
                 for a, b, r in term.pieces:
-                    if r != 0:
-                        moment += integrate_q(q ** p * r, a, b)
+                    if r == 0:
+                        continue
+                    exact = integrate_q(q ** p * r, a, b, fast_only=True)
+                    if exact is None:   # 40-digit quadrature: the float series needs no more
+                        f = sp.lambdify(q, q ** p * r, "mpmath")
+                        with mpmath.workdps(40):
+                            exact = sp.Float(mpmath.quad(f, [mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q]), 40)
+                    moment += exact
                 if not term.polynomial:
                     moment = sp.Float(sp.N(moment, 40), 40)
             coeffs.append(sp.nsimplify(c * nu ** p * moment) if term.polynomial else c * nu ** p * moment)

@@ -12,6 +12,13 @@ from symsph.symbols import q
 
 
 @pytest.mark.parametrize("name", symsph.KERNELS)
+def test_builtins_pass_validation(name):
+    """Built-ins skip validation at run time; here they must pass it."""
+    kern = kernel(name)
+    Kernel(name, [tuple(p) for p in kern.pieces])
+
+
+@pytest.mark.parametrize("name", symsph.KERNELS)
 def test_normalised_exactly(name):
     kern = kernel(name)
     total = kern.moment(0)

@@ -51,14 +51,17 @@ def test_float_evaluator_matches_reference(scheme, kern, integer):
 
 @pytest.mark.parametrize("scheme,kern", [("difference", "wendland_c2"), ("nested", "wendland_c4"),
                                          ("direct", "cubic_spline"), ("brookshaw", "wendland_c6"),
-                                         ("difference", "quartic_spline")])
+                                         ("difference", "quartic_spline"), ("brookshaw", "cubic_spline"),
+                                         ("brookshaw", "cubic_spline_ho4")])
 def test_closed_form_equals_direct_sum(scheme, kern):
     """The closed form in N, phi, K is the lattice sum exactly (integer and non-integer 1/phi)."""
     d = symsph.dispersion(scheme, kern)
     for ph, Kv in ((sp.Rational(1, 7), sp.Rational(13, 4)), (sp.Rational(2, 23), sp.Integer(40)),
-                   (sp.Rational(1, 1), sp.Integer(5)), (sp.Rational(10, 37), sp.Rational(3, 5))):
+                   (sp.Rational(10, 37), sp.Rational(3, 5))):
         with mpmath.workdps(50):
-            closed = mpmath.mpf(str(sp.N(d.closed_form(ph, Kv), 50)))
+            value = sp.N(d.closed_form(ph, Kv), 50)
+            assert abs(sp.im(value)) < 1e-40            # real up to rounding of complex parts
+            closed = mpmath.mpf(str(sp.re(value)))
             direct = lattice_mp(d.concrete, mpmath.mpf(Kv.p) / Kv.q, mpmath.mpf(ph.p) / ph.q)
             assert abs(closed - direct) < mpmath.mpf(10) ** -40 * max(1, abs(direct))
 

@@ -131,13 +131,20 @@ def test_order_K(scheme, kern):
     """M_0(K) - 1 from quadrature decays with the derived order_K and leading term."""
     d = symsph.dispersion(scheme, kern)
     o = d.orders
-    Ks = [40, 80, 160, 320]
     with mpmath.workdps(50):
-        vals = [continuum_mp(d.concrete, Kv) - 1 for Kv in Ks]
         lead = sp.lambdify(Ksym, sp.sympify(o.leading_term_K, locals={"K": Ksym}), "mpmath")
-        if o.order_K != 0:
+        if o.order_K == 0:
+            # a bias: M_0 - 1 -> const, and the rest decays like K^-2 (the untruncated order)
+            Ks = [1000, 2000, 4000]
+            vals = [continuum_mp(d.concrete, Kv) - 1 for Kv in Ks]
+            assert float(vals[-1] / lead(Ks[-1])) == pytest.approx(1.0, rel=5e-4)
+            rest = [v - lead(Kv) for v, Kv in zip(vals, Ks)]
+            assert loglog_slope(Ks, rest) == pytest.approx(-2, abs=0.1)
+        else:
+            Ks = [40, 80, 160, 320]
+            vals = [continuum_mp(d.concrete, Kv) - 1 for Kv in Ks]
             assert loglog_slope(Ks, vals) == pytest.approx(-o.order_K, abs=0.1)
-        assert float(vals[-1] / lead(320)) == pytest.approx(1.0, rel=2e-3)
+            assert float(vals[-1] / lead(320)) == pytest.approx(1.0, rel=2e-3)
 
 
 @pytest.mark.slow
