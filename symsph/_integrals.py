@@ -131,8 +131,35 @@ def derivatives_at(expr, point, m_max):
                 values[m] += (P.as_expr().subs(q, point) * eg).xreplace(constants)
                 P = P.diff(q) + gp * P
         return [sp.expand(v) for v in values]
+    rational = _rational_taylor(expr, point, m_max)
+    if rational is not None:
+        return rational
     values, d = [], expr
     for m in range(m_max + 1):
         values.append(d.subs(q, point))
-        d = sp.expand(sp.diff(d, q))
+        d = sp.diff(d, q)
     return values
+
+
+def _rational_taylor(expr, point, m_max):
+    """Derivatives of a rational function at ``point`` from its Taylor recurrence.
+
+    With ``r = P/D`` and ``t = q - point``, the series ``S`` solves ``D S = P`` order by
+    order: ``S_k = (p_k - sum_{i>=1} d_i S_{k-i}) / d_0`` (exact, no expression swell).
+    """
+    masked, constants = _mask_constants(sp.sympify(expr))
+    num, den = sp.fraction(sp.cancel(sp.together(masked)))
+    if not (num.is_polynomial(q) and den.is_polynomial(q)):
+        return None
+    t = sp.Dummy("t")
+    p = sp.Poly(sp.expand(num.subs(q, point + t)), t).all_coeffs()[::-1]
+    d = sp.Poly(sp.expand(den.subs(q, point + t)), t).all_coeffs()[::-1]
+    if d[0] == 0:
+        return None            # a pole at the point: let the caller take limits
+    series = []
+    for k in range(m_max + 1):
+        acc = p[k] if k < len(p) else 0
+        for i in range(1, min(k, len(d) - 1) + 1):
+            acc -= d[i] * series[k - i]
+        series.append(sp.expand(acc / d[0]))
+    return [(sp.factorial(k) * s).xreplace(constants) for k, s in enumerate(series)]

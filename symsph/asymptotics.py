@@ -181,35 +181,15 @@ class ConcreteTerm:
 
     def continuum(self):
         """``int_0^1 A T r dq`` in closed form (polynomial pieces) or as an ``Integral``."""
-        omega = self.nu * 2 * sp.pi / K
         total = 0
         for a, b, r in self.pieces:
             if r == 0:
                 continue
-            if self.kind == "one":
-                total += integrate_q(r, a, b)
-                continue
-            if not r.is_polynomial(q):
+            if self.kind != "one" and not r.is_polynomial(q):
+                omega = self.nu * 2 * sp.pi / K
                 total += sp.Integral(r * trig_derivative(self.kind, 0, omega * q), (q, a, b))
-                continue
-            # int r e^{i w q} = [e^{i w q} sum_m (-1)^m r^(m) / (i w)^{m+1}]  (finite for polynomials)
-            deg = sp.degree(r, q)
-            re_part, im_part = 0, 0
-            d = r
-            for m in range(deg + 1):
-                for end, sign in ((b, 1), (a, -1)):
-                    val = d.subs(q, end)
-                    if val != 0:
-                        phase = omega * end - (m + 1) * sp.pi / 2
-                        re_part += sign * (-1) ** m * val * sp.cos(phase) / omega ** (m + 1)
-                        im_part += sign * (-1) ** m * val * sp.sin(phase) / omega ** (m + 1)
-                d = sp.diff(d, q)
-            if self.kind == "cos":
-                total += re_part
-            elif self.kind == "sin":
-                total += im_part
             else:
-                total += integrate_q(r, a, b) / 2 - re_part / 2
+                total += _piece_integral(self.kind, self.nu, r, a, b)
         return self.prefactor * total
 
     def kappa_series(self, order):
