@@ -1,51 +1,61 @@
-r"""Vectorised numeric evaluation of ``M(K, phi)`` and ``B = M - 1``.
+r"""Fast, cancellation-free float evaluation of ``M(K, phi)`` and ``B = M - 1``.
 
-Every lattice sum is evaluated as ``L = I(kappa) + Delta(K, phi)``:
+Every lattice sum is ``L = I(kappa) + D(K, phi) - phi F(0+)/2``:
 
-* ``I`` is the continuum integral: a Taylor series in ``kappa = 2 pi/K`` with
-  exact moment coefficients for ``kappa <= KAPPA_TAYLOR`` (no cancellation),
-  Gauss--Legendre quadrature of the exact integrand for moderate ``kappa``, and
-  exact integration by parts for large ``kappa`` (polynomial pieces).
-* ``Delta`` is the lattice correction: the breakpoint jumps ``[r^(m)]_b`` times
-  ``phi^{m+1}/m!`` times the series
-  ``sum_l B_{m+l+1}(x_b) / ((m+l+1) l!) theta^l T^(l)(kappa b)``,
-  which converges for ``theta = k dx < 2 pi`` and is exact for polynomial
-  pieces.  Non-polynomial pieces (Gaussians, ``w'/q`` on pieces away from the
-  origin) use the same series truncated at ``M_NONPOLY`` derivatives when
-  ``N >= N_em`` (where the asymptotic error is below 1e-17) and the direct
-  lattice sum below it.
+* ``I`` is the continuum integral.  For polynomial pieces: the exact Taylor
+  series in ``kappa = 2 pi/K`` (exact moments) for ``kappa <= KAPPA_SWITCH`` and
+  exact integration by parts above it.  Both are better than 2e-14 relative on
+  either side of the switch (measured against 50-digit quadrature).
+  Non-polynomial pieces (Gaussians, Brookshaw's ``w'/q`` away from the origin)
+  use Gauss--Legendre between ``KAPPA_SWITCH`` and ``kappa_q`` and the
+  asymptotic by-parts series beyond it.
+* ``D`` is the lattice correction, the Euler--Maclaurin series
+  ``-A sum_b sum_n B_{n+1}(x_b)/(n+1) phi^{n+1} sum_m C(n,m) [r^(m)]_b omega^(n-m) T^(n-m)(omega b)``,
+  truncated per point by a compiled loop (:mod:`symsph._compiled`).  It converges
+  for every resolvable wave (``k dx <= pi < 2 pi``) and is exact for polynomial
+  pieces.  Non-polynomial pieces keep ``M_NONPOLY`` derivatives when
+  ``N >= N_em`` (asymptotic error below 1e-17) and fall back to the direct sum
+  below it.  Either way the cost per point does not grow with ``N``.
+* For ``T = cos`` (the direct scheme) the zero-frequency part of ``D`` is
+  ``K^2`` times a sum that can cancel exactly between breakpoints; on integer
+  lattices it is taken from exact per-residue tables.
 
-``B`` is assembled as ``(M_0 - 1) + [E(phi, I + Delta) - E(0, I)]`` with the
-bracket expanded symbolically (every term carries a ``Delta`` or a ``phi``)
-and ``M_0 - 1`` from its exact Taylor series for small ``kappa``: the
-cancellation between ``M`` and 1 never happens in floating point.
+``B`` is ``(M_0 - 1) + [E(phi, I + D - phi F0/2) - E(0, I)]`` with the bracket
+expanded symbolically, and ``M_0 - 1`` is taken from its exact Taylor series in
+``kappa`` below the switch, so the cancellation between ``M`` and 1 never happens
+in floating point.
 
-Lattice points within ``SNAP_ULPS`` ulps of a breakpoint are taken to lie on it
-(``1/phi = 49 +- 1 ulp`` is ``N = 49`` with a neighbour exactly at ``q = 1``,
-which does not interact: the support is ``[0, 1)``).
+Input policy: ``K`` and ``phi`` broadcast against each other and are converted to
+float64.  ``phi`` outside ``(0, 1]``, ``K < 2 phi`` (no lattice wave is shorter
+than ``2 dx``) and non-finite values raise :class:`~symsph.errors.DomainError`
+with one line naming the first offending value: a sweep never returns NaN.
+
+Lattice points within ``SNAP_ULPS`` ulps of a breakpoint lie on it, so a float
+``1/phi`` within 8 ulps of an integer ``n`` is the lattice ``phi = 1/n``, whose
+``n``-th neighbour sits on the edge ``q = 1`` and does not interact.
 """
 
 from __future__ import annotations
 
 import math
-from fractions import Fraction
 
 import mpmath
 import numpy as np
 import sympy as sp
 
+from . import _compiled as cc
+from ._integrals import derivatives_at, integrate_q
 from .errors import DomainError
-from ._integrals import integrate_q
 from .symbols import K, kappa, phi, q
 
-__all__ = ["Evaluator", "validate_inputs", "lattice_offsets", "SNAP_ULPS"]
+__all__ = ["Evaluator", "validate_inputs", "lattice_offsets", "SNAP_ULPS", "KAPPA_SWITCH"]
 
 SNAP_ULPS = 8
-N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros stay zero)
-KAPPA_TAYLOR = 2.0       # Taylor series of the continuum below this kappa
-KAPPA_PARTS = 40.0       # exact integration by parts above this kappa (polynomials)
-TAYLOR_TERMS = 44
+KAPPA_SWITCH = 4.0       # Taylor series below, integration by parts above (measured)
+TAYLOR_TERMS = 48
 M_NONPOLY = 30           # derivatives kept for non-polynomial pieces
+N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros stay zero)
+_KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
 _EPS = np.finfo(float).eps
 
 
@@ -73,194 +83,99 @@ def validate_inputs(K_in, phi_in):
     return Kv, ph
 
 
-def lattice_offsets(ph, breakpoints, with_mask=False):
-    """``(N, {b: x_b})`` with ``x_b = ceil(b/phi) - b/phi`` (snapped near integers).
+def lattice_offsets(ph, breakpoints):
+    """``(N, {b: x_b})`` with ``x_b = ceil(b/phi) - b/phi`` (snapped near integers)."""
+    ph = np.asarray(ph, dtype=float)
+    N = np.empty(ph.shape, dtype=np.int64)
+    offsets = {b: np.empty(ph.shape) for b in breakpoints}
+    fr = {b: (int(sp.Rational(b).p), int(sp.Rational(b).q)) for b in breakpoints}
+    for idx in np.ndindex(ph.shape):
+        n, on_int, inv = cc.lattice_geometry(float(ph[idx]))
+        N[idx] = n
+        for b, (p, s) in fr.items():
+            offsets[b][idx] = cc.offset(p, s, n, on_int, inv)
+    return N, offsets
 
-    With ``with_mask`` also return the mask of points whose ``1/phi`` is an integer.
-    """
-    inv = 1.0 / ph
-    n = np.rint(inv)
-    on_integer = np.abs(inv - n) <= SNAP_ULPS * _EPS * inv
-    inv_s = np.where(on_integer, n, inv)
-    N = np.where(on_integer, n, np.floor(inv)).astype(np.int64)
-    offsets = {}
-    for b in breakpoints:
-        fb = Fraction(int(sp.Rational(b).p), int(sp.Rational(b).q))
-        if fb == 0:
-            offsets[b] = np.zeros_like(ph)
-            continue
-        t = float(fb) * inv_s
-        r = np.rint(t)
-        near = np.abs(t - r) <= SNAP_ULPS * _EPS * np.maximum(t, 1.0)
-        x = np.where(near, 0.0, np.ceil(t) - t)
-        # exact for integer 1/phi: x_b = ((-p N) mod s) / s
-        exact = ((-fb.numerator * n.astype(np.int64)) % fb.denominator) / fb.denominator
-        offsets[b] = np.where(on_integer, exact, x)
-    return (N, offsets, on_integer) if with_mask else (N, offsets)
-
-
-# ---- Bernoulli polynomials and the boundary series ----------------------------------------
-
-_BN = [float(sp.bernoulli(i) / sp.factorial(i)) if i != 1 else -0.5 for i in range(12)]
-
-
-def _scaled_bernoulli(x, k_max):
-    """``B_k(x)/k!`` for ``k = 0..k_max``, shape ``(k_max+1,) + x.shape`` (accurate for all k)."""
-    out = np.empty((k_max + 1,) + x.shape)
-    # low orders: Cauchy product of t/(e^t-1) and e^{xt} (few terms, no cancellation)
-    for k in range(min(k_max, 11) + 1):
-        acc = np.zeros_like(x)
-        for i in range(k + 1):
-            acc = acc + _BN[i] * x ** (k - i) / math.factorial(k - i)
-        out[k] = acc
-    # high orders: Fourier series  B_k(x)/k! = -2 sum_n cos(2 pi n x - k pi/2) / (2 pi n)^k
-    for k in range(12, k_max + 1):
-        n_max = int(math.ceil(10 ** (17.5 / k))) + 1
-        acc = np.zeros_like(x)
-        for nn in range(n_max, 0, -1):
-            acc = acc + np.cos(2 * np.pi * nn * x - k * np.pi / 2) / (2 * np.pi * nn) ** k
-        out[k] = -2 * acc
-    return out
-
-
-def _bernoulli_shift(k, x):
-    """``B_k(x) - B_k(0)`` without cancellation for small ``x`` (polynomial form)."""
-    acc = np.zeros_like(x)
-    for i in range(k):              # terms with x^(k-i), k-i >= 1
-        bi = -0.5 if i == 1 else float(sp.bernoulli(i))
-        acc = acc + math.comb(k, i) * bi * x ** (k - i)
-    return acc
-
-
-def _series_length(m, t_max):
-    """Terms ``l`` needed so that ``C(m+l, l) (t/2 pi)^l < 1e-17`` for ``t <= t_max``."""
-    r = t_max / (2 * np.pi)
-    if r <= 0:
-        return 1
-    l, term = 0, 1.0
-    while term > 1e-17 and l < 400:
-        l += 1
-        term *= r * (m + l) / l
-    return l + 1
-
-
-def _boundary_series(kind, m, bern, x_shape, t, y, skip_first=False):
-    """``sum_l B_{m+l+1}(x)/((m+l+1) l!) t^l T^(l)(y)`` for one breakpoint.
-
-    ``bern[k] = B_k(x)/k!``; the coefficient is ``bern[m+l+1] (m+l)!/l!``.
-    """
-    beta0 = bern[m + 1] * math.factorial(m)
-    if kind == "one":
-        return np.zeros(x_shape) if skip_first else beta0
-    L = _series_length(m, float(np.max(t)) if np.size(t) else 0.0)
-    L = min(L, bern.shape[0] - m - 2)
-    # P = sum_{l even} (-1)^{l/2} beta_l t^l,  Q = sum_{l odd} (-1)^{(l-1)/2} beta_l t^l
-    P = np.zeros(x_shape)
-    Q = np.zeros(x_shape)
-    for l in range(L, 0, -1):
-        beta = bern[m + l + 1] * (math.factorial(m + l) / math.factorial(l))
-        sgn = -1.0 if (l // 2) % 2 else 1.0
-        if l % 2 == 0:
-            P = P + sgn * beta * t ** l
-        else:
-            Q = Q + sgn * beta * t ** l
-    cy, sy = np.cos(y), np.sin(y)
-    if kind == "cos":
-        return cy * (P + (0 if skip_first else beta0)) - sy * Q
-    if kind == "sin":
-        return sy * (P + beta0) + cy * Q
-    # sin^2(y/2): T = sin^2(y/2), T^(l) = -cos(y + l pi/2)/2 for l >= 1
-    first = 0 if skip_first else beta0 * np.sin(y / 2) ** 2
-    return first - 0.5 * (cy * P - sy * Q)
-
-
-# ---- per-term precomputation ---------------------------------------------------------------
 
 def _float(v):
     return float(sp.N(v, 30))
 
 
-def _piece_function(r, end):
-    """A NumPy function of ``q`` for one piece (Taylor form about ``end`` for polynomials)."""
-    if r.is_polynomial(q):
-        t = sp.Symbol("t")
-        coeffs = np.array([_float(c) for c in sp.Poly(sp.expand(r.subs(q, end - t)), t).all_coeffs()])
-        e = float(end)
-        return lambda x: np.polyval(coeffs, e - np.asarray(x, dtype=float))
-    return sp.lambdify(q, r, "numpy")
-
+# ---- per-term data ------------------------------------------------------------------------
 
 class _TermData:
     """Floats derived once from one :class:`~symsph.asymptotics.ConcreteTerm`."""
 
-    def __init__(self, term):
+    def __init__(self, term, modulus):
         self.kind, self.nu = term.kind, term.nu
-        self.prefactor = sp.lambdify(K, term.prefactor, "numpy")
+        self.code = _KIND[term.kind]
+        coeff, power = sp.sympify(term.prefactor).as_coeff_exponent(K)
+        if coeff.has(K):
+            raise ValueError(f"prefactor {term.prefactor} is not a power of K")
+        self.prefactor_coeff, self.prefactor_power = coeff, int(power)
+        self.pre_a, self.pre_s = _float(coeff), float(power)
         self.polynomial = term.polynomial
+        self.pieces = term.pieces
         self.m_max = term.degree if term.polynomial else M_NONPOLY
         jumps = term.jumps(self.m_max)
-        self.breakpoints = tuple(jumps)
-        self.bp_float = {b: float(b) for b in jumps}
-        self.jumps = {b: np.array([_float(v) for v in vals]) for b, vals in jumps.items()}
-        # exact sum over breakpoints of [r^(m)]_b (origin m = 0 excluded, as in the series):
-        # it telescopes, so the zero-frequency part of the cos series can be summed without
-        # the K^2-sized cancellation between breakpoints (see _delta_series).
+        bps = list(jumps)
+        self.breakpoints = tuple(bps)
+        self.bp_p = np.array([int(sp.Rational(b).p) for b in bps], dtype=np.int64)
+        self.bp_s = np.array([int(sp.Rational(b).q) for b in bps], dtype=np.int64)
+        self.jumps = np.array([[_float(v) / math.factorial(m) for m, v in enumerate(jumps[b])] for b in bps])
+        self.m_top = np.array([max([m for m, v in enumerate(jumps[b]) if v != 0], default=-1) for b in bps],
+                              dtype=np.int64)
         self.jump_sums = np.array([
             _float(sum(vals[m] for b, vals in jumps.items() if not (b == 0 and m == 0)))
             for m in range(self.m_max + 1)])
-        self._jumps_exact = jumps
-        self._zero_freq_tables = {}
-
-        self.pieces = term.pieces
-        # numpy versions of the pieces (for quadrature and direct sums); polynomials are
-        # evaluated by Horner in (b - q) so that r ~ (1 - q)^s keeps its relative accuracy
-        self.piece_fns = [(float(a), float(b), _piece_function(r, b)) for a, b, r in term.pieces]
-        # exact Taylor coefficients of int r T(nu kappa q) dq in kappa
+        self.zf_table = self._zero_frequency_table(jumps, modulus) if term.kind == "cos" and term.polynomial \
+            else np.zeros((0, 0))
+        self.bern_table = self._bernoulli_table(bps, modulus)
+        self.angle_den = int(np.lcm.reduce(self.bp_s)) if len(self.bp_s) else 1
         self.taylor_exact = self._taylor(term)
         self.taylor = np.array([_float(c) for c in self.taylor_exact])
-        coeff, power = sp.sympify(term.prefactor).as_coeff_exponent(K)
-        self.prefactor_power = int(power)          # A(K) = coeff * K**power
-        self.prefactor_coeff = coeff
         self.singular_distance = self._singular_distance(term)
-        # endpoint derivatives for integration by parts (polynomial pieces)
-        self.parts = []
-        self.plain_integral = 0.0
-        if term.polynomial:
-            for a, b, r in term.pieces:
-                if r == 0:
-                    continue
-                self.plain_integral += _float(integrate_q(r, a, b))
-                derivs, d = [], r
-                for m in range(sp.degree(r, q) + 1):
-                    derivs.append((_float(d.subs(q, b)), _float(d.subs(q, a))))
-                    d = sp.diff(d, q)
-                self.parts.append((float(a), float(b), derivs))
+        self.piece_fns = [(float(a), float(b), _piece_function(r, b)) for a, b, r in term.pieces]
+        self._parts_data(term)
+        self._direct_data(term)
 
+    @staticmethod
+    def _zero_frequency_table(jumps, modulus):
+        """``Z[rho, m] = sum_b [r^(m)]_b B_{m+1}(x_b)/(m+1)`` exactly for ``N = rho (mod L)``.
 
-    def zero_frequency_table(self, modulus):
-        """``Z[rho][m] = sum_b [r^(m)]_b B_{m+1}(x_b)/(m+1)`` exactly, for ``1/phi = N = rho (mod L)``.
-
-        On an integer lattice the offsets ``x_b`` are rationals fixed by ``N mod L``;
-        summing in exact arithmetic keeps structural cancellations between breakpoints
-        (which can remove the ``K^2`` growth for some residues) exact.
+        On an integer lattice the offsets are rationals fixed by ``N mod L``; exact
+        sums keep structural cancellations between breakpoints (which remove the
+        ``K^2`` growth of the direct form for some residues) exact.
         """
-        if modulus not in self._zero_freq_tables:
-            table = np.zeros((modulus, self.m_max + 1))
-            for rho in range(modulus):
-                n = rho + modulus
-                for m in range(self.m_max + 1):
-                    total = 0
-                    for b, vals in self._jumps_exact.items():
-                        if vals[m] == 0 or (b == 0 and m == 0):
-                            continue
-                        x = sp.ceiling(b * n) - b * n
-                        total += vals[m] * sp.bernoulli(m + 1, x) / (m + 1)
-                    table[rho, m] = _float(total)
-            self._zero_freq_tables[modulus] = table
-        return self._zero_freq_tables[modulus]
+        m_max = len(next(iter(jumps.values()))) - 1
+        table = np.zeros((modulus, m_max + 1))
+        for rho in range(modulus):
+            n = rho + modulus
+            for m in range(m_max + 1):
+                total = 0
+                for b, vals in jumps.items():
+                    if vals[m] == 0 or (b == 0 and m == 0):
+                        continue
+                    x = sp.ceiling(b * n) - b * n
+                    total += vals[m] * sp.bernoulli(m + 1, x) / (m + 1)
+                table[rho, m] = _float(total)
+        return table
+
+    @staticmethod
+    def _bernoulli_table(bps, modulus, k_max=64):
+        """``T[rho, b, k] = B_k(x_b)/k`` on integer lattices (``x_b`` fixed by ``N mod L``)."""
+        table = np.zeros((modulus, len(bps), k_max))
+        for rho in range(modulus):
+            n = rho + modulus
+            for ib, b in enumerate(bps):
+                x = sp.ceiling(b * n) - b * n
+                for k in range(1, k_max):
+                    table[rho, ib, k] = _float(sp.bernoulli(k, x) / k)
+        return table
+
     def _taylor(self, term):
-        nu = term.nu
-        coeffs = []
+        """Exact coefficients of ``int r T(nu kappa q) dq`` in powers of ``kappa``."""
+        nu, coeffs = term.nu, []
         for p in range(TAYLOR_TERMS + 1):
             if self.kind == "one":
                 c = 1 if p == 0 else 0
@@ -297,10 +212,63 @@ class _TermData:
             if den.has(q) and den.is_polynomial(q):
                 for root in sp.Poly(den, q).nroots():
                     re, im = float(sp.re(root)), float(sp.im(root))
-                    dist = math.hypot(max(float(a) - re, 0, re - float(b)), im)
-                    d = min(d, dist)
+                    d = min(d, math.hypot(max(float(a) - re, 0, re - float(b)), im))
         return d
 
+    def _parts_data(self, term):
+        """Endpoint derivatives for integration by parts (exact for polynomials, truncated otherwise)."""
+        rows = [(a, b, r) for a, b, r in term.pieces if r != 0]
+        deg = [sp.degree(r, q) if r.is_polynomial(q) else M_NONPOLY for _, _, r in rows]
+        top = max(deg, default=0)
+        self.parts_ends = np.array([[float(a), float(b)] for a, b, _ in rows]).reshape(-1, 2)
+        self.parts_vals = np.zeros((len(rows), top + 1, 2))
+        for i, (a, b, r) in enumerate(rows):
+            upper = derivatives_at(r, b, deg[i])
+            lower = derivatives_at(r, a, deg[i])
+            for m in range(deg[i] + 1):
+                self.parts_vals[i, m, 0] = _float(upper[m])
+                self.parts_vals[i, m, 1] = _float(lower[m])
+        self.parts_deg = np.array(deg, dtype=np.int64)
+        self.plain = _float(sum(integrate_q(r, a, b) for a, b, r in rows)) if rows else 0.0
+        # beyond kappa_q the asymptotic by-parts series of a non-polynomial piece is exact to ~1e-17
+        self.kappa_q = math.inf if term.polynomial else max(40.0, 40.0 / max(self.singular_distance, 1e-3))
+
+    def _direct_data(self, term):
+        """Taylor coefficients about each piece's right end (Horner in ``b - q``)."""
+        if not term.polynomial:
+            return
+        t = sp.Symbol("t")
+        deg = [sp.degree(r, q) if r != 0 else 0 for _, _, r in term.pieces]
+        self.direct_ends = np.array([[float(a), float(b)] for a, b, _ in term.pieces])
+        self.direct_coeffs = np.zeros((len(term.pieces), max(deg) + 1))
+        for i, (a, b, r) in enumerate(term.pieces):
+            coeffs = sp.Poly(sp.expand(r.subs(q, b - t)), t).all_coeffs() if r != 0 else [0]
+            self.direct_coeffs[i, :len(coeffs)] = [_float(c) for c in coeffs]
+        self.direct_deg = np.array([len(sp.Poly(sp.expand(r.subs(q, b - t)), t).all_coeffs()) - 1
+                                    if r != 0 else 0 for a, b, r in term.pieces], dtype=np.int64)
+
+
+def _piece_function(r, end):
+    """A NumPy function of ``q`` for one piece (Taylor form about ``end`` for polynomials)."""
+    if r.is_polynomial(q):
+        t = sp.Symbol("t")
+        coeffs = np.array([_float(c) for c in sp.Poly(sp.expand(r.subs(q, end - t)), t).all_coeffs()])
+        e = float(end)
+        return lambda x: np.polyval(coeffs, e - np.asarray(x, dtype=float))
+    return sp.lambdify(q, r, "numpy")
+
+
+def _trig(kind, y):
+    if kind == "one":
+        return np.ones_like(y)
+    if kind == "cos":
+        return np.cos(y)
+    if kind == "sin":
+        return np.sin(y)
+    return np.sin(y / 2) ** 2
+
+
+# ---- the evaluator ------------------------------------------------------------------------
 
 class Evaluator:
     """Float64 evaluators of ``M`` and ``B = M - 1`` for one concrete multiplier.
@@ -310,9 +278,9 @@ class Evaluator:
 
     def __init__(self, cm):
         self.cm = cm
-        self.terms = [[_TermData(t) for t in s.terms] for s in cm.sums]
-        self.breakpoints = cm.breakpoints
         self.modulus = cm.residue_modulus
+        self.terms = [[_TermData(t, self.modulus) for t in s.terms] for s in cm.sums]
+        self.breakpoints = cm.breakpoints
         n = len(cm.sums)
         I_s = sp.symbols(f"I0:{n}")
         D_s = sp.symbols(f"D0:{n}")
@@ -324,20 +292,16 @@ class Evaluator:
         self._E = sp.lambdify((K, phi) + tuple(cm.symbols), cm.combination, "numpy")
         self._M0 = sp.lambdify((K,) + tuple(I_s), m0, "numpy")
         self._Bdiff = sp.lambdify(args, sp.expand(full - m0), "numpy")
-        # Taylor series of M_0 - 1 in kappa from the per-sum series (exact coefficients)
-        self._m0_taylor = self._m0_minus_one_series(I_s, m0)
-        self.non_polynomial = not cm.polynomial
-        self._origin_half_fns = [sp.lambdify(K, sp.sympify(s.origin_value) / 2, "numpy") for s in cm.sums]
+        self._origin_half_fns = [sp.lambdify(K, sp.sympify(h0), "numpy") for h0 in half_origin]
+        self._m0_low, self._m0_coeffs = self._m0_minus_one_series(I_s, m0)
         dists = [td.singular_distance for ts in self.terms for td in ts if not td.polynomial]
         self.N_em = min(256, max(16, int(math.ceil(7.0 / min(dists))))) if dists else 0
 
-    # -- continuum ------------------------------------------------------------------------
     def _m0_minus_one_series(self, I_s, m0):
-        """``(p_min, float coefficients)`` with ``M_0 - 1 = sum_p c_p kappa^(p_min + p)``.
+        """``(p_min, c)`` with ``M_0 - 1 = sum_p c_p kappa^(p_min + p)`` from exact coefficients.
 
-        The coefficients are exact (rational for polynomial kernels) until the
-        constant term of ``M_0 - 1`` has cancelled, so the series has no
-        cancellation at small ``kappa``.
+        The coefficients stay exact until the constant term of ``M_0 - 1`` has
+        cancelled, so the series has no cancellation at small ``kappa``.
         """
         series = []
         for ts in self.terms:
@@ -352,216 +316,133 @@ class Evaluator:
         for term in sp.Add.make_args(expr):
             c, p = term.as_coeff_exponent(kappa)
             by_power[int(p)] = by_power.get(int(p), 0) + c
-        top = min(max(by_power), TAYLOR_TERMS)
         low = min(by_power)
+        top = min(max(by_power), low + TAYLOR_TERMS)
         coeffs = [_float(by_power.get(p, 0)) for p in range(low, top + 1)]
-        # drop exact zeros at the bottom (the cancelled constant term)
         while len(coeffs) > 1 and coeffs[0] == 0.0:
             coeffs.pop(0)
             low += 1
         return low, np.array(coeffs)
 
+    # -- continuum ------------------------------------------------------------------------
     def continuum(self, Kv):
-        """``[I_i(kappa)]`` for each lattice sum."""
+        """``[I_i(kappa)]`` for each lattice sum (float arrays)."""
+        Kv = np.ascontiguousarray(Kv, dtype=float)
+        return [sum(self._term_continuum(td, Kv) for td in ts) for ts in self.terms]
+
+    def _term_continuum(self, td, Kv):
+        out = np.empty_like(Kv)
+        if td.polynomial:
+            cc.continuum_polynomial(Kv, td.code, td.nu, td.pre_a, td.pre_s, td.taylor, td.parts_ends,
+                                    td.parts_vals, td.parts_deg, td.plain, KAPPA_SWITCH, out)
+            return out
         kap = 2 * np.pi / Kv
-        return [sum(self._term_continuum(td, Kv, kap) for td in ts) for ts in self.terms]
-
-    def _term_continuum(self, td, Kv, kap):
-        out = np.empty_like(kap)
-        small = kap <= KAPPA_TAYLOR
-        if small.any():
-            ks = kap[small]
-            acc = np.zeros_like(ks)
-            for c in td.taylor[::-1]:
-                acc = acc * ks + c
-            out[small] = acc
-        rest = ~small
-        if rest.any():
-            kr = kap[rest]
-            parts = rest & (kap > KAPPA_PARTS) if td.polynomial else np.zeros_like(rest)
-            quad = rest & ~parts
-            if quad.any():
-                out[quad] = self._quadrature(td, kap[quad])
-            if parts.any():
-                out[parts] = self._by_parts(td, kap[parts])
-        return td.prefactor(Kv) * out
-
-    @staticmethod
-    def _trig(kind, y):
-        if kind == "one":
-            return np.ones_like(y)
-        if kind == "cos":
-            return np.cos(y)
-        if kind == "sin":
-            return np.sin(y)
-        return np.sin(y / 2) ** 2
-
-    def _quadrature(self, td, kap):
-        """Gauss--Legendre on each piece, nodes scaled with ``nu kappa`` (moderate kappa)."""
-        out = np.zeros_like(kap)
-        for a, b, f in td.piece_fns:
-            n = int(48 + 0.8 * td.nu * float(np.max(kap)) * (b - a))
-            x, wq = np.polynomial.legendre.leggauss(min(n, 4000))
-            qs = 0.5 * (b - a) * x + 0.5 * (a + b)
-            vals = np.broadcast_to(f(qs), qs.shape)
-            y = td.nu * kap[:, None] * qs[None, :]
-            out += 0.5 * (b - a) * (self._trig(td.kind, y) * vals[None, :]) @ wq
+        small = kap <= KAPPA_SWITCH
+        far = kap > td.kappa_q
+        # Taylor below the switch and truncated integration by parts far out (same kernel)
+        for mask, switch in ((small, np.inf), (far, 0.0)):
+            if mask.any():
+                sub = np.empty(int(mask.sum()))
+                cc.continuum_polynomial(Kv[mask], td.code, td.nu, td.pre_a, td.pre_s, td.taylor,
+                                        td.parts_ends, td.parts_vals, td.parts_deg, td.plain, switch, sub)
+                out[mask] = sub
+        mid = ~small & ~far
+        if mid.any():
+            out[mid] = td.pre_a * Kv[mid] ** td.pre_s * self._quadrature(td, kap[mid])
         return out
 
     @staticmethod
-    def _by_parts(td, kap):
-        """Exact ``int r T(nu kappa q)`` for polynomial ``r`` at large ``kappa``.
-
-        ``int r e^{i w q} = [e^{i w q} sum_m (-1)^m r^(m) (-i)^(m+1) / w^(m+1)]``
-        with the powers of ``i`` applied exactly (no ``cos(pi/2)`` round-off).
-        """
-        omega = td.nu * kap
-        re = np.zeros_like(kap)
-        im = np.zeros_like(kap)
-        for a, b, derivs in td.parts:
-            for end, sign, idx in ((b, 1.0, 0), (a, -1.0, 1)):
-                cw, sw = np.cos(omega * end), np.sin(omega * end)
-                inv = 1.0 / omega
-                power = inv.copy()
-                for m, pair in enumerate(derivs):
-                    val = pair[idx]
-                    if val != 0.0:
-                        c = sign * (-1) ** m * val * power
-                        n = (m + 1) % 4          # (-i)^n: 1, -i, -1, i
-                        if n == 0:
-                            re += c * cw; im += c * sw
-                        elif n == 1:
-                            re += c * sw; im -= c * cw
-                        elif n == 2:
-                            re -= c * cw; im -= c * sw
-                        else:
-                            re -= c * sw; im += c * cw
-                    power = power * inv
-        if td.kind == "cos":
-            return re
-        if td.kind == "sin":
-            return im
-        if td.kind == "one":
-            return np.full_like(kap, td.plain_integral)
-        return 0.5 * td.plain_integral - 0.5 * re
+    def _quadrature(td, kap):
+        """Gauss--Legendre on each piece with nodes scaled to ``nu kappa`` (bounded: kappa <= kappa_q)."""
+        out = np.zeros_like(kap)
+        for a, b, f in td.piece_fns:
+            n = int(48 + 0.8 * td.nu * float(np.max(kap)) * (b - a))
+            x, wq = np.polynomial.legendre.leggauss(min(n, 1000))
+            qs = 0.5 * (b - a) * x + 0.5 * (a + b)
+            vals = np.broadcast_to(f(qs), qs.shape)
+            y = td.nu * kap[:, None] * qs[None, :]
+            out += 0.5 * (b - a) * (_trig(td.kind, y) * vals[None, :]) @ wq
+        return out
 
     # -- lattice correction ---------------------------------------------------------------
-    def _delta_series(self, td, Kv, ph, offsets, bern_cache, lattice=None):
-        """``Delta`` of one term without its origin ``k = 1`` part (handled symbolically).
-
-        For ``T = cos`` the ``l = 0`` terms ``beta_0(x_b) cos(kappa b)`` are split as
-        ``beta_0(x_b) - 2 beta_0(x_b) sin^2(kappa b/2)``; the first part is the lattice
-        error of the bare polynomial, summed as
-        ``beta_0(0) sum_b J_b + sum_b J_b (beta_0(x_b) - beta_0(0))`` with the exact
-        jump sum, so breakpoints on the lattice cancel exactly instead of to
-        ``1e-16 K^2``.
-        """
-        kap = 2 * np.pi / Kv
-        t = td.nu * kap * ph
-        total = np.zeros_like(ph)
-        split = td.kind == "cos"
-        zero_freq = np.zeros((td.m_max + 1,) + ph.shape) if split else None
-        for b in td.breakpoints:
-            J = td.jumps[b]
-            if not np.any(J):
-                continue
-            x = offsets[b]
-            key = (b, len(J))
-            if key not in bern_cache:
-                m_top = len(J) - 1
-                l_top = _series_length(m_top, float(np.max(t)) if t.size else 0.0)
-                bern_cache[key] = _scaled_bernoulli(x, m_top + l_top + 2)
-            bern = bern_cache[key]
-            y = td.nu * kap * td.bp_float[b]
-            acc = np.zeros_like(ph)
-            fact = 1.0
-            for m, jm in enumerate(J):
-                if m:
-                    fact *= m
-                if jm == 0.0:
-                    continue
-                skip = (td.bp_float[b] == 0.0 and m == 0)
-                w = jm * ph ** (m + 1) / fact
-                if split:
-                    beta0 = bern[m + 1] * math.factorial(m)
-                    series = _boundary_series("cos", m, bern, ph.shape, t, y, skip_first=True)
-                    if not skip:
-                        series = series - 2 * beta0 * np.sin(y / 2) ** 2
-                        zero_freq[m] += jm * (_bernoulli_shift(m + 1, x) / (m + 1))
-                    acc = acc + w * series
-                else:
-                    acc = acc + w * _boundary_series(td.kind, m, bern, ph.shape, t, y, skip)
-            total = total - acc
-        if split:
-            fact = 1.0
-            if lattice is not None:
-                N, on_integer = lattice
-                table = td.zero_frequency_table(self.modulus)
-                rho = np.mod(N, self.modulus)
-            for m in range(td.m_max + 1):
-                if m:
-                    fact *= m
-                b0 = float(sp.bernoulli(m + 1)) / (m + 1) if m else -0.5
-                zf = b0 * td.jump_sums[m] + zero_freq[m]
-                if lattice is not None:
-                    zf = np.where(on_integer, table[rho, m], zf)
-                total = total - ph ** (m + 1) / fact * zf
-        return td.prefactor(Kv) * total
+    def _term_correction(self, td, Kv, ph):
+        out = np.empty_like(Kv)
+        cc.lattice_correction(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
+                              td.m_top, td.jump_sums, td.zf_table, td.bern_table, self.modulus,
+                              td.angle_den, out)
+        return out
 
     def _direct_sum(self, ts, Kv, ph, N):
         """``phi sum_{j=1}^{N} F(j phi)`` by direct summation (small ``N`` only)."""
-        n_max = int(N.max()) if N.size else 0
-        jj = np.arange(1, n_max + 1, dtype=float)
-        qs = ph[:, None] * jj[None, :]
-        valid = jj[None, :] <= N[:, None]
-        kap = (2 * np.pi / Kv)[:, None]
         total = np.zeros(ph.shape)
-        for td in ts:
-            vals = np.zeros_like(qs)
-            for a, b, f in td.piece_fns:
-                mask = valid & (qs >= a) & (qs < b)
-                if mask.any():
-                    vals[mask] = np.broadcast_to(f(qs[mask]), qs[mask].shape)
-            trig = self._trig(td.kind, td.nu * kap * qs)
-            total = total + td.prefactor(Kv) * ph * np.sum(trig * vals, axis=1)
+        polynomial = [td for td in ts if td.polynomial]
+        for td in polynomial:
+            out = np.empty_like(ph)
+            cc.direct_sum_polynomial(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.direct_ends,
+                                     td.direct_coeffs, td.direct_deg, out)
+            total += out
+        rest = [td for td in ts if not td.polynomial]
+        if rest:
+            n_max = int(N.max()) if N.size else 0
+            jj = np.arange(1, n_max + 1, dtype=float)
+            exact_phi = np.where(N > 0, 1.0 / np.maximum(N, 1), ph)
+            _, on_int = self._integer_mask(ph)
+            phe = np.where(on_int, exact_phi, ph)
+            qs = phe[:, None] * jj[None, :]
+            qs = np.where(on_int[:, None] & (jj[None, :] == N[:, None]), 1.0, qs)
+            valid = jj[None, :] <= N[:, None]
+            kap = (2 * np.pi / Kv)[:, None]
+            for td in rest:
+                vals = np.zeros_like(qs)
+                for a, b, f in td.piece_fns:
+                    mask = valid & (qs >= a) & (qs < b)
+                    if mask.any():
+                        vals[mask] = np.broadcast_to(f(qs[mask]), qs[mask].shape)
+                trig = _trig(td.kind, td.nu * kap * qs)
+                total = total + td.pre_a * Kv ** td.pre_s * phe * np.sum(trig * vals, axis=1)
         return total
+
+    @staticmethod
+    def _integer_mask(ph):
+        inv = 1.0 / ph
+        n = np.rint(inv)
+        return n, np.abs(inv - n) <= SNAP_ULPS * _EPS * inv
+
+    def _lattice_N(self, ph):
+        n, on_int = self._integer_mask(ph)
+        return np.where(on_int, n, np.floor(1.0 / ph)).astype(np.int64)
 
     def _parts(self, Kv, ph):
         """``(I_i, D_i)`` with ``L_i = I_i + D_i - phi F_i(0+)/2``."""
-        N, offsets, on_integer = lattice_offsets(ph, self.breakpoints, with_mask=True)
         I = self.continuum(Kv)
+        N = self._lattice_N(ph)
         D = []
         for i, ts in enumerate(self.terms):
-            cache = {}
-            polynomial = all(td.polynomial for td in ts)
-            if polynomial:
-                D.append(sum(self._delta_series(td, Kv, ph, offsets, cache, (N, on_integer)) for td in ts))
+            if all(td.polynomial for td in ts):
+                D.append(sum(self._term_correction(td, Kv, ph) for td in ts))
                 continue
             d = np.empty_like(ph)
             big = N >= self.N_em
             if big.any():
-                sub = {b: x[big] for b, x in offsets.items()}
-                d[big] = sum(self._delta_series(td, Kv[big], ph[big], sub, {}, (N[big], on_integer[big]))
-                             for td in ts)
-            if (~big).any():
-                s = ~big
-                half = self._origin_half(i, Kv[s])
-                d[s] = self._direct_sum(ts, Kv[s], ph[s], N[s]) - I[i][s] + ph[s] * half
+                d[big] = sum(self._term_correction(td, Kv[big], ph[big]) for td in ts)
+            small = ~big
+            if small.any():
+                half = np.broadcast_to(self._origin_half_fns[i](Kv[small]), (int(small.sum()),))
+                d[small] = self._direct_sum(ts, Kv[small], ph[small], N[small]) - I[i][small] + ph[small] * half
             D.append(d)
         return I, D
 
-    def _origin_half(self, i, Kv):
-        return np.broadcast_to(self._origin_half_fns[i](Kv), Kv.shape)
-
     # -- public ---------------------------------------------------------------------------
+    def _flat(self, K_in, phi_in):
+        Kv, ph = validate_inputs(K_in, phi_in)
+        return Kv.shape, np.ascontiguousarray(Kv.ravel()), np.ascontiguousarray(ph.ravel())
+
     def multiplier(self, K_in, phi_in):
         """``M(K, phi)`` (float64, broadcasting)."""
-        Kv, ph = validate_inputs(K_in, phi_in)
-        shape = Kv.shape
-        Kf, pf = Kv.ravel(), ph.ravel()
+        shape, Kf, pf = self._flat(K_in, phi_in)
         I, D = self._parts(Kf, pf)
         M = np.array(np.broadcast_to(self._M(Kf, pf, *I, *D), Kf.shape), dtype=float)
-        N, _ = lattice_offsets(pf, ())
+        N = self._lattice_N(pf)
         few = N <= N_DIRECT
         if few.any():
             L = [self._direct_sum(ts, Kf[few], pf[few], N[few]) for ts in self.terms]
@@ -570,25 +451,19 @@ class Evaluator:
 
     def error(self, K_in, phi_in):
         """``B = M - 1`` computed without cancellation between ``M`` and 1."""
-        Kv, ph = validate_inputs(K_in, phi_in)
-        shape = Kv.shape
-        Kf, pf = Kv.ravel(), ph.ravel()
+        shape, Kf, pf = self._flat(K_in, phi_in)
         I, D = self._parts(Kf, pf)
         m0m1 = self.continuum_minus_one(Kf, I)
-        return np.asarray(m0m1 + self._Bdiff(Kf, pf, *I, *D), dtype=float).reshape(shape)
+        B = m0m1 + np.asarray(self._Bdiff(Kf, pf, *I, *D), dtype=float)
+        return np.asarray(B, dtype=float).reshape(shape)
 
     def continuum_minus_one(self, Kv, I=None):
         """``M_0(K) - 1`` (exact Taylor series where ``kappa`` is small)."""
-        I = self.continuum(Kv) if I is None else I
-        kap = 2 * np.pi / Kv
-        out = np.asarray(self._M0(Kv, *I), dtype=float) - 1.0
-        out = np.array(np.broadcast_to(out, kap.shape))
-        small = kap <= KAPPA_TAYLOR
-        if small.any():
-            low, coeffs = self._m0_taylor
-            ks = kap[small]
-            acc = np.zeros_like(ks)
-            for c in coeffs[::-1]:
-                acc = acc * ks + c
-            out[small] = acc * ks ** low
+        Kv = np.ascontiguousarray(np.atleast_1d(np.asarray(Kv, dtype=float)))
+        out = np.empty_like(Kv)
+        cc.series_in_kappa(Kv, self._m0_low, self._m0_coeffs, KAPPA_SWITCH, out)
+        rest = np.isnan(out)
+        if rest.any():
+            I = self.continuum(Kv) if I is None else I
+            out[rest] = np.broadcast_to(self._M0(Kv, *I), Kv.shape)[rest] - 1.0
         return out
