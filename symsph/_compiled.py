@@ -404,3 +404,117 @@ def direct_sum_polynomial(Ks, phis, kind, nu, pre_a, pre_s, piece_ends, piece_co
                     acc += tv * v
                     break
         out[i] = A * ph * acc
+
+
+def derivative_polynomials(order):
+    """Coefficients of ``P_i`` with ``d^i/dt^i u = P_i(u)``, ``u = 1/(e^t - 1)`` (``u' = -u - u^2``)."""
+    rows = [[0.0, 1.0]]                          # P_0 = u
+    for _ in range(order):
+        p = rows[-1]
+        dp = [k * p[k] for k in range(1, len(p))] + [0.0]      # P'(u) coefficients
+        nxt = [0.0] * (len(p) + 1)
+        for k, c in enumerate(dp):               # multiply by -(u + u^2)
+            if c:
+                nxt[k + 1] -= c
+                nxt[k + 2] -= c
+        rows.append(nxt)
+    table = np.zeros((order + 1, order + 2))
+    for i, r in enumerate(rows):
+        table[i, :len(r)] = r[:order + 2]
+    return table
+
+
+@njit(cache=True)
+def lattice_sum_eform(Ks, phis, kind, nu, pre_a, pre_s, bp_p, bp_s, jumps, m_top, origin_value,
+                      plain, bern_tables, modulus, angle_den, pcoef, out):
+    """The full lattice sum ``A phi sum_{j>=1} r(j phi) T(nu k j dx)`` for short waves.
+
+    ``sum_j r(j phi) e^{i omega j phi} phi = -phi r(0) - sum_b e^{i omega b} sum_m
+    phi^(m+1) [r^(m)]_b / m! E_{x_b}^(m)(i theta)`` with ``E_x(t) = e^{xt}/(e^t - 1)``:
+    no continuum split, a finite sum in ``m`` (exact for polynomial pieces) and well
+    conditioned for ``theta`` away from 0.  ``jumps[b, m] = [r^(m)]_b/m!``;
+    ``pcoef[i]`` are the coefficients of ``P_i(u)``.
+    """
+    nb = bp_p.shape[0]
+    mmax = jumps.shape[1]
+    pu_re = np.empty(mmax + 1)
+    pu_im = np.empty(mmax + 1)
+    xpow = np.empty(POLY_ORDERS + 1)
+    fc = np.empty(_FOURIER_N + 1)
+    fs = np.empty(_FOURIER_N + 1)
+    for i in range(Ks.shape[0]):
+        Kv = Ks[i]
+        ph = phis[i]
+        N, on_int, inv = lattice_geometry(ph)
+        rho = N % modulus
+        omega = nu * TWO_PI / Kv
+        th = omega * ph
+        A = pre_a * Kv ** pre_s
+        # u = 1/(e^{i th} - 1) = -1/2 - (i/2) cot(th/2)
+        ur = -0.5
+        ui = -0.5 * math.cos(0.5 * th) / math.sin(0.5 * th)
+        # P_i(u) for i = 0..mmax by Horner (complex)
+        for d in range(mmax + 1):
+            vr, vi = 0.0, 0.0
+            for c in range(d + 1, -1, -1):
+                vr, vi = vr * ur - vi * ui + pcoef[d, c], vr * ui + vi * ur
+            pu_re[d] = vr
+            pu_im[d] = vi
+        exp_re, exp_im = 0.0, 0.0         # sum over breakpoints (complex)
+        zero = 0.0                        # the nu = 0 part: sum_b sum_m ... B_{m+1}(x_b)/(m+1)
+        for b in range(nb):
+            M = m_top[b]
+            if M < 0:
+                continue
+            x = offset(bp_p[b], bp_s[b], N, on_int, inv)
+            y = omega * bp_p[b] / bp_s[b]
+            cb, sb = math.cos(y), math.sin(y)
+            cx, sx = math.cos(x * th), math.sin(x * th)
+            acc_re, acc_im = 0.0, 0.0
+            xpow_ready = False
+            pw = ph
+            for m in range(M + 1):
+                jm = jumps[b, m] * pw              # [r^(m)] phi^(m+1) / m!
+                pw *= ph
+                if jm == 0.0:
+                    continue
+                # E^(m) = e^{x t} sum_i C(m, i) x^(m-i) P_i(u)
+                er, ei = 0.0, 0.0
+                xp = 1.0
+                for ii in range(m, -1, -1):
+                    cmb = _FACT[m] / (_FACT[ii] * _FACT[m - ii])
+                    er += cmb * xp * pu_re[ii]
+                    ei += cmb * xp * pu_im[ii]
+                    xp *= x
+                acc_re += jm * er
+                acc_im += jm * ei
+                if kind == 0 or kind == 3:
+                    if on_int and bern_tables.shape[0] > 0 and m + 1 < bern_tables.shape[2]:
+                        bk = bern_tables[rho, b, m + 1]
+                    else:
+                        if not xpow_ready:
+                            xpow[0] = 1.0
+                            for jj in range(1, POLY_ORDERS + 1):
+                                xpow[jj] = xpow[jj - 1] * x * _INV[jj]
+                            _fourier_table(x, fc, fs)
+                            xpow_ready = True
+                        bk = _bernoulli_scaled(m + 1, xpow, fc, fs) * _FACT[m]
+                    zero += jm * bk
+            # times e^{i x th} e^{i y}
+            er2 = acc_re * cx - acc_im * sx
+            ei2 = acc_re * sx + acc_im * cx
+            exp_re += er2 * cb - ei2 * sb
+            exp_im += er2 * sb + ei2 * cb
+        # sum_{j>=1}: subtract the j = 0 point that the pieces include
+        le_re = -ph * origin_value - exp_re
+        le_im = -exp_im
+        l0 = plain - ph * origin_value - zero
+        if kind == 0:
+            val = l0
+        elif kind == 1:
+            val = le_re
+        elif kind == 2:
+            val = le_im
+        else:
+            val = 0.5 * (l0 - le_re)
+        out[i] = A * val

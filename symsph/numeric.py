@@ -55,6 +55,9 @@ KAPPA_SWITCH = 4.0       # Taylor series below, integration by parts above (meas
 TAYLOR_TERMS = 48
 M_NONPOLY = 30           # derivatives kept for non-polynomial pieces
 N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros stay zero)
+THETA_E = 2 * math.pi / 3  # short waves: closed E-form (or direct sums) above this k dx
+N_SHORT_DIRECT = 48      # ... direct sums for N <= this (cheaper than the E-form there)
+N_SHORT_DIRECT_NONPOLY = 128
 _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
 _EPS = np.finfo(float).eps
 
@@ -132,6 +135,8 @@ class _TermData:
             else np.zeros((0, 0))
         self.bern_table = self._bernoulli_table(bps, modulus)
         self.angle_den = int(np.lcm.reduce(self.bp_s)) if len(self.bp_s) else 1
+        self.origin_r = _float(sp.sympify(term.origin_value))
+        self.pcoef = cc.derivative_polynomials(self.jumps.shape[1])
         self.taylor_exact = self._taylor(term)
         self.taylor = np.array([_float(c) for c in self.taylor_exact])
         self.singular_distance = self._singular_distance(term)
@@ -413,24 +418,49 @@ class Evaluator:
         return np.where(on_int, n, np.floor(1.0 / ph)).astype(np.int64)
 
     def _parts(self, Kv, ph):
-        """``(I_i, D_i)`` with ``L_i = I_i + D_i - phi F_i(0+)/2``."""
+        """``(I_i, D_i, short, L_i)`` with ``L_i = I_i + D_i - phi F_i(0+)/2``.
+
+        Regions (per point): ``k dx <= THETA_E``: Euler--Maclaurin series (or, for
+        non-polynomial pieces with ``N < N_em``, the direct sum).  Shorter waves
+        (``short``): the lattice sums ``L_i`` themselves, by direct summation for small
+        ``N`` and by the closed E-form otherwise; there ``M = E(phi, L)`` is used as is
+        (``M`` is far from 1, and rebuilding it as ``I + (L - I)`` would lose digits
+        when ``|I| >> |M|``).
+        """
         I = self.continuum(Kv)
         N = self._lattice_N(ph)
-        D = []
+        short = 2 * np.pi * ph / Kv > THETA_E
+        D, L_short = [], []
         for i, ts in enumerate(self.terms):
-            if all(td.polynomial for td in ts):
-                D.append(sum(self._term_correction(td, Kv, ph) for td in ts))
-                continue
-            d = np.empty_like(ph)
-            big = N >= self.N_em
-            if big.any():
-                d[big] = sum(self._term_correction(td, Kv[big], ph[big]) for td in ts)
-            small = ~big
-            if small.any():
-                half = np.broadcast_to(self._origin_half_fns[i](Kv[small]), (int(small.sum()),))
-                d[small] = self._direct_sum(ts, Kv[small], ph[small], N[small]) - I[i][small] + ph[small] * half
+            polynomial = all(td.polynomial for td in ts)
+            d = np.full_like(ph, np.nan)
+            small_n = (N < self.N_em) & ~short if not polynomial else np.zeros_like(short)
+            series = ~short & ~small_n
+            if series.any():
+                d[series] = sum(self._term_correction(td, Kv[series], ph[series]) for td in ts)
+            if small_n.any():
+                half = np.broadcast_to(self._origin_half_fns[i](Kv[small_n]), (int(small_n.sum()),))
+                L = self._direct_sum(ts, Kv[small_n], ph[small_n], N[small_n])
+                d[small_n] = L - I[i][small_n] + ph[small_n] * half
             D.append(d)
-        return I, D
+            Ls = np.full_like(ph, np.nan)
+            if short.any():
+                n_direct = N_SHORT_DIRECT if polynomial else N_SHORT_DIRECT_NONPOLY
+                direct = short & (N <= n_direct)
+                eform = short & ~direct
+                if direct.any():
+                    Ls[direct] = self._direct_sum(ts, Kv[direct], ph[direct], N[direct])
+                if eform.any():
+                    Ls[eform] = sum(self._term_eform(td, Kv[eform], ph[eform]) for td in ts)
+            L_short.append(Ls)
+        return I, D, short, L_short
+
+    def _term_eform(self, td, Kv, ph):
+        out = np.empty_like(Kv)
+        cc.lattice_sum_eform(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
+                             td.m_top, td.origin_r, td.plain, td.bern_table, self.modulus, td.angle_den,
+                             td.pcoef, out)
+        return out
 
     # -- public ---------------------------------------------------------------------------
     def _flat(self, K_in, phi_in):
@@ -440,22 +470,40 @@ class Evaluator:
     def multiplier(self, K_in, phi_in):
         """``M(K, phi)`` (float64, broadcasting)."""
         shape, Kf, pf = self._flat(K_in, phi_in)
-        I, D = self._parts(Kf, pf)
-        M = np.array(np.broadcast_to(self._M(Kf, pf, *I, *D), Kf.shape), dtype=float)
+        M = self._multiplier_flat(Kf, pf)
+        return M.reshape(shape)
+
+    def _multiplier_flat(self, Kf, pf, parts=None):
+        I, D, short, L_short = self._parts(Kf, pf) if parts is None else parts
+        M = np.empty_like(Kf)
+        long_ = ~short
+        if long_.any():
+            M[long_] = np.broadcast_to(self._M(Kf[long_], pf[long_], *[a[long_] for a in I],
+                                               *[a[long_] for a in D]), (int(long_.sum()),))
+        if short.any():
+            M[short] = np.broadcast_to(self._E(Kf[short], pf[short], *[a[short] for a in L_short]),
+                                       (int(short.sum()),))
         N = self._lattice_N(pf)
-        few = N <= N_DIRECT
+        few = (N <= N_DIRECT) & long_
         if few.any():
             L = [self._direct_sum(ts, Kf[few], pf[few], N[few]) for ts in self.terms]
             M[few] = np.broadcast_to(self._E(Kf[few], pf[few], *L), (int(few.sum()),))
-        return M.reshape(shape)
+        return M
 
     def error(self, K_in, phi_in):
         """``B = M - 1`` computed without cancellation between ``M`` and 1."""
         shape, Kf, pf = self._flat(K_in, phi_in)
-        I, D = self._parts(Kf, pf)
-        m0m1 = self.continuum_minus_one(Kf, I)
-        B = m0m1 + np.asarray(self._Bdiff(Kf, pf, *I, *D), dtype=float)
-        return np.asarray(B, dtype=float).reshape(shape)
+        parts = self._parts(Kf, pf)
+        I, D, short, L_short = parts
+        B = np.empty_like(Kf)
+        long_ = ~short
+        if long_.any():
+            Il = [a[long_] for a in I]
+            B[long_] = self.continuum_minus_one(Kf[long_], Il) + np.broadcast_to(
+                self._Bdiff(Kf[long_], pf[long_], *Il, *[a[long_] for a in D]), (int(long_.sum()),))
+        if short.any():   # short waves: M is far from 1, so M - 1 loses nothing
+            B[short] = self._multiplier_flat(Kf[short], pf[short]) - 1.0
+        return B.reshape(shape)
 
     def continuum_minus_one(self, Kv, I=None):
         """``M_0(K) - 1`` (exact Taylor series where ``kappa`` is small)."""
