@@ -21,11 +21,13 @@ from .dispersion import Dispersion, dispersion, orders
 from .errors import DomainError, KernelError, SchemeError, SymsphError, UnknownNameError
 from .kernels import KERNELS, Kernel, kernel, pysph_to_symsph, symsph_to_pysph
 from .schemes import SCHEMES, NeighbourSum, Scheme, scheme
+from .stability import dt_coefficient, stability_margin
 
 __all__ = [
     "dispersion", "Dispersion", "orders",
     "kernel", "Kernel", "KERNELS", "pysph_to_symsph", "symsph_to_pysph",
     "scheme", "Scheme", "NeighbourSum", "SCHEMES",
+    "stability_margin", "dt_coefficient",
     "clear_cache",
     "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError",
 ]

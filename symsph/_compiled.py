@@ -518,3 +518,93 @@ def lattice_sum_eform(Ks, phis, kind, nu, pre_a, pre_s, bp_p, bp_s, jumps, m_top
         else:
             val = 0.5 * (l0 - le_re)
         out[i] = A * val
+
+
+@njit(cache=True, inline="always")
+def _int_power(x, s):
+    """``x**s`` for integral ``s`` (the prefactors are K, K^2, ...) without pow()."""
+    n = int(s)
+    if n == s and 0 <= n <= 8:
+        v = 1.0
+        for _ in range(n):
+            v *= x
+        return v
+    return x ** s
+
+
+@njit(cache=True)
+def lattice_correction_integer(Ks, phis, kind, nu, pre_a, pre_s, bp_p, bp_s, angle_den, C0, Cc, Cs,
+                               col_top, col_nonzero, zf_tables, modulus, M_all, out):
+    """``D`` on integer lattices from precomputed coefficient tables (the fast path).
+
+    With ``1/phi = N`` every ``B_k(x_b)`` is a constant of ``N mod L``; the series
+    collapses to ``sum_m phi^(m+1) [C0 T0 + cos y sum_l Cc theta^l + sin y sum_l Cs theta^l]``
+    with ``Cc, Cs`` of shape ``(L, nb, M+1, LT)`` (signs of ``T^(l)`` folded in) and
+    ``C0 = C[., ., m, 0]``.  ``col_top[rho, b]`` is the last nonzero column.
+    """
+    nb = bp_p.shape[0]
+    LT = Cc.shape[3]
+    for i in range(Ks.shape[0]):
+        Kv = Ks[i]
+        ph = phis[i]
+        N = int(np.rint(1.0 / ph))
+        rho = N % modulus
+        omega = nu * TWO_PI / Kv
+        theta = omega * ph
+        A = pre_a * _int_power(Kv, pre_s)
+        # series length: (theta/2 pi)^L C(M + L, L) <= 1e-18 (relative to each column's scale)
+        r = theta / TWO_PI
+        L = 1
+        bound = r * (M_all + 1)
+        while bound > 1e-18 and L < LT - 1:
+            L += 1
+            bound *= r * (M_all + L) / L
+        if L >= LT - 1:
+            out[i] = np.nan           # caller falls back to the general kernel
+            continue
+        half = omega / (2.0 * angle_den)
+        ch = math.cos(half)
+        sh = math.sin(half)
+        total = 0.0
+        for b in range(nb):
+            top = col_top[rho, b]
+            if top < 0:
+                continue
+            steps = bp_p[b] * (angle_den // bp_s[b])
+            c_half, s_half = 1.0, 0.0
+            for st in range(steps):
+                c_half, s_half = c_half * ch - s_half * sh, s_half * ch + c_half * sh
+            s2 = s_half * s_half
+            cy = 1.0 - 2.0 * s2
+            sy = 2.0 * s_half * c_half
+            if kind == 0:
+                t0 = 1.0
+            elif kind == 1:
+                t0 = -2.0 * s2
+            elif kind == 2:
+                t0 = sy
+            else:
+                t0 = s2
+            acc = 0.0
+            pw = ph
+            for m in range(top + 1):
+                if not col_nonzero[rho, b, m]:
+                    pw *= ph
+                    continue
+                col = C0[rho, b, m] * t0
+                if kind != 0:
+                    sc = 0.0
+                    ss = 0.0
+                    for l in range(L, 0, -1):
+                        sc = (sc + Cc[rho, b, m, l]) * theta
+                        ss = (ss + Cs[rho, b, m, l]) * theta
+                    col += cy * sc + sy * ss
+                acc += pw * col
+                pw *= ph
+            total += acc
+        if kind == 1 and zf_tables.shape[0] > 0:
+            pw = ph
+            for m in range(zf_tables.shape[1]):
+                total += zf_tables[rho, m] * pw / _FACT[m]
+                pw *= ph
+        out[i] = -A * total

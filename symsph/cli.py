@@ -22,7 +22,7 @@ from .errors import SymsphError
 from .kernels import KERNELS, kernel
 from .schemes import SCHEMES, scheme
 
-__all__ = ["derive_orders_main", "orders_table"]
+__all__ = ["derive_orders_main", "orders_table", "record", "simulate_main"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,16 +30,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _compute(pair, cache_dir, use_cache):
+def _compute(pair, cache_dir, use_cache, with_stability=False):
     from .dispersion import orders
     if cache_dir:
         cache.set_cache_dir(cache_dir)
     cache.set_enabled(use_cache)
+    if with_stability:
+        from .stability import analyse_stability
+        return orders(*pair), analyse_stability(*pair)
     return orders(*pair)
 
 
-def orders_table(schemes=None, kernels=None, jobs=1, progress=None, cache_dir=None, use_cache=True):
-    """``[Orders]`` for every requested (scheme, kernel), computed only for those."""
+def orders_table(schemes=None, kernels=None, jobs=1, progress=None, cache_dir=None, use_cache=True,
+                 stability=False):
+    """``[Orders]`` for every requested (scheme, kernel), computed only for those.
+
+    With ``stability=True`` the items are ``(Orders, Stability)`` pairs.
+    """
     schemes = list(dict.fromkeys(schemes or SCHEMES))
     kernels = list(dict.fromkeys(kernels or KERNELS))
     for s in schemes:
@@ -56,13 +63,13 @@ def orders_table(schemes=None, kernels=None, jobs=1, progress=None, cache_dir=No
 
     if jobs > 1 and len(pairs) > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(_compute, p, cache_dir, use_cache): p for p in pairs}
+            futures = {pool.submit(_compute, p, cache_dir, use_cache, stability): p for p in pairs}
             for n, fut in enumerate(as_completed(futures), 1):
                 results[futures[fut]] = fut.result()
                 report(n, futures[fut])
     else:
         for n, p in enumerate(pairs, 1):
-            results[p] = _compute(p, cache_dir, use_cache)
+            results[p] = _compute(p, cache_dir, use_cache, stability)
             report(n, p)
     return [results[p] for p in pairs]
 
@@ -102,15 +109,35 @@ def _display(text):
     return "; ".join(cases)
 
 
+def record(row):
+    """One JSON record: the orders, and the stability verdict when it was computed."""
+    o, st = row if isinstance(row, tuple) else (row, None)
+    rec = o.as_record()
+    if st is not None:
+        rec.update({k: v for k, v in st.as_record().items() if k not in ("scheme", "kernel")})
+    return rec
+
+
+def _stable_cell(st):
+    if st is None:
+        return "-"
+    if st.stable:
+        return "yes"
+    spans = ", ".join(f"[{a:.3g},{b:.3g}]" for a, b in st.failing_phi_intervals[:2])
+    more = f" +{len(st.failing_phi_intervals) - 2}" if len(st.failing_phi_intervals) > 2 else ""
+    return f"no: phi in {spans}{more}"
+
+
 def _format_table(rows):
-    header = ["scheme", "kernel", "C^s", "order_phi", "generic", "order_K", "convergence",
+    header = ["scheme", "kernel", "C^s", "order_phi", "generic", "order_K", "convergence", "stable",
               "leading phi term (K -> oo)"]
     body = []
-    for o in rows:
+    for row in rows:
+        o, st = row if isinstance(row, tuple) else (row, None)
         conv = "unconditional" if o.unconditional else (o.condition or "")
         smooth = "inf" if o.smoothness == float("inf") else str(o.smoothness)
         body.append([o.scheme, o.kernel, smooth, _order_cell(o), str(o.order_phi_generic),
-                     str(o.order_K), conv, _display(o.leading_term_large_K)])
+                     str(o.order_K), conv, _stable_cell(st), _display(o.leading_term_large_K)])
     widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header) - 1)]
     lines = []
     for r in [header] + body:
@@ -134,6 +161,8 @@ def derive_orders_main(argv=None):
     parser.add_argument("--cache-dir", help="disk cache directory (default $SYMSPH_CACHE_DIR or ~/.cache/symsph)")
     parser.add_argument("--no-cache", action="store_true", help="do not read or write the disk cache")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument("--no-stability", action="store_true",
+                        help="skip the short-wave stability scan and the time-step coefficients")
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error("--jobs must be at least 1")
@@ -147,7 +176,8 @@ def derive_orders_main(argv=None):
         cache.set_enabled(not args.no_cache)
         progress = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
         rows = orders_table(args.scheme, args.kernel, jobs=args.jobs, progress=progress,
-                            cache_dir=args.cache_dir, use_cache=not args.no_cache)
+                            cache_dir=args.cache_dir, use_cache=not args.no_cache,
+                            stability=not args.no_stability)
     except SymsphError as exc:
         print(f"derive-orders: error: {exc}", file=sys.stderr)
         return 2
@@ -155,9 +185,67 @@ def derive_orders_main(argv=None):
         print("derive-orders: interrupted", file=sys.stderr)
         return 130
     if args.json:
-        print(json.dumps([o.as_record() for o in rows], indent=1))
+        print(json.dumps([record(row) for row in rows], indent=1))
     else:
         print(_format_table(rows))
+    return 0
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    return value
+
+
+def simulate_main(argv=None):
+    """``symsph-simulate``: run one Fourier mode on a particle lattice; predicted vs measured M."""
+    from . import simulate
+    parser = _Parser(prog="symsph-simulate",
+                     description="Measure M(K, phi) by direct particle simulation of one Fourier mode "
+                                 "and compare with the derived dispersion relation.")
+    parser.add_argument("--scheme", required=True, help=f"one of {', '.join(SCHEMES)}")
+    parser.add_argument("--kernel", required=True, help=f"one of {', '.join(KERNELS)}")
+    parser.add_argument("--K", type=_positive_float, required=True, help="wavelength / h (h = support radius)")
+    parser.add_argument("--phi", type=_positive_float, required=True, help="dx / h")
+    parser.add_argument("--method", default="rk4", choices=sorted(simulate.INTEGRATORS))
+    parser.add_argument("--A", type=_positive_float, default=1.0, help="diffusion coefficient is A^2")
+    parser.add_argument("--safety", type=_positive_float, default=simulate.SAFETY,
+                        help="time step as a fraction of the Gershgorin-bound stability limit")
+    parser.add_argument("--json", action="store_true", help="print one JSON record")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    args = parser.parse_args(argv)
+    progress = None if args.quiet else (lambda msg: print(f"symsph-simulate: {msg}", file=sys.stderr, flush=True))
+    try:
+        scheme(args.scheme)
+        kernel(args.kernel)
+        result = simulate.mode_multiplier(args.scheme, args.kernel, args.K, args.phi, A=args.A,
+                                          method=args.method, safety=args.safety, progress=progress)
+        from .dispersion import dispersion
+        predicted = float(dispersion(args.scheme, args.kernel).multiplier(result.K_realised, args.phi,
+                                                                          precision=40))
+    except SymsphError as exc:
+        print(f"symsph-simulate: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("symsph-simulate: interrupted", file=sys.stderr)
+        return 130
+    rel = abs(result.M_sim - predicted) / abs(predicted) if predicted else abs(result.M_sim)
+    if args.json:
+        record = result.as_dict()
+        record.update(M_predicted=predicted, relative_difference=rel)
+        print(json.dumps(record, indent=1))
+    else:
+        print(f"{args.scheme} x {args.kernel}: K = {result.K_realised:.12g} (requested {args.K:.12g}), "
+              f"phi = {args.phi:.12g}")
+        print(f"  lattice: {result.n_particles} particles, {result.n_wavelengths} wavelength(s), "
+              f"{result.neighbours_per_particle:.0f} neighbours each; {result.method}, dt = {result.dt:.4g}, "
+              f"{result.steps} steps, {result.seconds:.2f} s")
+        print(f"  M predicted (ADR, 40 digits) = {predicted:.15g}")
+        print(f"  M measured (simulation)      = {result.M_sim:.15g}   (uncorrected for the "
+              f"integrator: {result.M_sim_raw:.15g})")
+        print(f"  relative difference          = {rel:.2e}")
     return 0
 
 

@@ -56,8 +56,8 @@ TAYLOR_TERMS = 48
 M_NONPOLY = 30           # derivatives kept for non-polynomial pieces
 N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros stay zero)
 THETA_E = 2 * math.pi / 3  # short waves: closed E-form (or direct sums) above this k dx
-N_SHORT_DIRECT = 48      # ... direct sums for N <= this (cheaper than the E-form there)
-N_SHORT_DIRECT_NONPOLY = 128
+N_SHORT_DIRECT = 8       # ... direct sums only for tiny N: at short waves a direct sum of
+                         # N oscillating terms loses ~N eps |terms|/|M|, the E-form does not
 _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
 _EPS = np.finfo(float).eps
 
@@ -119,7 +119,7 @@ class _TermData:
         self.pre_a, self.pre_s = _float(coeff), float(power)
         self.polynomial = term.polynomial
         self.pieces = term.pieces
-        self.m_max = term.degree if term.polynomial else M_NONPOLY
+        self.m_max = int(term.degree) if term.polynomial else M_NONPOLY
         jumps = term.jumps(self.m_max)
         bps = list(jumps)
         self.breakpoints = tuple(bps)
@@ -136,6 +136,7 @@ class _TermData:
         self.bern_table = self._bernoulli_table(bps, modulus)
         self.angle_den = int(np.lcm.reduce(self.bp_s)) if len(self.bp_s) else 1
         self.origin_r = _float(sp.sympify(term.origin_value))
+        self._integer_tables(jumps, bps, modulus)
         self.pcoef = cc.derivative_polynomials(self.jumps.shape[1])
         self.taylor_exact = self._taylor(term)
         self.taylor = np.array([_float(c) for c in self.taylor_exact])
@@ -165,6 +166,48 @@ class _TermData:
                     total += vals[m] * sp.bernoulli(m + 1, x) / (m + 1)
                 table[rho, m] = _float(total)
         return table
+
+    def _integer_tables(self, jumps, bps, modulus, LT=64):
+        """``C[rho, b, m, l] = [r^(m)]_b/m! B_{m+l+1}(x_b)/(m+l+1)/l!`` split by ``T^(l)``.
+
+        ``T^(l)(y) = a_l cos y + b_l sin y`` for ``l >= 1``; ``Cc = C a_l``, ``Cs = C b_l``.
+        Only polynomial terms get tables (their series terminates in ``m``).
+        """
+        self.int_ready = self.polynomial
+        nb, mm = len(bps), self.m_max + 1
+        self.C0 = np.zeros((modulus, nb, mm))
+        self.Cc = np.zeros((modulus, nb, mm, LT))
+        self.Cs = np.zeros((modulus, nb, mm, LT))
+        self.col_top = -np.ones((modulus, nb), dtype=np.int64)
+        if not self.polynomial:
+            self.int_ready = False
+            self.col_nonzero = np.zeros((modulus, nb, mm), dtype=np.bool_)
+            return
+        cyc = {"cos": [(1, 0), (0, -1), (-1, 0), (0, 1)], "sin": [(0, 1), (1, 0), (0, -1), (-1, 0)],
+               "sin2": [(-0.5, 0), (0, 0.5), (0.5, 0), (0, -0.5)], "one": [(0, 0)] * 4}[self.kind]
+        for rho in range(modulus):
+            n = rho + modulus
+            for ib, b in enumerate(bps):
+                x = sp.ceiling(b * n) - b * n
+                for m in range(mm):
+                    jm = jumps[b][m]
+                    if jm == 0:
+                        continue
+                    for l in range(LT):
+                        if b == 0 and m == 0 and l == 0:
+                            continue
+                        c = jm / sp.factorial(m) * sp.bernoulli(m + l + 1, x) / (m + l + 1) / sp.factorial(l)
+                        if c == 0:
+                            continue
+                        cf = _float(c)
+                        if l == 0:
+                            self.C0[rho, ib, m] = cf
+                        else:
+                            a_l, b_l = cyc[l % 4]
+                            self.Cc[rho, ib, m, l] = cf * a_l
+                            self.Cs[rho, ib, m, l] = cf * b_l
+                        self.col_top[rho, ib] = max(self.col_top[rho, ib], m)
+        self.col_nonzero = (self.C0 != 0) | np.any(self.Cc != 0, axis=3) | np.any(self.Cs != 0, axis=3)
 
     @staticmethod
     def _bernoulli_table(bps, modulus, k_max=64):
@@ -301,6 +344,8 @@ class Evaluator:
         self._m0_low, self._m0_coeffs = self._m0_minus_one_series(I_s, m0)
         dists = [td.singular_distance for ts in self.terms for td in ts if not td.polynomial]
         self.N_em = min(256, max(16, int(math.ceil(7.0 / min(dists))))) if dists else 0
+        # the E-form's asymptotic m-series for non-polynomial pieces needs kappa d >= 40
+        self.N_short_nonpoly = int(math.ceil(40.0 / (THETA_E * min(dists)))) if dists else 0
 
     def _m0_minus_one_series(self, I_s, m0):
         """``(p_min, c)`` with ``M_0 - 1 = sum_p c_p kappa^(p_min + p)`` from exact coefficients.
@@ -372,6 +417,25 @@ class Evaluator:
     # -- lattice correction ---------------------------------------------------------------
     def _term_correction(self, td, Kv, ph):
         out = np.empty_like(Kv)
+        if td.int_ready:
+            _, on_int = self._integer_mask(ph)
+            if on_int.any():
+                sub = np.empty(int(on_int.sum()))
+                cc.lattice_correction_integer(Kv[on_int], ph[on_int], td.code, td.nu, td.pre_a, td.pre_s,
+                                              td.bp_p, td.bp_s, td.angle_den, td.C0, td.Cc, td.Cs,
+                                              td.col_top, td.col_nonzero, td.zf_table, self.modulus,
+                                              td.m_max, sub)
+                out[on_int] = sub
+                rest = ~on_int | np.isnan(out)
+                if not rest.any():
+                    return out
+                Kv, ph, mask = Kv[rest], ph[rest], rest
+                tmp = np.empty_like(Kv)
+                cc.lattice_correction(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
+                                      td.m_top, td.jump_sums, td.zf_table, td.bern_table, self.modulus,
+                                      td.angle_den, tmp)
+                out[mask] = tmp
+                return out
         cc.lattice_correction(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
                               td.m_top, td.jump_sums, td.zf_table, td.bern_table, self.modulus,
                               td.angle_den, out)
@@ -445,7 +509,7 @@ class Evaluator:
             D.append(d)
             Ls = np.full_like(ph, np.nan)
             if short.any():
-                n_direct = N_SHORT_DIRECT if polynomial else N_SHORT_DIRECT_NONPOLY
+                n_direct = N_SHORT_DIRECT if polynomial else max(N_SHORT_DIRECT, self.N_short_nonpoly)
                 direct = short & (N <= n_direct)
                 eform = short & ~direct
                 if direct.any():

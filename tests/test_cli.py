@@ -6,7 +6,8 @@ import pytest
 
 from symsph.cli import derive_orders_main
 
-REQUIRED = {"scheme", "kernel", "order_phi", "order_phi_generic", "order_K", "unconditional", "leading_term"}
+REQUIRED = {"scheme", "kernel", "order_phi", "order_phi_generic", "order_K", "unconditional", "leading_term",
+            "stable", "failing_phi_intervals", "dt_coefficient", "dt_coefficient_phi"}
 
 
 def test_json_subset(capsys):
@@ -19,6 +20,20 @@ def test_json_subset(capsys):
     for r in records:
         assert REQUIRED <= set(r)
         assert isinstance(r["unconditional"], bool) and isinstance(r["leading_term"], str)
+        assert r["stable"] is True and r["failing_phi_intervals"] == []
+        assert set(r["dt_coefficient"]) == {"euler", "rk2", "rk4"}
+
+
+def test_json_unstable_pair_and_no_stability_flag(capsys):
+    assert derive_orders_main(["--scheme", "difference", "--kernel", "quartic_spline", "--json", "--quiet",
+                               "--jobs", "1"]) == 0
+    (rec,) = json.loads(capsys.readouterr().out)
+    assert rec["stable"] is False and rec["failing_phi_intervals"][0][0] == 0.0
+    assert rec["continuum_stable"] is False
+    assert derive_orders_main(["--scheme", "difference", "--kernel", "wendland_c2", "--json", "--quiet",
+                               "--jobs", "1", "--no-stability"]) == 0
+    (rec,) = json.loads(capsys.readouterr().out)
+    assert "stable" not in rec
 
 
 def test_table_default_format(capsys):

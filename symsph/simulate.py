@@ -1,0 +1,595 @@
+"""Direct 1D particle simulation of the four SPH Laplacians.
+
+This module is the independent check of the dispersion analysis.  It shares no
+code with the derivation (``schemes``, ``lattice``, ``asymptotics``,
+``numeric``): the operators are written out here as pairwise sums in physical
+space, over neighbours found by a sorted sweep over periodic images, and
+integrated in time with explicit Runge--Kutta methods.  The only thing taken
+from the rest of symsph is the kernel's values and derivatives
+(:meth:`symsph.Kernel.value`).
+
+Conventions: the kernel has support radius ``h``, ``W(x) = w(|x|/h)/h``,
+``V_b = m_b/rho_b`` is the particle volume (``dx`` on a uniform lattice, as in
+the seed), and the diffusion problem is ``u_t = A^2 u_xx``.  With
+``W'_ab = dW(x_a - x_b)/dx_a`` the operators are
+
+* direct:      ``L_a = sum_b V_b u_b W''_ab``  (self term included)
+* difference:  ``L_a = sum_b V_b (u_b - u_a) W''_ab``
+* nested:      ``g_a = sum_b V_b (u_b - u_a) W'_ab``, ``L_a = sum_b V_b (g_b - g_a) W'_ab``
+* brookshaw:   ``L_a = 2 sum_b V_b (u_a - u_b) W'_ab / x_ab``
+
+>>> r = mode_multiplier("difference", "wendland_c2", K=10.0, phi=0.1)
+>>> r.n_particles, r.n_wavelengths
+(100, 1)
+>>> round(r.M_sim, 10)
+0.9573067735
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from .errors import DomainError, SymsphError, UnknownNameError
+from .kernels import Kernel, kernel as _kernel
+
+__all__ = [
+    "SCHEMES", "INTEGRATORS", "SAFETY", "Neighbours", "neighbours", "Laplacian",
+    "stiffness_bound", "stable_dt", "step", "ModeResult", "mode_multiplier", "realise_lattice",
+    "GrowthResult", "growth_run", "cole_hopf", "BurgersResult", "burgers",
+    "order_in_K", "order_in_phi",
+]
+
+SCHEMES = ("direct", "difference", "nested", "brookshaw")
+
+#: Real-axis stability limits |z| of the explicit integrators (z = lambda dt).
+#: Forward Euler and RK2: exactly 2; RK4: the real root of 1 + z + ... + z^4/24 = 1 at
+#: z = -2.785293563405282.
+INTEGRATORS = {"euler": 2.0, "rk2": 2.0, "rk4": 2.785293563405282}
+
+#: Default safety factor on the time step: dt = SAFETY * limit / (A^2 * bound), where
+#: ``bound`` is a Gershgorin bound of the operator's spectrum (so this is conservative).
+SAFETY = 0.5
+
+
+# ---- neighbours --------------------------------------------------------------------
+@dataclass(frozen=True)
+class Neighbours:
+    """All pairs ``(a, b)`` with ``|x_a - x_b| < h`` over periodic images.
+
+    ``xab`` is ``x_a - x_b`` with ``x_b`` the image actually within reach (so one
+    particle may appear several times as neighbour when the box is shorter than
+    ``2h``).  ``self_pair`` marks ``b = a`` at zero distance.
+    """
+    a: np.ndarray
+    b: np.ndarray
+    xab: np.ndarray
+    self_pair: np.ndarray
+    n: int
+
+    @property
+    def count(self):
+        return self.a.size
+
+
+def neighbours(x, box, h):
+    """Sorted sweep over periodic images: cost O(n log n + pairs).
+
+    >>> nb = neighbours(np.arange(10) * 0.1, 1.0, 0.25)
+    >>> int(np.bincount(nb.a).max())   # 5 neighbours each (2 per side + self)
+    5
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    if box <= 0 or h <= 0:
+        raise DomainError("box length and h must be positive")
+    xm = np.mod(x, box)
+    images = int(math.ceil(h / box))
+    shifts = np.arange(-images, images + 1) * box
+    xe = (xm[None, :] + shifts[:, None]).ravel()
+    ie = np.tile(np.arange(n), shifts.size)
+    keep = (xe > -h) & (xe < box + h)
+    xe, ie = xe[keep], ie[keep]
+    order = np.argsort(xe, kind="stable")
+    xe, ie = xe[order], ie[order]
+    lo = np.searchsorted(xe, xm - h, side="right")
+    hi = np.searchsorted(xe, xm + h, side="left")
+    counts = hi - lo
+    a = np.repeat(np.arange(n), counts)
+    start = np.repeat(lo - np.concatenate(([0], np.cumsum(counts)[:-1])), counts)
+    pos = np.arange(a.size) + start
+    b = ie[pos]
+    xab = xm[a] - xe[pos]
+    return Neighbours(a, b, xab, (a == b) & (xab == 0.0), n)
+
+
+# ---- operators ---------------------------------------------------------------------
+def _check_scheme(name):
+    if name not in SCHEMES:
+        raise UnknownNameError("scheme", name, SCHEMES)
+    return name
+
+
+def _as_kernel(kern):
+    return kern if isinstance(kern, Kernel) else _kernel(kern)
+
+
+def _snap_to_breakpoints(s, kern, tol):
+    """A distance within a few ulps of a kernel breakpoint lies on it (right piece).
+
+    On a lattice ``x_a - x_b`` is ``j dx`` up to rounding; where ``j dx = h`` exactly
+    a kernel with a jump at the edge (truncated Gaussians) would otherwise be counted
+    or not at random.  ``tol`` is the rounding of ``x_a - x_b`` (positions up to the box
+    length).  Same convention as the lattice sums.
+    """
+    mag = np.abs(s)
+    for c in kern.breakpoints:
+        c = float(c)
+        if c > 0:
+            mag = np.where(np.abs(mag - c) <= tol, c, mag)
+    return np.copysign(mag, s)
+
+
+class Laplacian:
+    """The SPH Laplacian of one scheme on one particle configuration.
+
+    Pair weights are computed once per configuration; applying the operator is a few
+    ``bincount`` calls, O(pairs).
+    """
+
+    def __init__(self, scheme, kern, x, box, h, volume=None):
+        self.scheme = _check_scheme(scheme)
+        self.kernel = _as_kernel(kern)
+        self.h = float(h)
+        x = np.asarray(x, dtype=float)
+        self.nb = nb = neighbours(x, box, h)
+        s = _snap_to_breakpoints(nb.xab / h, self.kernel, 16 * 2.0 ** -52 * (1.0 + box / h))
+        if volume is None:     # SPH summation density, m_b = box / n, rho_0 = 1
+            m = box / x.size
+            rho = np.bincount(nb.a, weights=m * self.kernel.value(s) / h, minlength=nb.n)
+            volume = m / rho
+        self.volume = np.broadcast_to(np.asarray(volume, dtype=float), (nb.n,)).copy()
+        Vb = self.volume[nb.b]
+        if scheme in ("direct", "difference"):
+            self.w = Vb * self.kernel.value(s, 2) / h ** 3
+            if scheme == "difference":
+                self.w = np.where(nb.self_pair, 0.0, self.w)
+        else:
+            d1 = self.kernel.value(s, 1) / h ** 2
+            if scheme == "nested":
+                self.w = np.where(nb.self_pair, 0.0, Vb * d1)
+            else:
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    self.w = np.where(nb.self_pair, 0.0, 2.0 * Vb * d1 / np.where(nb.self_pair, 1.0, nb.xab))
+
+    def _pair_sum(self, values):
+        return np.bincount(self.nb.a, weights=values, minlength=self.nb.n)
+
+    def __call__(self, u):
+        nb, w = self.nb, self.w
+        if self.scheme == "direct":
+            return self._pair_sum(w * u[nb.b])
+        if self.scheme == "difference":
+            return self._pair_sum(w * (u[nb.b] - u[nb.a]))
+        if self.scheme == "brookshaw":
+            return self._pair_sum(w * (u[nb.a] - u[nb.b]))
+        g = self._pair_sum(w * (u[nb.b] - u[nb.a]))
+        return self._pair_sum(w * (g[nb.b] - g[nb.a]))
+
+    def stiffness_bound(self):
+        """Gershgorin bound of ``max |eigenvalue|`` of the operator (rigorous)."""
+        nb, w = self.nb, np.abs(self.w)
+        row = self._pair_sum(w)
+        if self.scheme == "direct":
+            return float(row.max())
+        if self.scheme in ("difference", "brookshaw"):
+            return float(2.0 * row.max())
+        # nested = G G with ||G||_inf <= 2 max row sum
+        return float((2.0 * row.max()) ** 2)
+
+
+def stiffness_bound(scheme, kern, x, box, h, volume=None):
+    """Gershgorin bound of the spectral radius of the particle Laplacian."""
+    return Laplacian(scheme, kern, x, box, h, volume).stiffness_bound()
+
+
+def stable_dt(bound, A=1.0, method="rk4", safety=SAFETY):
+    """``dt = safety * limit(method) / (A^2 bound)`` with the real-axis limit of the method."""
+    if method not in INTEGRATORS:
+        raise UnknownNameError("integrator", method, INTEGRATORS)
+    if not 0 < safety:
+        raise DomainError("safety factor must be positive")
+    return safety * INTEGRATORS[method] / (A * A * bound)
+
+
+def step(rhs, y, dt, method="rk4"):
+    """One explicit step of ``y' = rhs(y)``: forward Euler, RK2 (Heun) or classical RK4."""
+    if method == "euler":
+        return y + dt * rhs(y)
+    if method == "rk2":
+        k1 = rhs(y)
+        return y + 0.5 * dt * (k1 + rhs(y + dt * k1))
+    if method == "rk4":
+        k1 = rhs(y)
+        k2 = rhs(y + 0.5 * dt * k1)
+        k3 = rhs(y + 0.5 * dt * k2)
+        k4 = rhs(y + dt * k3)
+        return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    raise UnknownNameError("integrator", method, INTEGRATORS)
+
+
+def _amplification(z, method):
+    if method == "euler":
+        return 1 + z
+    if method == "rk2":
+        return 1 + z + z * z / 2
+    return 1 + z + z * z / 2 + z ** 3 / 6 + z ** 4 / 24
+
+
+def _invert_amplification(log_g, method):
+    """The real ``z`` near 0 with ``R(z) = g``: the exact ``lambda dt`` behind a measured
+    per-step factor ``g = exp(log_g)``.
+
+    Solved as ``z (1 + z/2 + z^2/6 + z^3/24) = expm1(log_g)`` so that no ``1 - g``
+    cancellation occurs for slow modes (Newton from ``log_g``).
+    """
+    target = math.expm1(log_g)
+    z = log_g
+    for _ in range(60):
+        if method == "euler":
+            f, df = z - target, 1.0
+        elif method == "rk2":
+            f, df = z * (1 + z / 2) - target, 1 + z
+        else:
+            f = z * (1 + z / 2 + z * z / 6 + z ** 3 / 24) - target
+            df = 1 + z + z * z / 2 + z ** 3 / 6
+        dz = f / df
+        z -= dz
+        if abs(dz) <= 1e-17 * abs(z):
+            break
+    return z
+
+
+# ---- Fourier modes on uniform lattices -----------------------------------------------
+def _check_domain(K, phi):
+    if not (isinstance(phi, (int, float)) and math.isfinite(phi)) or not 0 < phi <= 1:
+        raise DomainError(f"phi = dx/h must lie in (0, 1], got {phi!r}")
+    if not math.isfinite(K) or K < 2 * phi * (1 - 1e-12):
+        raise DomainError(f"K = lambda/h = {K!r} is below the resolvable limit 2 phi = {2 * phi!r}")
+
+
+def realise_lattice(K, phi, max_particles=200_000, rtol=1e-12):
+    """Particle count ``n`` and wavelength count ``m`` with ``K = n phi / m``.
+
+    With ``h = 1`` and ``dx = phi`` the box ``n dx`` holds ``m`` wavelengths of length
+    ``K h`` exactly when ``K / phi = n / m``.  Returns ``(n, m, K_realised)``; raises when
+    no ``n <= max_particles`` reaches ``rtol``.
+
+    >>> realise_lattice(10.0, 0.1)
+    (100, 1, 10.0)
+    >>> realise_lattice(2.5, 0.2)
+    (25, 2, 2.5)
+    """
+    _check_domain(K, phi)
+    ratio = Fraction(K / phi).limit_denominator(max(1, max_particles // 2))
+    best = None
+    for m_max in (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 64, 128, 256, 1024, 4096, 16384, 65536):
+        r = Fraction(K / phi).limit_denominator(m_max)
+        n, m = r.numerator, r.denominator
+        # periodic box must hold the support at least once (few images) and n <= max
+        while n * phi < 2.0:
+            n, m = 2 * n, 2 * m
+        if n > max_particles:
+            break
+        K_real = n * phi / m
+        best = (n, m, K_real)
+        if abs(K_real - K) <= rtol * K:
+            return best
+    del ratio
+    raise DomainError(f"K = {K!r}, phi = {phi!r}: no periodic lattice with <= {max_particles} particles "
+                      f"realises K/phi to {rtol:g}" + (f" (closest K = {best[2]!r})" if best else ""))
+
+
+@dataclass(frozen=True)
+class ModeResult:
+    """One measured Fourier mode: ``M_sim = rate / (A^2 k^2)``."""
+    scheme: str
+    kernel: str
+    K: float
+    phi: float
+    K_realised: float
+    n_particles: int
+    n_wavelengths: int
+    neighbours_per_particle: float
+    method: str
+    dt: float
+    steps: int
+    rate: float          # measured decay rate lambda (negative: growth)
+    rate_raw: float      # -log(g)/dt without removing the integrator's error
+    M_sim: float
+    M_sim_raw: float
+    seconds: float
+
+    def as_dict(self):
+        return asdict(self)
+
+
+def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", safety=SAFETY,
+                    dt=None, steps=None, max_particles=200_000, progress=None):
+    """Run ``u = eps sin(k x)`` on a uniform periodic lattice and measure ``M_sim``.
+
+    Particles sit at ``x_a = (a + 1/2) dx`` so that ``sin(k x)`` is nonzero on the
+    lattice even at the Nyquist wave.  The amplitude is the projection on
+    ``sin(k x_a)`` after ``steps`` steps; the per-step factor ``g`` gives the rate by
+    inverting the integrator's amplification polynomial ``R(-rate dt) = g`` (exact
+    for an eigenmode of a linear operator, so ``M_sim`` carries only rounding error);
+    ``rate_raw = -log(g)/dt`` is the uncorrected value, which approaches it as
+    ``O(dt^p)``.  ``dt`` defaults to :func:`stable_dt` of the Gershgorin bound.
+    """
+    _check_scheme(scheme)
+    kern = _as_kernel(kernel)
+    K, phi = float(K), float(phi)
+    if not (math.isfinite(A) and A > 0) or not (math.isfinite(eps) and eps != 0):
+        raise DomainError("A must be positive and eps nonzero")
+    start = time.perf_counter()
+    n, m, K_real = realise_lattice(K, phi, max_particles)
+    h = 1.0
+    dx = phi * h
+    box = n * dx
+    x = (np.arange(n) + 0.5) * dx
+    k = 2.0 * math.pi * m / box
+    lap = Laplacian(scheme, kern, x, box, h, volume=dx)
+    if dt is None:
+        dt = stable_dt(lap.stiffness_bound(), A, method, safety)
+    mode = np.sin(k * x)
+    norm = float(mode @ mode)
+    A2 = A * A
+    rhs = lambda u: A2 * lap(u)
+    u = eps * mode
+    if steps is None:
+        # a short probe fixes the run length: long enough that the amplitude changes by
+        # ~e (or by the 2000-step cap), short enough that rounding noise cannot grow far
+        probe = u
+        for _ in range(4):
+            probe = step(rhs, probe, dt, method)
+        g4 = float(probe @ mode) / (eps * norm)
+        z = abs(math.log(abs(g4))) / 4 if g4 > 0 else 1.0
+        steps = int(min(2000, max(20, math.ceil(1.0 / max(z, 1e-300)))))
+    done = 0
+    while done < steps:
+        u = step(rhs, u, dt, method)
+        done += 1
+        if done % 10 == 0:
+            # where other modes grow (tensile instability), rounding noise in them grows
+            # too; stop once it reaches 1e-3 of the signal -- the projection is still exact
+            a = float(u @ mode) / norm
+            if np.linalg.norm(u - a * mode) > 1e-3 * abs(a) * math.sqrt(norm):
+                break
+        if progress and done % 500 == 0:
+            progress(f"step {done}/{steps}")
+    steps = done
+    g_total = float(u @ mode) / (eps * norm)
+    if not g_total > 0:
+        raise SymsphError("mode amplitude changed sign: the time step is unstable for this mode")
+    log_g = math.log(g_total) / steps
+    z = _invert_amplification(log_g, method)
+    rate, rate_raw = -z / dt, -log_g / dt
+    k2 = A2 * k * k
+    return ModeResult(scheme, kern.name, K, phi, K_real, n, m, lap.nb.count / n, method, dt, steps,
+                      rate, rate_raw, rate / k2, rate_raw / k2, time.perf_counter() - start)
+
+
+# ---- growth of unstable modes and of noise -------------------------------------------
+@dataclass(frozen=True)
+class GrowthResult:
+    times: np.ndarray
+    amplitudes: np.ndarray     # max |u| (noise) or the mode projection
+    rate: float                # growth rate of the operator (integrator's error removed)
+    rate_raw: float            # fitted d log(amplitude)/dt over the second half
+    n_particles: int
+    dt: float
+
+
+def growth_run(scheme, kernel, phi, *, K=None, n_particles=None, t_end=None, A=1.0, eps=1e-10,
+               method="rk4", safety=SAFETY, dt=None, seed=0, samples=50):
+    """Evolve a seeded mode (``K`` given) or random noise (``K=None``) and record growth.
+
+    With ``K`` the amplitude is the projection on the mode; with noise it is ``max |u|``.
+    ``rate_raw`` is the least-squares slope of ``log(amplitude)`` over the second half;
+    ``rate`` converts the per-step factor through the integrator's amplification
+    polynomial (as in :func:`mode_multiplier`), so it is the operator's own rate.
+    """
+    _check_scheme(scheme)
+    kern = _as_kernel(kernel)
+    h, dx = 1.0, float(phi)
+    if K is not None:
+        n, m, _ = realise_lattice(float(K), float(phi))
+    else:
+        if not 0 < phi <= 1:
+            raise DomainError(f"phi must lie in (0, 1], got {phi!r}")
+        n, m = int(n_particles or max(64, math.ceil(8.0 / dx))), 0
+    box = n * dx
+    x = (np.arange(n) + 0.5) * dx
+    lap = Laplacian(scheme, kern, x, box, h, volume=dx)
+    if dt is None:
+        dt = stable_dt(lap.stiffness_bound(), A, method, safety)
+    if K is not None:
+        mode = np.sin(2 * math.pi * m * x / box)
+        u = eps * mode
+        measure = lambda v: abs(float(v @ mode)) / float(mode @ mode)
+    else:
+        u = eps * np.random.default_rng(seed).standard_normal(n)
+        measure = lambda v: float(np.max(np.abs(v)))
+    if t_end is None:
+        t_end = 200 * dt
+    nsteps = max(samples, int(math.ceil(t_end / dt)))
+    every = max(1, nsteps // samples)
+    A2 = A * A
+    rhs = lambda v: A2 * lap(v)
+    times, amps = [0.0], [measure(u)]
+    for i in range(1, nsteps + 1):
+        u = step(rhs, u, dt, method)
+        if i % every == 0:
+            times.append(i * dt)
+            amps.append(measure(u))
+            if not math.isfinite(amps[-1]) or amps[-1] > 1e250:
+                break
+    t, a = np.array(times), np.array(amps)
+    half = t.size // 2
+    rate_raw = float(np.polyfit(t[half:], np.log(np.maximum(a[half:], 1e-300)), 1)[0])
+    rate = _invert_amplification(rate_raw * dt, method) / dt
+    return GrowthResult(t, a, rate, rate_raw, n, dt)
+
+
+# ---- viscous Burgers in Lagrangian form ------------------------------------------------
+def cole_hopf(x, t, *, U=1.0, nu=0.05, L=1.0, terms=None):
+    """Exact periodic solution of ``u_t + u u_x = nu u_xx`` with ``u(x, 0) = U sin(2 pi x / L)``.
+
+    Cole--Hopf: ``u = -2 nu theta_x / theta`` with ``theta = I_0(R) + 2 sum_n I_n(R)
+    exp(-nu (2 pi n / L)^2 t) cos(2 pi n x / L)``, ``R = U L / (4 pi nu)``.  The Bessel
+    coefficients come from mpmath (scaled by ``e^-R``, 30 digits); the series is summed
+    until its terms are below 1e-18 of the leading one.  Accurate to ~1e-14 absolute.
+
+    >>> float(abs(cole_hopf(np.array([0.25]), 0.0)[0] - 1.0)) < 1e-13
+    True
+    """
+    import mpmath
+    if nu <= 0 or L <= 0:
+        raise DomainError("nu and L must be positive")
+    R = U * L / (4 * math.pi * nu)
+    with mpmath.workdps(30):
+        coeffs = []
+        for n in range(0, 10_000):
+            c = mpmath.besseli(n, abs(R)) * mpmath.exp(-abs(R))
+            coeffs.append(float(c) * (1 if R >= 0 or n % 2 == 0 else -1))
+            if n > abs(R) and abs(coeffs[-1]) < 1e-18 * abs(coeffs[0]):
+                break
+    c = np.array(coeffs if terms is None else coeffs[:terms])
+    x = np.asarray(x, dtype=float)
+    y = 2 * math.pi * x / L
+    ns = np.arange(c.size)
+    damp = c * np.exp(-nu * (2 * math.pi * ns / L) ** 2 * t)
+    theta = damp[0] + 2 * np.cos(np.multiply.outer(y, ns[1:])) @ damp[1:]
+    dtheta = -2 * (2 * math.pi / L) * (np.sin(np.multiply.outer(y, ns[1:])) @ (ns[1:] * damp[1:]))
+    return -2 * nu * dtheta / theta
+
+
+@dataclass(frozen=True)
+class BurgersResult:
+    scheme: str
+    kernel: str
+    K: float
+    phi: float
+    n_particles: int
+    t_end: float
+    steps: int
+    x0: np.ndarray            # initial (material) positions
+    x: np.ndarray             # final positions
+    u: np.ndarray             # final velocities
+    error_max: float          # max |u_a - u_exact(x_a, t_end)|
+    error_rms: float
+    seconds: float
+
+
+def burgers(scheme, kernel, *, K, n_particles, U=1.0, nu=0.05, t_end=0.2, perturb=0.0, seed=0,
+            method="rk4", safety=SAFETY, volume="summation", cfl=0.2, progress=None):
+    """Viscous Burgers ``du_a/dt = nu L_a(u)``, ``dx_a/dt = u_a`` on a periodic box ``L = 1``.
+
+    The initial wave ``U sin(2 pi x)`` has wavelength 1, so ``h = 1/K`` and
+    ``phi = dx/h = K / n_particles``.  Particles move, so the neighbour lists and the
+    volumes (``volume="summation"``: ``V_a = m/rho_a`` with SPH summation density, the
+    consistent choice on a moving lattice; ``"constant"``: ``dx`` as in the seed) are
+    rebuilt at every stage.  ``perturb`` displaces the initial positions by uniform
+    random amounts of ``perturb * dx`` (irregular lattice).  The time step is the
+    smaller of the diffusive limit (Gershgorin, ``safety``) and ``cfl * dx / max|u|``,
+    fixed from the initial state.
+    """
+    _check_scheme(scheme)
+    kern = _as_kernel(kernel)
+    if volume not in ("summation", "constant"):
+        raise UnknownNameError("volume", volume, ("summation", "constant"))
+    n = int(n_particles)
+    if n < 4 or K <= 0:
+        raise DomainError("need n_particles >= 4 and K > 0")
+    box, h = 1.0, 1.0 / float(K)
+    dx = box / n
+    phi = dx / h
+    if not 0 < phi <= 1:
+        raise DomainError(f"phi = K / n_particles = {phi!r} must lie in (0, 1]")
+    start = time.perf_counter()
+    x0 = np.arange(n) * dx
+    if perturb:
+        x0 = x0 + perturb * dx * np.random.default_rng(seed).uniform(-0.5, 0.5, n)
+    u0 = U * np.sin(2 * math.pi * x0)
+
+    def operator(xs):
+        return Laplacian(scheme, kern, xs, box, h, volume=None if volume == "summation" else dx)
+
+    lap0 = operator(x0)
+    dt = min(stable_dt(lap0.stiffness_bound(), math.sqrt(nu), method, safety),
+             cfl * dx / max(abs(U), 1e-300))
+    steps = int(math.ceil(t_end / dt))
+    dt = t_end / steps
+
+    def rhs(y):
+        xs, us = y[:n], y[n:]
+        return np.concatenate([us, nu * operator(xs)(us)])
+
+    y = np.concatenate([x0, u0])
+    for i in range(steps):
+        y = step(rhs, y, dt, method)
+        if progress and (i + 1) % 200 == 0:
+            progress(f"step {i + 1}/{steps}")
+    x, u = y[:n], y[n:]
+    exact = cole_hopf(x, t_end, U=U, nu=nu, L=box)
+    err = u - exact
+    return BurgersResult(scheme, kern.name, float(K), phi, n, t_end, steps, x0, x, u,
+                         float(np.max(np.abs(err))), float(np.sqrt(np.mean(err ** 2))),
+                         time.perf_counter() - start)
+
+
+# ---- practical convergence -------------------------------------------------------------
+def _slope(xs, ys):
+    """Least-squares slope of log(ys) against log(xs)."""
+    return float(np.polyfit(np.log(np.asarray(xs, float)), np.log(np.asarray(ys, float)), 1)[0])
+
+
+def order_in_K(scheme, kernel, *, phi, Ks, **options):
+    """Burgers error against Cole--Hopf at fixed ``phi`` for each ``K``: ``error ~ K^-p``.
+
+    ``n_particles = K / phi`` must be an integer for every ``K`` (the lattice is then
+    exactly the requested one).  Returns errors, successive slopes and the fitted order.
+    """
+    errors = []
+    for K in Ks:
+        n = K / phi
+        if abs(n - round(n)) > 1e-9 * n:
+            raise DomainError(f"K / phi = {n!r} is not an integer particle count")
+        errors.append(burgers(scheme, kernel, K=K, n_particles=int(round(n)), **options).error_max)
+    local = [math.log(errors[i] / errors[i + 1]) / math.log(Ks[i + 1] / Ks[i]) for i in range(len(Ks) - 1)]
+    return {"scheme": scheme, "kernel": _as_kernel(kernel).name, "phi": phi, "K": list(Ks),
+            "error_max": errors, "local_orders": local, "order": -_slope(Ks, errors)}
+
+
+def order_in_phi(scheme, kernel, *, K, n_particles, **options):
+    """Self-convergence in ``phi = K/n`` at fixed ``K`` (fixed ``h``).
+
+    At fixed ``K`` the error against the exact PDE tends to the continuum (smoothing)
+    error, so the order in ``phi`` is measured from differences of successive
+    resolutions at the same material particles: doubling ``n`` puts particle ``2a`` of
+    the fine run where particle ``a`` of the coarse run started.
+    """
+    ns = [int(n) for n in n_particles]
+    if any(ns[i + 1] != 2 * ns[i] for i in range(len(ns) - 1)):
+        raise DomainError("n_particles must double from one run to the next")
+    runs = [burgers(scheme, kernel, K=K, n_particles=n, **options) for n in ns]
+    diffs = [float(np.max(np.abs(runs[i].u - runs[i + 1].u[::2]))) for i in range(len(ns) - 1)]
+    phis = [r.phi for r in runs[:-1]]
+    local = [math.log2(diffs[i] / diffs[i + 1]) for i in range(len(diffs) - 1)]
+    return {"scheme": scheme, "kernel": _as_kernel(kernel).name, "K": K, "phi": phis,
+            "difference_max": diffs, "local_orders": local,
+            "error_max": [r.error_max for r in runs]}
