@@ -23,8 +23,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
-__all__ = ["cached", "cache_dir", "set_cache_dir", "set_enabled", "clear_cache", "content_key",
-           "CacheWarning"]
+__all__ = ["cached", "lookup", "store", "cache_dir", "set_cache_dir", "set_enabled", "clear_cache",
+           "content_key", "CacheWarning"]
 
 _MAGIC = b"symsph-cache-v1\n"
 _memory: dict = {}
@@ -141,6 +141,27 @@ def cached(step, parts, compute):
     if _enabled():
         _write(key, value)
     return value
+
+
+def lookup(step, parts):
+    """The cached value of ``(step, parts)`` or ``None`` (memory, then disk)."""
+    key = content_key(step, *parts)
+    if key in _memory:
+        return _memory[key]
+    if _enabled():
+        ok, value = _read(key)
+        if ok:
+            _memory[key] = value
+            return value
+    return None
+
+
+def store(step, parts, value):
+    """Cache ``value`` for ``(step, parts)`` (memory, and disk when enabled)."""
+    key = content_key(step, *parts)
+    _memory[key] = value
+    if _enabled():
+        _write(key, value)
 
 
 def clear_cache(memory=True, disk=True):

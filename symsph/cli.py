@@ -22,12 +22,27 @@ from .errors import SymsphError
 from .kernels import KERNELS, kernel
 from .schemes import SCHEMES, scheme
 
-__all__ = ["derive_orders_main", "orders_table", "record", "simulate_main"]
+__all__ = ["derive_orders_main", "orders_table", "record", "simulate_main", "symsph_main", "guarded"]
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def guarded(prog, work):
+    """Run ``work()``; a user error prints one line and gives exit status 2, Ctrl-C 130.
+
+    Returns ``(status, value)``; ``status`` is ``None`` when ``work`` succeeded.
+    """
+    try:
+        return None, work()
+    except SymsphError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2, None
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130, None
 
 
 def _compute(pair, cache_dir, use_cache, with_stability=False):
@@ -166,7 +181,7 @@ def derive_orders_main(argv=None):
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error("--jobs must be at least 1")
-    try:
+    def work():
         for s in args.scheme or ():
             scheme(s)
         for k in args.kernel or ():
@@ -175,15 +190,12 @@ def derive_orders_main(argv=None):
             cache.set_cache_dir(args.cache_dir)
         cache.set_enabled(not args.no_cache)
         progress = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-        rows = orders_table(args.scheme, args.kernel, jobs=args.jobs, progress=progress,
+        return orders_table(args.scheme, args.kernel, jobs=args.jobs, progress=progress,
                             cache_dir=args.cache_dir, use_cache=not args.no_cache,
                             stability=not args.no_stability)
-    except SymsphError as exc:
-        print(f"derive-orders: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("derive-orders: interrupted", file=sys.stderr)
-        return 130
+    status, rows = guarded("derive-orders", work)
+    if status is not None:
+        return status
     if args.json:
         print(json.dumps([record(row) for row in rows], indent=1))
     else:
@@ -217,20 +229,17 @@ def simulate_main(argv=None):
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     args = parser.parse_args(argv)
     progress = None if args.quiet else (lambda msg: print(f"symsph-simulate: {msg}", file=sys.stderr, flush=True))
-    try:
+    def work():
         scheme(args.scheme)
         kernel(args.kernel)
-        result = simulate.mode_multiplier(args.scheme, args.kernel, args.K, args.phi, A=args.A,
-                                          method=args.method, safety=args.safety, progress=progress)
+        res = simulate.mode_multiplier(args.scheme, args.kernel, args.K, args.phi, A=args.A,
+                                       method=args.method, safety=args.safety, progress=progress)
         from .dispersion import dispersion
-        predicted = float(dispersion(args.scheme, args.kernel).multiplier(result.K_realised, args.phi,
-                                                                          precision=40))
-    except SymsphError as exc:
-        print(f"symsph-simulate: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("symsph-simulate: interrupted", file=sys.stderr)
-        return 130
+        return res, float(dispersion(args.scheme, args.kernel).multiplier(res.K_realised, args.phi, precision=40))
+    status, value = guarded("symsph-simulate", work)
+    if status is not None:
+        return status
+    result, predicted = value
     rel = abs(result.M_sim - predicted) / abs(predicted) if predicted else abs(result.M_sim)
     if args.json:
         record = result.as_dict()
@@ -246,6 +255,46 @@ def simulate_main(argv=None):
         print(f"  M measured (simulation)      = {result.M_sim:.15g}   (uncorrected for the "
               f"integrator: {result.M_sim_raw:.15g})")
         print(f"  relative difference          = {rel:.2e}")
+    return 0
+
+
+def symsph_main(argv=None):
+    """``symsph run SCENE.toml [--out DIR]`` and ``symsph clear-cache``."""
+    parser = _Parser(prog="symsph", description="symsph: run scenes, manage the cache.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = sub.add_parser("run", help="run one scene (a TOML file)")
+    run.add_argument("scene")
+    run.add_argument("--out", help="output folder (default: scene-output/<scene name>)")
+    run.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    run.add_argument("--cache-dir")
+    run.add_argument("--no-cache", action="store_true")
+    run.add_argument("--quiet", action="store_true")
+    run.add_argument("--steps", action="store_true", help="print the steps that ran")
+    clear = sub.add_parser("clear-cache", help="delete the disk cache")
+    clear.add_argument("--cache-dir")
+    args = parser.parse_args(argv)
+    if args.command == "clear-cache":
+        if args.cache_dir:
+            cache.set_cache_dir(args.cache_dir)
+        cache.clear_cache()
+        print(f"symsph: cleared {cache.cache_dir()}")
+        return 0
+    from .scenes import run_scene
+    progress = None if args.quiet else (lambda m: print(f"symsph: {m}", file=sys.stderr, flush=True))
+    def work():
+        if args.cache_dir:
+            cache.set_cache_dir(args.cache_dir)
+        cache.set_enabled(not args.no_cache)
+        return run_scene(args.scene, args.out, jobs=args.jobs, cache_dir=args.cache_dir,
+                         use_cache=not args.no_cache, progress=progress)
+    status, result = guarded("symsph", work)
+    if status is not None:
+        return status
+    for path in result.files:
+        print(path)
+    if args.steps:
+        for step in result.steps:
+            print(f"step {step}")
     return 0
 
 

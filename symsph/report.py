@@ -1,0 +1,674 @@
+"""The generated LaTeX report: every number and figure computed when it is built.
+
+``symsph-report [--out reports/]`` writes ``symsph_report.tex``, its figures (PDF),
+``orders.json`` (the same records as ``derive-orders --json``) and, when ``latexmk`` or
+``pdflatex`` is on the PATH, ``symsph_report.pdf``.  Everything is built in a
+temporary folder next to the output and moved into place only when complete, the
+``.tex`` last, so an interrupted or failed build never leaves a report that looks
+finished.  The symbolic work (orders, stability) comes from the disk cache when it
+is warm, so rebuilding with nothing changed is fast.
+
+Every table and figure comes from a scene in ``derivations/report/`` (run with
+:func:`symsph.scenes.run_scene`, so only the steps those scenes need are computed),
+plus the output files of the benchmark and the practical-convergence study, which the
+report reuses (or, for the study, runs in its quick form when the file is missing).
+The sections:
+
+1. the schemes as neighbour sums and their derived ADRs, with the seed's formulas;
+2. the seed's Fig. 1 and Fig. 2 reproduced, derived slopes and leading terms drawn in;
+3. the orders table (the records of ``derive-orders --json``);
+4. error maps of ``B`` over ``(K, phi)`` and the cheapest resolution for a target error;
+5. stability: the sign of ``M`` over ``(K, phi)``, verdicts and time-step coefficients;
+6. verification: ADR against particle simulation, practical orders, work-precision;
+7. the derived results held against the seed's claims.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from .errors import SymsphError
+
+__all__ = ["build_report", "report_main", "REPORT_NAME"]
+
+REPORT_NAME = "symsph_report"
+#: The report's scenes, relative to the project root (a checkout of symsph).
+SCENES_SUBDIR = Path("derivations") / "report"
+WORK_PRECISION_JSON = Path("benchmarks") / "results" / "work_precision.json"
+PRACTICAL_JSON = Path("derivations") / "results" / "practical_orders.json"
+
+
+def project_root(start=None):
+    """The folder holding ``derivations/report`` (``$SYMSPH_PROJECT_ROOT``, else the
+    current folder or one of its parents, else this source tree)."""
+    env = os.environ.get("SYMSPH_PROJECT_ROOT")
+    candidates = [Path(env)] if env else []
+    here = Path(start or os.getcwd()).resolve()
+    candidates += [here, *here.parents, Path(__file__).resolve().parent.parent]
+    for c in candidates:
+        if (c / SCENES_SUBDIR).is_dir():
+            return c
+    raise SymsphError("the report is built from the scenes in derivations/report/: run symsph-report in a "
+                      "checkout of symsph or pass --project DIR")
+
+
+# ---- small helpers ---------------------------------------------------------------------
+def _tex_escape(text):
+    return (str(text).replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("%", r"\%")
+            .replace("&", r"\&").replace("#", r"\#").replace("^", r"\^{}"))
+
+
+def _num(x, digits=3):
+    """A float in LaTeX, ``1.23\\times10^{-4}`` style, deterministic."""
+    if x is None:
+        return "--"
+    x = float(x)
+    if x == 0:
+        return "0"
+    if not math.isfinite(x):
+        return r"\infty" if x > 0 else r"-\infty"
+    e = int(math.floor(math.log10(abs(x))))
+    if -3 <= e <= 3:
+        return f"{x:.{max(0, digits - 1 - e)}f}" if e < digits else f"{x:.0f}"
+    m = x / 10 ** e
+    return f"{m:.{digits - 1}f}\\times10^{{{e}}}"
+
+
+def _tidy_latex(expr_latex):
+    """Kernel derivatives as ``W'_{ab}``, ``W''_{ab}``: what a person writes."""
+    s = expr_latex
+    s = re.sub(r"\\frac\{d\^\{2\}\}\{d x_\{ab\}\^\{2\}\} W\{\\left\(x_\{ab\} \\right\)\}", "W''_{ab}", s)
+    s = re.sub(r"\\frac\{d\}\{d x_\{ab\}\} W\{\\left\(x_\{ab\} \\right\)\}", "W'_{ab}", s)
+    s = s.replace(r"W{\left(x_{ab} \right)}", "W_{ab}").replace("dx", r"\Delta x")
+    return s
+
+
+def _progress(fn):
+    return fn or (lambda message: None)
+
+
+class _Figures:
+    """Writes deterministic PDF figures into the build folder."""
+
+    def __init__(self, folder):
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        self.plt = plt
+        self.folder = folder
+        self.names = []
+        plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "savefig.dpi": 150,
+                             "pdf.fonttype": 42, "svg.hashsalt": "symsph"})
+
+    def save(self, fig, name):
+        path = self.folder / f"{name}.pdf"
+        fig.savefig(path, metadata={"CreationDate": None, "ModDate": None, "Producer": "symsph",
+                                    "Creator": "symsph"}, bbox_inches="tight")
+        self.plt.close(fig)
+        self.names.append(path.name)
+        return path.name
+
+
+# ---- sections -----------------------------------------------------------------------------
+def _section_schemes(schemes):
+    from .lattice import SEED_FORMULAS, derive, seed_agreement
+    from .schemes import scheme
+    out = [r"\section{The four SPH Laplacians and their dispersion relations}",
+           r"Each scheme is declared once as a sum over neighbours with an abstract kernel $W$. "
+           r"symsph substitutes $u_b = e^{i k x_b}$ on the lattice $x_b = x_a - j\Delta x$, folds $j$ and $-j$, "
+           r"and divides by $\omega_\mathrm{exact} = -iA^2k^2$. With $w$ the kernel on $q=|x|/h\in[0,1)$, "
+           r"$\phi=\Delta x/h$, $K=\lambda/h$ and $N=\lfloor 1/\phi\rfloor$, the derived multipliers are:"]
+    for name in schemes:
+        sch = scheme(name)
+        ops = r";\quad ".join(
+            (r"g_a = " if i == 0 and len(sch.operator.chain) > 1 else r"L_a = ")
+            + r"\sum_b " + _tidy_latex(sp.latex(ns.summand)) + (r"\ (b=a\ \text{included})" if ns.self_term else "")
+            for i, ns in enumerate(sch.operator.chain))
+        if len(sch.operator.chain) > 1:
+            ops = ops.replace(r"L_a = \sum_b \Delta x \left(- u_{a} + u_{b}\right)",
+                              r"L_a = \sum_b \Delta x \left(- g_{a} + g_{b}\right)")
+        out.append(rf"\paragraph{{{_tex_escape(name)}}} {_tex_escape(sch.reference)}.")
+        out.append(r"\begin{equation*}" + ops + r"\end{equation*}")
+        out.append(r"\begin{equation*}M(K,\phi) = " + sp.latex(derive(name).expression) + r"\end{equation*}")
+        if name in SEED_FORMULAS:
+            diff = seed_agreement(name)
+            out.append(r"The seed's formula for this scheme is $" + sp.latex(SEED_FORMULAS[name]) + r"$; "
+                       rf"derived minus seed simplifies to ${sp.latex(diff)}$"
+                       + (r" (they agree)." if diff == 0 else r" (\textbf{they differ})."))
+    return "\n".join(out)
+
+
+def _leading_curve(leading_term, K_value, Ns):
+    """``|c(K) phi^p|`` of the derived leading term at each integer ``N``."""
+    from .symbols import K as Ksym, N as Nsym, phi as phisym
+    expr = sp.sympify(leading_term, locals={"K": Ksym, "N": Nsym, "phi": phisym}).subs(Ksym, K_value)
+    return np.array([abs(float(sp.N(expr.subs({Nsym: int(n), phisym: sp.Rational(1, int(n))})))) for n in Ns])
+
+
+def _section_seed_figures(figs, data, orders_by):
+    from .dispersion import dispersion, orders
+    out = [r"\section{The seed's figures reproduced}"]
+    specs = [("02_fig1", "fig1", r"Fig.~1 of the seed: $B(K=500,\phi)$ for the difference scheme with Wendland C2 and C4."),
+             ("03_fig2", "fig2", r"Fig.~2 of the seed: $B(K=1000,\phi)$ with Wendland C2, difference against Brookshaw.")]
+    for scene_name, name, caption in specs:
+        if scene_name not in data:
+            out.append(rf"(Scene \texttt{{{_tex_escape(scene_name)}}} is not part of this build.)")
+            continue
+        curves = data[scene_name]["curve.json"]["results"]
+        fig, ax = figs.plt.subplots(figsize=(5.2, 3.8))
+        notes = []
+        for (label, c), color in zip(curves.items(), ("C0", "C3", "C2", "C1")):
+            s, k = label.split("/")
+            Kv = c["K"]
+            phis, B = np.array(c["phi"]), np.array(c["B"])
+            Ns = np.round(1 / phis).astype(int)
+            B0 = float(np.ravel(dispersion(s, k).continuum_error(Kv))[0])
+            rec = orders_by.get((s, k)) or orders(s, k).as_record()
+            lead = _leading_curve(rec["leading_term"], Kv, Ns)
+            ax.loglog(phis, np.abs(B), "o", ms=3, color=color, label=f"{s}, {k}: $|B|$")
+            ax.loglog(phis, np.abs(B - B0), "-", lw=0.8, color=color, alpha=0.6, label="$|B - B_0|$ (lattice part)")
+            ax.loglog(phis, lead, "--", lw=1.2, color=color, label=f"derived leading term, order {rec['order_phi']}")
+            ax.axhline(abs(B0), color=color, lw=0.6, ls=":")
+            sel = Ns >= 40
+            fit = np.polyfit(np.log(phis[sel]), np.log(np.abs(B - B0)[sel]), 1)[0]
+            notes.append((s, k, rec, B0, fit, Kv))
+        ax.set_xlabel(r"$\phi = \Delta x / h$")
+        ax.set_ylabel(r"$|B(K,\phi)|$")
+        ax.set_title(f"K = {Kv:g}")
+        ax.legend(fontsize=6.5, loc="lower right")
+        fname = figs.save(fig, name)
+        out.append(r"\begin{figure}[ht]\centering\includegraphics[width=0.75\textwidth]{" + fname + "}")
+        out.append(r"\caption{" + caption + r" Dots: $|B|$ at integer $1/\phi$; thin lines: the lattice part "
+                   r"$|B-B_0|$; dashed: the derived leading term $c(K)\phi^p$; dotted: the continuum error "
+                   r"$|B_0(K)|$. Scene \texttt{" + _tex_escape(scene_name) + r"}.}\label{fig:" + name + "}\\end{figure}")
+        for s, k, rec, B0, fit, Kv in notes:
+            out.append(rf"For {_tex_escape(s)} with {_tex_escape(k)} at $K={Kv:g}$: derived order "
+                       rf"$p={rec['order_phi']}$, fitted slope of $|B-B_0|$ for $N\ge40$: ${fit:.2f}$; "
+                       rf"leading term ${rec['leading_term_latex']}$; continuum error $B_0={_num(B0)}$.")
+            out.append("")
+    return "\n".join(out)
+
+
+def _short_latex(e, limit=160):
+    text = sp.latex(e)
+    if len(text) > limit:
+        text = sp.latex(sp.N(e, 4))
+    return text if len(text) <= limit else None
+
+
+def _leading_latex(text):
+    """The large-K leading term in LaTeX; residue cases of ``N`` on separate lines."""
+    from .symbols import K as Ksym, N as Nsym, phi as phisym
+    expr = sp.sympify(text, locals={"K": Ksym, "N": Nsym, "phi": phisym})
+    pw = [f for f in sp.Mul.make_args(expr) if isinstance(f, sp.Piecewise)]
+    if not pw:
+        t = _short_latex(expr)
+        return "$" + t + "$" if t else r"(see \texttt{orders.json})"
+    rest = sp.Mul(*[f for f in sp.Mul.make_args(expr) if not isinstance(f, sp.Piecewise)])
+    cases = []
+    for value, cond in pw[0].args:
+        if value is sp.nan or (value.is_number and value.has(sp.nan)):
+            continue          # residues whose leading order is higher are not listed
+        if cond is sp.true:
+            label = "otherwise"
+        else:
+            parts = cond.args if isinstance(cond, sp.Or) else (cond,)
+            try:
+                modulus = parts[0].lhs.args[1]
+                label = rf"$N\equiv{','.join(str(c.rhs) for c in parts)}\ (\mathrm{{mod}}\ {modulus})$"
+            except (AttributeError, IndexError):
+                label = "$" + sp.latex(cond) + "$"
+        t = _short_latex(rest * value)
+        cases.append(label + ": " + ("$" + t + "$" if t else r"(see \texttt{orders.json})"))
+    return r"\begin{tabular}[t]{@{}l@{}}" + r" \\ ".join(cases) + r"\end{tabular}"
+
+
+def _condition_latex(cond):
+    if not cond:
+        return "no"
+    if cond.startswith("does not converge"):
+        return r"no (bias as $K\to\infty$)"
+    lhs, arrow, rhs = cond.partition("->")
+    try:
+        text = sp.latex(sp.sympify(lhs.strip()))
+    except (sp.SympifyError, SyntaxError, TypeError):
+        return r"\texttt{" + _tex_escape(cond) + "}"
+    return "$" + text + (r"\to " + rhs.strip() if arrow else "") + "$"
+
+
+def _orders_table(records):
+    out = [r"\section{Orders of approximation and stability}",
+           r"Generated by the code behind \texttt{derive-orders --json} (scene \texttt{01\_orders}; the same "
+           r"records are written to \texttt{orders.json} next to this report). $p$: order in $\phi$ for integer "
+           r"$1/\phi$ (the values over the residues of $N$ where it depends on them); $p_g$: for generic $1/\phi$; "
+           r"$p_K$: order in $1/K$ of the continuum error; conv.: unconditional, or the condition; stable: $M\ge0$ "
+           r"at every resolvable $K$ for every $\phi\in(0,1]$ (failing intervals in Table~\ref{tab:stability}); "
+           r"$C$: RK4 time-step coefficient $\Delta t_\mathrm{max}=C h^2/A^2$ at $\phi=1/4$."]
+    by_scheme = {}
+    for r in records:
+        by_scheme.setdefault(r["scheme"], []).append(r)
+    for s, rows in by_scheme.items():
+        out.append(r"\begin{table}[ht]\centering\footnotesize")
+        out.append(r"\caption{Scheme \texttt{" + _tex_escape(s) + r"}.}")
+        out.append(r"\begin{tabular}{llllllll}\hline")
+        out.append(r"kernel & $C^s$ & $p$ & $p_g$ & $p_K$ & conv. & stable & $C$ \\ \hline")
+        for r in rows:
+            res = sorted(set(v for v in r["order_phi_by_residue"].values() if v is not None))
+            p = str(r["order_phi"]) if len(res) <= 1 else f"{r['order_phi']} ({'/'.join(map(str, res))})"
+            conv = "uncond." if r["unconditional"] else _condition_latex(r.get("condition"))
+            smooth = r["smoothness"] if r["smoothness"] != "inf" else r"$\infty$"
+            stable = "--" if "stable" not in r else ("yes" if r["stable"] else "no")
+            C = _num(r["dt_coefficient"]["rk4"]) if "dt_coefficient" in r else "--"
+            out.append(f"\\texttt{{{_tex_escape(r['kernel'])}}} & {smooth} & {p} & {r['order_phi_generic']} & "
+                       f"{r['order_K']} & {conv} & {stable} & {C} \\\\")
+        out.append(r"\hline\end{tabular}\end{table}")
+        out.append(r"\begin{table}[ht]\centering\footnotesize")
+        out.append(r"\caption{Leading terms of $M-M_0$ for \texttt{" + _tex_escape(s) +
+                   r"} (integer $1/\phi$, as $K\to\infty$).}")
+        out.append(r"\begin{tabular}{ll}\hline kernel & leading term \\ \hline")
+        for r in rows:
+            out.append(f"\\texttt{{{_tex_escape(r['kernel'])}}} & {_leading_latex(r['leading_term_large_K'])} \\\\")
+        out.append(r"\hline\end{tabular}\end{table}")
+        out.append(r"\clearpage")
+    return "\n".join(out)
+
+
+def _panel_figure(figs, panels, draw, name):
+    fig, axes = figs.plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.6), sharey=True, squeeze=False)
+    im = None
+    for ax, (label, r) in zip(axes[0], panels):
+        im = draw(ax, r)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(label.split("/")[0], fontsize=8)
+        ax.set_xlabel("$K$")
+    axes[0][0].set_ylabel(r"$\phi$")
+    return fig, axes, im
+
+
+def _section_error_maps(figs, data):
+    out = [r"\section{Error maps and the cheapest resolution}"]
+    if "04_error_maps" in data:
+        out.append(r"$\log_{10}|B|$ over $(K,\phi)$ (scene \texttt{04\_error\_maps}), with contours at "
+                   r"$10^{-2},10^{-4},10^{-6}$; white: unresolvable, $K<2\phi$.")
+        results = data["04_error_maps"]["map.json"]["results"]
+        kernels = list(dict.fromkeys(label.split("/")[1] for label in results))
+        for kern in kernels:
+            panels = [(label, r) for label, r in results.items() if label.endswith("/" + kern)]
+
+            def draw(ax, r):
+                B = np.array([[np.nan if v is None else v for v in row] for row in r["B"]], dtype=float)
+                L = np.log10(np.maximum(np.abs(B), 1e-17))
+                im = ax.pcolormesh(r["K"], r["phi"], L, shading="auto", cmap="viridis", vmin=-12, vmax=0,
+                                   rasterized=True)
+                ax.contour(r["K"], r["phi"], L, levels=[-6, -4, -2], colors="w", linewidths=0.6)
+                return im
+            fig, axes, im = _panel_figure(figs, panels, draw, kern)
+            fig.colorbar(im, ax=list(axes[0]), label=r"$\log_{10}|B|$", shrink=0.9)
+            fname = figs.save(fig, f"errormap_{kern}")
+            out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + fname + "}")
+            out.append(r"\caption{Error maps for \texttt{" + _tex_escape(kern) + r"}.}\end{figure}")
+    if "05_cheapest" in data:
+        res = data["05_cheapest"]["cheapest.json"]
+        target = res["params"]["target"]
+        Ks = res["params"]["K"]
+        out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Cheapest resolution (scene "
+                   r"\texttt{05\_cheapest}): smallest $N=h/\Delta x$ (about $2N$ neighbours per support) with "
+                   rf"$|B|\le{_num(target)}$ for it and every finer lattice; -- : not reached by $N=400$ (for "
+                   r"direct the error grows with $K$; for the classical kernels the continuum error alone exceeds "
+                   r"the target at small $K$).}\label{tab:cheapest}")
+        out.append(r"\begin{tabular}{ll" + "r" * len(Ks) + r"}\hline scheme & kernel & "
+                   + " & ".join(f"$K={k:g}$" for k in Ks) + r" \\ \hline")
+        for label, rows in res["results"].items():
+            s, k = label.split("/")
+            cells = ["--" if r["N"] is None else str(r["N"]) for r in rows]
+            out.append(f"{_tex_escape(s)} & \\texttt{{{_tex_escape(k)}}} & " + " & ".join(cells) + r" \\")
+        out.append(r"\hline\end{tabular}\end{table}")
+    out.append(r"\clearpage")
+    return "\n".join(out)
+
+
+def _section_stability(figs, data, records, schemes):
+    from .stability import continuum_condition
+    out = [r"\section{Stability}",
+           r"The Fourier modes are eigenvectors of every scheme on a uniform lattice, with eigenvalue "
+           r"$-A^2k^2M$. So $M\ge0$ at every resolvable wave ($K\ge2\phi$) is necessary for stability (a "
+           r"mode with $M<0$ grows for any time step: the tensile instability), and an explicit method with "
+           r"real stability interval $[-\beta,0]$ needs $\Delta t\le\beta h^2/(A^2\max_K (kh)^2M)$. In the "
+           r"continuum limit the sign is that of an integral transform of the kernel:"]
+    out.append(r"\begin{itemize}")
+    for s in schemes:
+        words, latex = continuum_condition(s)
+        out.append(rf"\item {_tex_escape(s)}: {_tex_escape(words)}, ${latex}$.")
+    out.append(r"\end{itemize}")
+    if "06_stability_maps" in data:
+        results = data["06_stability_maps"]["sign.json"]["results"]
+        for kern in dict.fromkeys(label.split("/")[1] for label in results):
+            panels = [(label, r) for label, r in results.items() if label.endswith("/" + kern)]
+
+            def draw(ax, r):
+                sign = np.array(r["sign"], dtype=float)
+                sign[sign == 0] = np.nan
+                phis = np.array(r["phi"])
+                ax.plot(2 * phis, phis, "k-", lw=0.8)
+                return ax.pcolormesh(r["K"], phis, sign, shading="auto", cmap="coolwarm_r", vmin=-1.5, vmax=1.5,
+                                     rasterized=True)
+            fig, _, _ = _panel_figure(figs, panels, draw, kern)
+            fname = figs.save(fig, f"stability_{kern}")
+            out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + fname + "}")
+            out.append(r"\caption{Sign of $M(K,\phi)$ for \texttt{" + _tex_escape(kern) + r"} (scene "
+                       r"\texttt{06\_stability\_maps}): blue $M\ge0$, red $M<0$ (tensile-unstable), white: "
+                       r"unresolvable ($K<2\phi$, left of the black line).}\end{figure}")
+    out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Where $\min_K M<0$: failing intervals of "
+               r"$\phi$ (from a scan of integer $1/\phi\le32$ and 60 generic values in $[10^{-3},1]$, ends "
+               r"refined by bisection; lower end 0 when the continuum condition fails), and how many scanned "
+               r"$\phi$ the Bernstein bound certified.}\label{tab:stability}")
+    out.append(r"\begin{tabular}{llllr}\hline scheme & kernel & continuum & failing $\phi$ & certified \\ \hline")
+    for r in records:
+        if "stable" not in r or r["stable"]:
+            continue
+        iv = r["failing_phi_intervals"]
+        text = ", ".join(f"[{_num(a)}, {_num(b)}]" for a, b in iv[:3]) + (f" and {len(iv) - 3} more"
+                                                                             if len(iv) > 3 else "")
+        out.append(f"{_tex_escape(r['scheme'])} & \\texttt{{{_tex_escape(r['kernel'])}}} & "
+                   f"{'stable' if r['continuum_stable'] else 'fails'} & ${text}$ & "
+                   f"{r['phi_certified']}/{r['phi_scanned']} \\\\")
+    out.append(r"\hline\end{tabular}\end{table}")
+    analysed = {r["scheme"] for r in records if "stable" in r}
+    failing = {r["scheme"] for r in records if r.get("stable") is False}
+    ho4_unstable = sorted({r["scheme"] for r in records if r["kernel"].endswith("_ho4") and r.get("stable") is False})
+    out.append(r"Schemes stable with every kernel analysed: " + (", ".join(map(_tex_escape, sorted(analysed - failing)))
+                                                                 or "none")
+               + r". Schemes that become unstable with a high-order (\_ho4) kernel: "
+               + (", ".join(map(_tex_escape, ho4_unstable)) or "none") + ".")
+    out.append(r"\clearpage")
+    return "\n".join(out)
+
+
+def _section_verification(figs, data, root, progress):
+    out = [r"\section{Verification}", r"\subsection{ADR against direct particle simulation}"]
+    if "07_simulation" in data:
+        results = data["07_simulation"]["simulation.json"]["results"]
+        out.append(r"\texttt{symsph.simulate} shares no code with the derivation: pairwise sums over neighbours "
+                   r"found by a sorted sweep over periodic images, RK4 at half the Gershgorin stability limit, the "
+                   r"rate of a seeded mode $\epsilon\sin kx$ measured by projection and corrected for the "
+                   r"integrator's amplification polynomial. $M_\mathrm{ADR}$ is the 40-digit lattice sum (scene "
+                   r"\texttt{07\_simulation}).")
+        out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Measured against derived $M$.}")
+        out.append(r"\begin{tabular}{llrrrrrr}\hline scheme & kernel & $K$ & $\phi$ & particles & "
+                   r"$M_\mathrm{sim}$ & $M_\mathrm{ADR}$ & rel. diff. \\ \hline")
+        diffs, labels = [], []
+        for label, runs in results.items():
+            s, k = label.split("/")
+            for r in runs:
+                diffs.append(max(r["relative_difference"], 1e-17))
+                labels.append(f"{s[:4]}/{k}/K={r['K']:g}")
+                out.append(f"{_tex_escape(s)} & \\texttt{{{_tex_escape(k)}}} & {_num(r['K'], 4)} & "
+                           f"{_num(r['phi'], 4)} & {r['n_particles']} & ${_num(r['M_sim'], 10)}$ & "
+                           f"${_num(r['M_adr'], 10)}$ & ${_num(r['relative_difference'], 2)}$ \\\\")
+        out.append(r"\hline\end{tabular}\end{table}")
+        fig, ax = figs.plt.subplots(figsize=(6.0, 2.8))
+        ax.semilogy(range(len(diffs)), diffs, "o", ms=3)
+        ax.axhline(1e-8, color="C3", ls="--", label="required agreement $10^{-8}$")
+        ax.set_xticks(range(len(diffs)))
+        ax.set_xticklabels(labels, rotation=80, fontsize=4.5)
+        ax.set_ylabel(r"$|M_\mathrm{sim}/M_\mathrm{ADR}-1|$")
+        ax.legend(fontsize=7)
+        fname = figs.save(fig, "simulation_vs_adr")
+        out.append(r"\begin{figure}[ht]\centering\includegraphics[width=0.8\textwidth]{" + fname + r"}"
+                   r"\caption{Relative difference between simulated and derived $M$ (floored at $10^{-17}$; "
+                   r"exact zeros, such as nested at the Nyquist wave, show as $|M_\mathrm{sim}|$).}\end{figure}")
+    out.append(_practical_orders_text(figs, root, progress))
+    out.append(_work_precision_text(root))
+    return "\n".join(out)
+
+
+def _practical_orders_text(figs, root, progress):
+    from . import simulate
+    out = [r"\subsection{Practical convergence: Lagrangian viscous Burgers}"]
+    path = root / PRACTICAL_JSON
+    if path.exists():
+        data = json.loads(path.read_text())
+        source = r"reused from \texttt{derivations/results/practical\_orders.json}"
+    else:
+        progress("  running the practical-order study (quick) ...")
+        data = simulate.practical_orders(quick=True)
+        source = "computed for this build (quick variant)"
+    flow = data["flow"]
+    out.append(rf"$u_t+uu_x=\nu u_{{xx}}$ with moving particles, $u(x,0)={flow['U']}\sin 2\pi x$, "
+               rf"$\nu={flow['nu']}$, to $t={flow['t_end']}$, against Cole--Hopf ({source}). Order in $1/K$ at "
+               r"$\phi=1/32$; order in $\phi$ at $K=16$ from differences of successive resolutions at the same "
+               r"material particles; error with random initial displacements of $0.1$ and $0.3\,\Delta x$.")
+    out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Measured (last local) orders against "
+               r"derived ones, and the effect of disorder (max error).}")
+    out.append(r"\begin{tabular}{llrrrrrrr}\hline scheme & kernel & $1/K$ meas. & derived & $\phi$ meas. & "
+               r"derived & regular & $0.1\Delta x$ & $0.3\Delta x$ \\ \hline")
+    for r in data["rows"]:
+        dv = r["derived"]
+        dis = r["disorder"]
+        out.append(f"{_tex_escape(r['scheme'])} & \\texttt{{{_tex_escape(r['kernel'])}}} & "
+                   f"{r['order_in_K']['local_orders'][-1]:.2f} & {dv['order_K']} & "
+                   f"{r['order_in_phi']['local_orders'][-1]:.2f} & {dv['order_phi']}/{dv['order_phi_generic']} & "
+                   f"${_num(dis['regular_error_max'], 2)}$ & ${_num(dis['perturbed_error_max']['0.1'], 2)}$ & "
+                   f"${_num(dis['perturbed_error_max']['0.3'], 2)}$ \\\\")
+    out.append(r"\hline\end{tabular}\end{table}")
+    fig, axes = figs.plt.subplots(1, 2, figsize=(7.0, 2.8))
+    for r in data["rows"]:
+        lbl = f"{r['scheme']}/{r['kernel'].replace('wendland_', 'W')}"
+        axes[0].loglog(r["order_in_K"]["K"], r["order_in_K"]["error_max"], "o-", ms=3, label=lbl)
+        axes[1].loglog(r["order_in_phi"]["phi"], r["order_in_phi"]["difference_max"], "o-", ms=3, label=lbl)
+    axes[0].set_xlabel("$K$")
+    axes[0].set_ylabel("max error vs Cole-Hopf")
+    axes[1].set_xlabel(r"$\phi$")
+    axes[1].set_ylabel("max difference to next resolution")
+    axes[1].legend(fontsize=5, ncol=2)
+    fname = figs.save(fig, "practical_orders")
+    out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + fname + r"}"
+               r"\caption{Practical convergence in $1/K$ (left, $\phi=1/32$) and in $\phi$ (right, $K=16$).}"
+               r"\end{figure}")
+    return "\n".join(out)
+
+
+def _work_precision_text(root):
+    out = [r"\subsection{Numeric evaluators: work and precision}"]
+    path = root / WORK_PRECISION_JSON
+    if not path.exists():
+        out.append(r"(\texttt{benchmarks/work\_precision.py} has not been run on this checkout.)")
+        return "\n".join(out)
+    data = json.loads(path.read_text())
+    out.append(rf"From \texttt{{benchmarks/results/work\_precision.json}} ({_tex_escape(data['scheme'])}, "
+               rf"\texttt{{{_tex_escape(data['kernel'])}}}, {data['K_points']} values of $K$ from $2\phi$ to "
+               r"$10^8$ per $N$; errors against 50-digit lattice sums).")
+    out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Points per second and largest relative "
+               r"errors.}\begin{tabular}{rrrrrrrr}\hline $N$ & symsph pts/s & err $M$ & err $B$ & naive pts/s & "
+               r"err $M$ & err $B$ & speed ratio \\ \hline")
+    for r in data["rows"]:
+        a, b = r["symsph"], r["naive"]
+        out.append(f"{r['N']} & ${_num(a['points_per_s'])}$ & ${_num(a['max_rel_err_M'], 2)}$ & "
+                   f"${_num(a['max_rel_err_B'], 2)}$ & ${_num(b['points_per_s'])}$ & "
+                   f"${_num(b['max_rel_err_M'], 2)}$ & ${_num(b['max_rel_err_B'], 2)}$ & "
+                   f"{r['speed_ratio_symsph_over_naive']:.1f} \\\\")
+    out.append(r"\hline\end{tabular}\end{table}")
+    worst_large = max(r["symsph"].get("max_rel_err_M_where_M_ge_1e-8", float("nan")) for r in data["rows"])
+    worst_abs = max(r["symsph"].get("max_abs_err_M", float("nan")) for r in data["rows"])
+    out.append(r"The relative error of $M$ above $10^{-12}$ at large $N$ occurs only at the Nyquist wave, where "
+               r"$M$ itself is tiny (a near-total cancellation): where $|M|\ge10^{-8}$ the largest relative error "
+               rf"is ${_num(worst_large, 2)}$, and the largest absolute error anywhere is ${_num(worst_abs, 2)}$.")
+    return "\n".join(out)
+
+
+def _section_claims(records, schemes):
+    from .lattice import SEED_FORMULAS, seed_agreement
+    by = {(r["scheme"], r["kernel"]): r for r in records}
+    out = [r"\section{The derived results against the seed's claims}", r"\begin{enumerate}"]
+    for s in schemes:
+        rows = [r for (sc, _), r in by.items() if sc == s and isinstance(r["smoothness"], int)]
+        if not rows:
+            continue
+        match = [r for r in rows if r["order_phi"] == r["smoothness"]]
+        differ = [r for r in rows if r["order_phi"] != r["smoothness"]]
+        text = (rf"\item \emph{{Order in $\phi$ equals the kernel's smoothness}} ({_tex_escape(s)}): holds for "
+                rf"{len(match)} of {len(rows)} finite-smoothness kernels")
+        if differ:
+            text += ("; differs for " + ", ".join(
+                rf"\texttt{{{_tex_escape(r['kernel'])}}} ($C^{{{r['smoothness']}}}$, order {r['order_phi']}"
+                rf" integer / {r['order_phi_generic']} generic)" for r in differ[:6])
+                + (" and more" if len(differ) > 6 else ""))
+        out.append(text + ".")
+    uncond = sorted({s for (s, k), r in by.items() if r["unconditional"] and k in ("wendland_c2", "wendland_c4")})
+    out.append(r"\item \emph{Two of the four schemes converge independently of $K$ and $\phi$}: with the Wendland "
+               rf"kernels the derivation finds {len(uncond)} unconditional ({', '.join(map(_tex_escape, uncond))})"
+               + (r"; the derivation wins where this differs from the seed." if len(uncond) != 2 else "."))
+    for name in SEED_FORMULAS:
+        diff = seed_agreement(name)
+        out.append(rf"\item \emph{{The seed's dispersion relation of the {_tex_escape(name)} scheme}}: derived "
+                   rf"minus seed $= {sp.latex(diff)}$, " + ("agreement." if diff == 0 else "disagreement."))
+    if any("stable" in r for r in records):
+        ho4 = sorted({s for (s, k), r in by.items() if k.endswith("_ho4") and r.get("stable") is False})
+        always = sorted({s for (s, _) in by} - {s for (s, k), r in by.items() if r.get("stable") is False})
+        out.append(r"\item \emph{High-order kernels make some SPH Laplacians tensile-unstable; one scheme stays "
+                   r"stable with classical and high-order kernels}: unstable with a \_ho4 kernel: "
+                   + (", ".join(map(_tex_escape, ho4)) or "none") + "; stable with every kernel analysed: "
+                   + (", ".join(map(_tex_escape, always)) or "none") + ".")
+    out.append(r"\end{enumerate}")
+    return "\n".join(out)
+
+
+# ---- the build --------------------------------------------------------------------------
+def _compile(folder, progress):
+    tex = f"{REPORT_NAME}.tex"
+    if shutil.which("latexmk"):
+        cmd = ["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-quiet", tex]
+    elif shutil.which("pdflatex"):
+        cmd = ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", tex]
+    else:
+        progress("no latexmk/pdflatex on the PATH: the .tex is written, the PDF is not")
+        return None
+    progress("compiling the PDF ...")
+    for _ in range(1 if cmd[0] == "latexmk" else 2):
+        proc = subprocess.run(cmd, cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if proc.returncode != 0:
+            log = folder / f"{REPORT_NAME}.log"
+            lines = log.read_text(errors="replace").splitlines() if log.exists() else proc.stdout.splitlines()
+            raise SymsphError("LaTeX failed: " + " | ".join(line for line in lines[-15:] if line.strip())[-400:])
+    return folder / f"{REPORT_NAME}.pdf"
+
+
+def _report_scenes(root, schemes, kernels):
+    """The report's scenes, restricted to the requested schemes and kernels."""
+    import dataclasses
+    from .scenes import load_scene
+    out = []
+    for path in sorted((root / SCENES_SUBDIR).glob("*.toml")):
+        sc = load_scene(path)
+        keep_s = tuple(s for s in sc.schemes if schemes is None or s in schemes)
+        keep_k = tuple(k for k in sc.kernels if kernels is None or k in kernels)
+        if keep_s and keep_k:
+            out.append(dataclasses.replace(sc, schemes=keep_s, kernels=keep_k))
+    return out
+
+
+def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, progress=None,
+                 cache_dir=None, use_cache=True, project=None):
+    """Build the report into ``out`` from the scenes in ``derivations/report``; returns the paths written."""
+    from . import cache
+    from .kernels import kernel
+    from .scenes import output_folder, run_scene
+    from .schemes import SCHEMES, scheme
+    progress = _progress(progress)
+    for s in schemes or ():
+        scheme(s)
+    for k in kernels or ():
+        kernel(k)
+    root = Path(project).resolve() if project else project_root()
+    if project and not (root / SCENES_SUBDIR).is_dir():
+        raise SymsphError(f"{str(root)!r} has no {SCENES_SUBDIR}/ folder")
+    scenes = _report_scenes(root, schemes, kernels)
+    out = output_folder(out, probe_write=True)
+    if cache_dir:
+        cache.set_cache_dir(cache_dir)
+    cache.set_enabled(use_cache)
+    start = time.perf_counter()
+    build = Path(tempfile.mkdtemp(prefix=".symsph-report-", dir=out))
+    try:
+        data = {}
+        for sc in scenes:
+            progress(f"scene {sc.stem}: {len(sc.schemes)} x {len(sc.kernels)} pairs ...")
+            res = run_scene(sc, build / "scenes" / sc.stem, jobs=jobs, cache_dir=cache_dir, use_cache=use_cache,
+                            progress=lambda m: progress("  " + m))
+            data[sc.stem] = {p.name: json.loads(p.read_text()) for p in res.files if p.suffix == ".json"}
+        records = data.get("01_orders", {}).get("orders.json", [])
+        orders_by = {(r["scheme"], r["kernel"]): r for r in records}
+        used_schemes = [s for s in SCHEMES if schemes is None or s in schemes]
+        figs = _Figures(build)
+        parts = [_section_schemes(used_schemes), _section_seed_figures(figs, data, orders_by),
+                 _orders_table(records), _section_error_maps(figs, data),
+                 _section_stability(figs, data, records, used_schemes),
+                 _section_verification(figs, data, root, progress), _section_claims(records, used_schemes)]
+        from . import __version__
+        head = (r"\documentclass[10pt]{article}" "\n"
+                r"\usepackage[margin=2cm]{geometry}\usepackage{amsmath,amssymb,graphicx}" "\n"
+                r"\title{symsph: dispersion analysis of SPH Laplacians}" "\n"
+                rf"\author{{generated by symsph {__version__} with SymPy {sp.__version__}}}" "\n"
+                r"\date{}" "\n" r"\begin{document}\maketitle" "\n"
+                r"\noindent Every number, table and figure below was computed by symsph when this document was "
+                r"built, from the scenes in \texttt{derivations/report/} and the output files of the benchmarks; "
+                r"nothing is typed in by hand. Conventions: support radius $h$, $q=|x|/h$, $\int W\,dx=1$, "
+                r"$\phi=\Delta x/h$, $K=\lambda/h$, $B=M-1$." "\n")
+        tex = head + "\n\n".join(parts) + "\n\\end{document}\n"
+        (build / f"{REPORT_NAME}.tex").write_text(tex)
+        (build / "orders.json").write_text(json.dumps(records, indent=1) + "\n")
+        pdf_path = _compile(build, progress) if pdf else None
+        # move into place: figures and data first, the PDF, the .tex last
+        names = list(figs.names) + ["orders.json"] + ([pdf_path.name] if pdf_path else []) + [f"{REPORT_NAME}.tex"]
+        if pdf_path is None and (out / f"{REPORT_NAME}.pdf").exists():
+            (out / f"{REPORT_NAME}.pdf").unlink()       # a stale PDF would not match the new .tex
+        written = []
+        for name in names:
+            os.replace(build / name, out / name)
+            written.append(out / name)
+        progress(f"report written to {out} in {time.perf_counter() - start:.1f} s")
+        return written
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+
+
+def report_main(argv=None):
+    """``symsph-report``: build the LaTeX report."""
+    from .cli import _Parser
+    parser = _Parser(prog="symsph-report", description="Build the symsph LaTeX report (tex, figures, PDF).")
+    parser.add_argument("--out", default="reports", help="output folder (default: reports/)")
+    parser.add_argument("--scheme", action="append", metavar="NAME", help="restrict to these schemes")
+    parser.add_argument("--kernel", action="append", metavar="NAME", help="restrict to these kernels")
+    parser.add_argument("--project", help="the symsph checkout holding derivations/report (default: found "
+                                          "from the current folder)")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--no-pdf", action="store_true", help="write the .tex and figures only")
+    parser.add_argument("--cache-dir")
+    parser.add_argument("--no-cache", action="store_true")
+    parser.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error("--jobs must be at least 1")
+    progress = None if args.quiet else (lambda m: print(f"symsph-report: {m}", file=sys.stderr, flush=True))
+    from .cli import guarded
+    status, _ = guarded("symsph-report", lambda: build_report(
+        args.out, args.scheme, args.kernel, jobs=args.jobs, pdf=not args.no_pdf, progress=progress,
+        cache_dir=args.cache_dir, use_cache=not args.no_cache, project=args.project))
+    return status or 0
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(report_main())

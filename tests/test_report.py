@@ -1,0 +1,94 @@
+"""The generated LaTeX report (issue: report)."""
+
+import json
+import re
+import shutil
+
+import pytest
+
+from symsph import report
+from symsph.cli import derive_orders_main
+from symsph.errors import SymsphError
+
+SUBSET = dict(schemes=["difference", "brookshaw"], kernels=["wendland_c2", "quartic_spline"])
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    report.build_report(out, jobs=1, **SUBSET)
+    return out
+
+
+def test_files_exist_are_nontrivial_and_referenced(built):
+    tex = (built / f"{report.REPORT_NAME}.tex").read_text()
+    figures = sorted(p.name for p in built.glob("*.pdf") if p.stem != report.REPORT_NAME)
+    assert len(figures) >= 6
+    for name in figures:
+        assert (built / name).stat().st_size > 5000
+        assert "{" + name + "}" in tex
+    for name in re.findall(r"\\includegraphics\[[^]]*\]\{([^}]+)\}", tex):
+        assert (built / name).exists()
+    assert not list(built.glob(".symsph-report-*"))     # the build folder is gone
+
+
+@pytest.mark.skipif(not (shutil.which("latexmk") or shutil.which("pdflatex")), reason="no TeX installation")
+def test_pdf_compiles(built):
+    pdf = built / f"{report.REPORT_NAME}.pdf"
+    assert pdf.exists() and pdf.read_bytes()[:5] == b"%PDF-" and pdf.stat().st_size > 50_000
+
+
+def test_tex_is_deterministic(built, tmp_path):
+    report.build_report(tmp_path, jobs=1, pdf=False, **SUBSET)
+    assert (tmp_path / f"{report.REPORT_NAME}.tex").read_bytes() == \
+        (built / f"{report.REPORT_NAME}.tex").read_bytes()
+
+
+def test_table_equals_derive_orders_json(built, capsys):
+    args = sum((["--scheme", s] for s in SUBSET["schemes"]), []) + \
+        sum((["--kernel", k] for k in SUBSET["kernels"]), [])
+    assert derive_orders_main(args + ["--json", "--quiet", "--jobs", "1"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    assert json.loads((built / "orders.json").read_text()) == cli
+    tex = (built / f"{report.REPORT_NAME}.tex").read_text()
+    for scheme in SUBSET["schemes"]:
+        table = tex[tex.index("\\caption{Scheme \\texttt{" + scheme + "}.}"):]
+        table = table[:table.index("\\end{tabular}")]
+        rows = [line for line in table.splitlines() if line.startswith("\\texttt{")]
+        mine = [r for r in cli if r["scheme"] == scheme]
+        assert len(rows) == len(mine)
+        for line, r in zip(rows, mine):
+            assert line.startswith("\\texttt{" + r["kernel"].replace("_", "\\_") + "} & ")
+            cells = [c.strip() for c in line.rstrip("\\ ").split("&")]
+            assert cells[2].split()[0] == str(r["order_phi"])
+            assert cells[3] == str(r["order_phi_generic"]) and cells[4] == str(r["order_K"])
+            assert cells[6] == ("yes" if r["stable"] else "no")
+
+
+def test_claims_section_is_computed(built):
+    tex = (built / f"{report.REPORT_NAME}.tex").read_text()
+    claims = tex[tex.index("against the seed's claims"):]
+    assert "derived minus seed $= 0$" in claims
+    assert "Order in $\\phi$ equals the kernel's smoothness" in claims
+
+
+def test_bad_output_folders(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(SymsphError, match="is a file"):
+        report.build_report(blocker, **SUBSET)
+    assert report.report_main(["--out", str(blocker), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "is a file" in err
+    assert report.report_main(["--out", "/proc/symsph-report/x", "--quiet"]) == 2
+    assert "cannot create" in capsys.readouterr().err
+    assert report.report_main(["--out", str(tmp_path / "r"), "--scheme", "laplace", "--quiet"]) == 2
+
+
+def test_failed_build_leaves_nothing_that_looks_complete(tmp_path, monkeypatch):
+    def boom(*a, **k):
+        raise SymsphError("simulated failure in the last section")
+    monkeypatch.setattr(report, "_section_claims", boom)
+    with pytest.raises(SymsphError):
+        report.build_report(tmp_path, jobs=1, pdf=False, schemes=["difference"], kernels=["wendland_c2"])
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,214 @@
+"""Scenes: validation, laziness, parallel runs, the cache under concurrency (issue: scenes)."""
+
+import multiprocessing
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import symsph
+from symsph import cache, scenes
+from symsph.cli import symsph_main
+from symsph.scenes import SceneError, load_scene, run_scene
+
+DERIVATIONS = Path(__file__).resolve().parent.parent / "derivations"
+
+
+def write(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+ONE_ORDER = """
+    [select]
+    schemes = ["brookshaw"]
+    kernels = ["wendland_c2"]
+    [[output]]
+    kind = "orders"
+    file = "o.json"
+"""
+
+CURVE = """
+    [select]
+    schemes = ["difference"]
+    kernels = ["wendland_c4"]
+    [[output]]
+    kind = "adr_curve"
+    K = 100.0
+    phi = {min = 0.01, max = 0.5, points = 20}
+    file = "c.json"
+"""
+
+
+def kinds(steps):
+    return {s.split(":")[0] for s in steps}
+
+
+def test_one_order_derives_nothing_else(tmp_path):
+    result = run_scene(write(tmp_path, ONE_ORDER), tmp_path / "out", use_cache=False)
+    assert result.steps == ["kernel:brookshaw/wendland_c2", "lattice:brookshaw/wendland_c2",
+                            "expansion:brookshaw/wendland_c2"]
+    assert [p.name for p in result.files] == ["o.json"]
+
+
+def test_rerun_reuses_the_cached_block(tmp_path, monkeypatch):
+    cache.set_cache_dir(tmp_path / "cache")
+    try:
+        path = write(tmp_path, CURVE)
+        first = run_scene(path, tmp_path / "a")
+        assert "evaluator:difference/wendland_c4" in first.steps
+        monkeypatch.setattr(scenes, "_run_block", lambda *a, **k: pytest.fail("recomputed a cached block"))
+        cache._memory.clear()                      # from disk, not from this process's memory
+        second = run_scene(path, tmp_path / "b")
+        assert second.steps == ["cached:difference/wendland_c4"]
+        assert (tmp_path / "a" / "c.json").read_bytes() == (tmp_path / "b" / "c.json").read_bytes()
+    finally:
+        cache.set_cache_dir(None)
+
+
+def test_numeric_curves_never_run_the_expansion(tmp_path, monkeypatch):
+    import symsph.asymptotics as asym
+
+    def forbidden(*a, **k):
+        raise AssertionError("the asymptotic expansion ran")
+    monkeypatch.setattr(asym, "analyse", forbidden)
+    result = run_scene(write(tmp_path, CURVE), tmp_path / "out", use_cache=False)
+    assert kinds(result.steps) == {"kernel", "lattice", "evaluator"}
+    assert (tmp_path / "out" / "c.json").stat().st_size > 100
+
+
+def test_simulations_run_only_when_asked(tmp_path):
+    stab = run_scene(use_cache=False, out=tmp_path / "a", scene=write(tmp_path, """
+        [select]
+        schemes = ["nested"]
+        kernels = ["wendland_c2"]
+        [[output]]
+        kind = "stability"
+        phi = [0.5, 0.25]
+        file = "s.json"
+    """))
+    assert "simulation" not in kinds(stab.steps) and "stability" in kinds(stab.steps)
+    sim = run_scene(use_cache=False, out=tmp_path / "b", scene=write(tmp_path, """
+        [select]
+        schemes = ["nested"]
+        kernels = ["wendland_c2"]
+        [[output]]
+        kind = "simulation"
+        K = 5.0
+        phi = 0.25
+        file = "m.json"
+    """, "m.toml"))
+    assert "simulation" in kinds(sim.steps) and "expansion" not in kinds(sim.steps)
+
+
+BAD = [
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n"
+     "colour = 'red'\n", "output[0].colour", "unknown key"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c9']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
+     "select.kernels", "unknown kernel"),
+    ("[select]\nschemes = ['laplace']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
+     "select.schemes", "unknown scheme"),
+    ("[select]\nschemes = 'difference'\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
+     "select.schemes", "array"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
+     "file = 'm.json'\nK = 0.1\nphi = 0.25\n", "output[0].K", "resolvable limit"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
+     "file = 'm.json'\nK = 10.0\nphi = 1.5\n", "output[0].phi", "outside (0, 1]"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'error_map'\n"
+     "file = 'e.pdf'\nK = {min = 10, max = 10, points = 5}\nphi = {min = 0.1, max = 0.5, points = 4}\n",
+     "output[0].K", "empty range"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'adr_curve'\n"
+     "file = 'c.json'\nK = '500'\nphi = {min = 0.1, max = 0.5, points = 4}\n", "output[0].K", "must be"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'stability'\n"
+     "file = 'x.json'\nphi = [0.5, 0.0]\n", "output[0].phi", "outside (0, 1]"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\n"
+     "file = '../o.json'\n", "output[0].file", "plain file name"),
+    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n", "output", "at least one"),
+    ("[selec]\n", "selec", "unknown key"),
+    ("[select\nschemes = 1", None, "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text, key, reason", BAD)
+def test_invalid_scenes_are_refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    monkeypatch.setattr(scenes, "_run_block", lambda *a, **k: pytest.fail("computed for an invalid scene"))
+    with pytest.raises(SceneError) as exc:
+        load_scene(path)
+    msg = str(exc.value)
+    assert str(path) in msg and reason in msg and (key is None or key in msg)
+    assert symsph_main(["run", str(path), "--quiet", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and reason in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_scene_file(tmp_path, capsys):
+    assert symsph_main(["run", str(tmp_path / "nope.toml"), "--quiet"]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_parallel_run_is_identical_to_serial(tmp_path):
+    text = """
+        [select]
+        schemes = ["difference", "brookshaw"]
+        kernels = ["wendland_c2", "cubic_spline"]
+        [[output]]
+        kind = "cheapest"
+        K = [10.0, 50.0]
+        target = 1e-3
+        N_max = 100
+        file = "cheap.json"
+        [[output]]
+        kind = "error_map"
+        K = {min = 1.0, max = 100.0, points = 12}
+        phi = {min = 0.05, max = 0.5, points = 8}
+        file = "map.json"
+    """
+    path = write(tmp_path, text)
+    serial = run_scene(path, tmp_path / "serial", jobs=1, use_cache=False)
+    parallel = run_scene(path, tmp_path / "parallel", jobs=2, use_cache=False)
+    assert serial.steps == parallel.steps
+    for name in ("cheap.json", "map.json"):
+        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "parallel" / name).read_bytes()
+
+
+def _writer(directory, barrier):
+    cache.set_cache_dir(directory)
+    cache.set_enabled(True)
+    barrier.wait()
+    return cache.cached("concurrency-test", ("same key",), lambda: list(range(200_000)))
+
+
+def test_concurrent_writes_leave_one_valid_entry(tmp_path):
+    ctx = multiprocessing.get_context("spawn")
+    barrier = ctx.Manager().Barrier(2)
+    with ctx.Pool(2) as pool:
+        results = pool.starmap(_writer, [(str(tmp_path), barrier)] * 2)
+    assert results[0] == results[1] == list(range(200_000))
+    entries = list(tmp_path.glob("*/*.pkl"))
+    assert len(entries) == 1 and not list(tmp_path.glob("*/.tmp-*"))
+    cache.set_cache_dir(tmp_path)
+    try:
+        cache._memory.clear()
+        ok, value = cache._read(entries[0].stem)
+        assert ok and value == list(range(200_000))
+    finally:
+        cache.set_cache_dir(None)
+
+
+def test_clear_cache_command(tmp_path, capsys):
+    (tmp_path / "ab").mkdir()
+    (tmp_path / "ab" / "abcd.pkl").write_bytes(b"x")
+    assert symsph_main(["clear-cache", "--cache-dir", str(tmp_path)]) == 0
+    assert not list(tmp_path.glob("*/*.pkl"))
+    cache.set_cache_dir(None)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(p.name for p in DERIVATIONS.glob("*.toml")))
+def test_example_scenes_run(tmp_path, name):
+    result = run_scene(DERIVATIONS / name, tmp_path, jobs=2)
+    assert result.files and all(p.stat().st_size > 50 for p in result.files)
