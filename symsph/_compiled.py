@@ -49,6 +49,15 @@ def lattice_geometry(ph):
 
 
 @njit(cache=True)
+def point_setup(Kv, ph, nu, modulus, pre_a, pre_s):
+    """Per-point quantities shared by the series kernels: ``(N, on_integer, 1/phi, N mod
+    modulus, omega = nu k h, theta = omega phi, prefactor A K^s)``."""
+    N, on_int, inv = lattice_geometry(ph)
+    omega = nu * TWO_PI / Kv
+    return N, on_int, inv, N % modulus, omega, omega * ph, pre_a * Kv ** pre_s
+
+
+@njit(cache=True)
 def offset(p, s, N, on_integer, inv):
     """``x_b = ceil(b/phi) - b/phi`` for ``b = p/s`` (exact on integer lattices)."""
     if p == 0:
@@ -162,11 +171,7 @@ def lattice_correction(Ks, phis, kind, nu, pre_a, pre_s, bp_p, bp_s, jumps, m_to
     for i in range(Ks.shape[0]):
         Kv = Ks[i]
         ph = phis[i]
-        N, on_int, inv = lattice_geometry(ph)
-        rho = N % modulus
-        omega = nu * TWO_PI / Kv
-        theta = omega * ph
-        A = pre_a * Kv ** pre_s
+        N, on_int, inv, rho, omega, theta, A = point_setup(Kv, ph, nu, modulus, pre_a, pre_s)
         total = 0.0
         total_abs = 0.0
         zero_freq = 0.0
@@ -445,11 +450,7 @@ def lattice_sum_eform(Ks, phis, kind, nu, pre_a, pre_s, bp_p, bp_s, jumps, m_top
     for i in range(Ks.shape[0]):
         Kv = Ks[i]
         ph = phis[i]
-        N, on_int, inv = lattice_geometry(ph)
-        rho = N % modulus
-        omega = nu * TWO_PI / Kv
-        th = omega * ph
-        A = pre_a * Kv ** pre_s
+        N, on_int, inv, rho, omega, th, A = point_setup(Kv, ph, nu, modulus, pre_a, pre_s)
         # u = 1/(e^{i th} - 1) = -1/2 - (i/2) cot(th/2)
         ur = -0.5
         ui = -0.5 * math.cos(0.5 * th) / math.sin(0.5 * th)

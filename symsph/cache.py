@@ -126,42 +126,42 @@ def _write(key, value):
         print(f"symsph: could not write cache entry ({exc}); continuing without it", file=sys.stderr)
 
 
-def cached(step, parts, compute):
-    """Return ``compute()`` for the step ``step`` keyed by ``parts``, from cache when possible."""
-    key = content_key(step, *parts)
+def _get(key):
+    """``(found, value)`` from memory, then disk."""
     if key in _memory:
-        return _memory[key]
+        return True, _memory[key]
     if _enabled():
         ok, value = _read(key)
         if ok:
             _memory[key] = value
-            return value
-    value = compute()
+            return True, value
+    return False, None
+
+
+def _put(key, value):
     _memory[key] = value
     if _enabled():
         _write(key, value)
+
+
+def cached(step, parts, compute):
+    """Return ``compute()`` for the step ``step`` keyed by ``parts``, from cache when possible."""
+    key = content_key(step, *parts)
+    found, value = _get(key)
+    if not found:
+        value = compute()
+        _put(key, value)
     return value
 
 
 def lookup(step, parts):
     """The cached value of ``(step, parts)`` or ``None`` (memory, then disk)."""
-    key = content_key(step, *parts)
-    if key in _memory:
-        return _memory[key]
-    if _enabled():
-        ok, value = _read(key)
-        if ok:
-            _memory[key] = value
-            return value
-    return None
+    return _get(content_key(step, *parts))[1]
 
 
 def store(step, parts, value):
     """Cache ``value`` for ``(step, parts)`` (memory, and disk when enabled)."""
-    key = content_key(step, *parts)
-    _memory[key] = value
-    if _enabled():
-        _write(key, value)
+    _put(content_key(step, *parts), value)
 
 
 def clear_cache(memory=True, disk=True):

@@ -354,13 +354,13 @@ def _run_block(scheme, kern, outputs, cache_dir=None, use_cache=True):
                              "neighbours_per_support": None if N is None else 2 * N - 1})
             data[i] = rows
         elif out.kind == "stability":
-            from .stability import analyse_stability, stability_margin
+            from .stability import TOLERANCE, analyse_stability, stability_margin
             phis = _grid(p["phi"]) if isinstance(p["phi"], dict) else np.asarray(p["phi"], dtype=float)
             m = stability_margin(scheme, kobj, phis)
-            verdict = analyse_stability(scheme, kobj).as_record() if kern in _builtin_kernels() else None
+            verdict = analyse_stability(scheme, kobj).as_record()
             data[i] = {"phi": phis.tolist(), "M_min": np.atleast_1d(m.M_min).tolist(),
                        "K_at_min": np.atleast_1d(m.K_at_min).tolist(),
-                       "stable_at_these_phi": bool(np.all(np.atleast_1d(m.M_min) >= -1e-13)),
+                       "stable_at_these_phi": bool(np.all(np.atleast_1d(m.M_min) >= -TOLERANCE)),
                        "verdict": verdict}
             if "stability" not in [s.split(":")[0] for s in steps]:
                 ran("stability")
@@ -382,7 +382,8 @@ def _run_block(scheme, kern, outputs, cache_dir=None, use_cache=True):
             sign = np.zeros(KK.shape, dtype=int)
             ok = KK >= 2 * PP
             M = d.multiplier(KK[ok], PP[ok])
-            sign[ok] = np.where(M < -1e-13, -1, 1)
+            from .stability import TOLERANCE
+            sign[ok] = np.where(M < -TOLERANCE, -1, 1)
             data[i] = {"K": Ks.tolist(), "phi": phis.tolist(), "sign": sign.tolist()}
     return steps, data
 
@@ -393,11 +394,6 @@ def _block_key(pair, outputs):
     sch, kern = get_scheme(pair[0]), get_kernel(pair[1])
     return (sch.name, sch.content_key, kern.name, kern.content_key,
             repr([(o.kind, sorted(o.params.items())) for o in outputs]))
-
-
-def _builtin_kernels():
-    from .kernels import KERNELS
-    return KERNELS
 
 
 # ---- writing outputs --------------------------------------------------------------------------

@@ -21,8 +21,9 @@ the seed), and the diffusion problem is ``u_t = A^2 u_xx``.  With
 >>> r = mode_multiplier("difference", "wendland_c2", K=10.0, phi=0.1)
 >>> r.n_particles, r.n_wavelengths
 (100, 1)
->>> round(r.M_sim, 10)
-0.9573067735
+>>> import symsph      # the derived ADR, computed by the other half of the package
+>>> abs(r.M_sim / float(symsph.dispersion("difference", "wendland_c2").multiplier(10.0, 0.1)) - 1) < 1e-12
+True
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from .errors import DomainError, SymsphError, UnknownNameError
 from .kernels import Kernel, kernel as _kernel
 
 __all__ = [
-    "SCHEMES", "INTEGRATORS", "SAFETY", "Neighbours", "neighbours", "Laplacian",
+    "SCHEMES", "AMPLIFICATION", "INTEGRATORS", "SAFETY", "Neighbours", "neighbours", "Laplacian",
     "stiffness_bound", "stable_dt", "step", "ModeResult", "mode_multiplier", "realise_lattice",
     "GrowthResult", "growth_run", "cole_hopf", "BurgersResult", "burgers",
     "order_in_K", "order_in_phi", "practical_orders", "PRACTICAL_FLOW",
@@ -46,10 +47,28 @@ __all__ = [
 
 SCHEMES = ("direct", "difference", "nested", "brookshaw")
 
-#: Real-axis stability limits |z| of the explicit integrators (z = lambda dt).
-#: Forward Euler and RK2: exactly 2; RK4: the real root of 1 + z + ... + z^4/24 = 1 at
-#: z = -2.785293563405282.
-INTEGRATORS = {"euler": 2.0, "rk2": 2.0, "rk4": 2.785293563405282}
+#: Amplification polynomials ``R(z)`` of one step on ``y' = lambda y`` (``z = lambda dt``),
+#: coefficients from the constant term up.
+AMPLIFICATION = {"euler": (1.0, 1.0), "rk2": (1.0, 1.0, 1 / 2), "rk4": (1.0, 1.0, 1 / 2, 1 / 6, 1 / 24)}
+
+
+def _real_axis_limit(coeffs):
+    """``beta`` with ``|R(-x)| <= 1`` on ``[0, beta]``: the smallest positive root of ``R(-x) = +-1``.
+
+    >>> round(_real_axis_limit(AMPLIFICATION["euler"]), 12), round(_real_axis_limit(AMPLIFICATION["rk4"]), 6)
+    (2.0, 2.785294)
+    """
+    roots = []
+    for target in (1.0, -1.0):
+        c = [(-1) ** k * a for k, a in enumerate(coeffs)]
+        c[0] -= target
+        roots += [r.real for r in np.roots(c[::-1]) if abs(r.imag) < 1e-9 and r.real > 1e-9]
+    return float(min(roots))
+
+
+#: Real-axis stability limits ``|z|`` of the explicit integrators, derived from
+#: :data:`AMPLIFICATION` (forward Euler and RK2: 2; RK4: 2.7853).
+INTEGRATORS = {method: _real_axis_limit(c) for method, c in AMPLIFICATION.items()}
 
 #: Default safety factor on the time step: dt = SAFETY * limit / (A^2 * bound), where
 #: ``bound`` is a Gershgorin bound of the operator's spectrum (so this is conservative).
@@ -222,31 +241,19 @@ def step(rhs, y, dt, method="rk4"):
     raise UnknownNameError("integrator", method, INTEGRATORS)
 
 
-def _amplification(z, method):
-    if method == "euler":
-        return 1 + z
-    if method == "rk2":
-        return 1 + z + z * z / 2
-    return 1 + z + z * z / 2 + z ** 3 / 6 + z ** 4 / 24
-
-
 def _invert_amplification(log_g, method):
     """The real ``z`` near 0 with ``R(z) = g``: the exact ``lambda dt`` behind a measured
     per-step factor ``g = exp(log_g)``.
 
-    Solved as ``z (1 + z/2 + z^2/6 + z^3/24) = expm1(log_g)`` so that no ``1 - g``
-    cancellation occurs for slow modes (Newton from ``log_g``).
+    Solved as ``R(z) - 1 = expm1(log_g)`` (``R - 1`` has no constant term), so that no
+    ``1 - g`` cancellation occurs for slow modes (Newton from ``log_g``).
     """
+    coeffs = AMPLIFICATION[method]
     target = math.expm1(log_g)
     z = log_g
     for _ in range(60):
-        if method == "euler":
-            f, df = z - target, 1.0
-        elif method == "rk2":
-            f, df = z * (1 + z / 2) - target, 1 + z
-        else:
-            f = z * (1 + z / 2 + z * z / 6 + z ** 3 / 24) - target
-            df = 1 + z + z * z / 2 + z ** 3 / 6
+        f = sum(c * z ** k for k, c in enumerate(coeffs) if k) - target
+        df = sum(k * c * z ** (k - 1) for k, c in enumerate(coeffs) if k)
         dz = f / df
         z -= dz
         if abs(dz) <= 1e-17 * abs(z):

@@ -38,15 +38,15 @@ from .dispersion import dispersion
 from .errors import DomainError, UnknownNameError
 from .kernels import kernel as get_kernel
 from .schemes import scheme as get_scheme
+# the integrators' real-axis stability limits live with the time stepping (derived from
+# their amplification polynomials there)
+from .simulate import INTEGRATORS
 
 __all__ = [
     "INTEGRATORS", "TOLERANCE", "Margin", "stability_margin", "max_eigen_coefficient",
     "dt_coefficient", "continuum_condition", "continuum_margin", "failing_intervals",
     "Stability", "analyse_stability", "REFERENCE_PHI", "nonnegative_by_structure",
 ]
-
-#: Real-axis stability limits of the explicit integrators (|z|, z = lambda dt).
-INTEGRATORS = {"euler": 2.0, "rk2": 2.0, "rk4": 2.785293563405282}
 
 #: ``M >= -TOLERANCE`` counts as ``M >= 0``: the float evaluators are accurate to
 #: about ``7e-16`` absolute where ``M`` is small (README), and several Nyquist values
