@@ -28,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 def run(args, cache_dir):
     env = dict(os.environ, SYMSPH_CACHE_DIR=str(cache_dir))
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "symsph.cli", "--quiet", "--json"] + args,
+    subprocess.run([sys.executable, "-m", "symsph.studies.cli", "--quiet", "--json"] + args,
                    check=True, env=env, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
 

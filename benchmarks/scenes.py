@@ -49,7 +49,7 @@ def main():
         tmp = Path(tmp)
         scene = tmp / "one.toml"
         scene.write_text(ONE_ITEM)
-        run = [sys.executable, "-c", "import sys; from symsph.cli import symsph_main; sys.exit(symsph_main())"]
+        run = [sys.executable, "-c", "import sys; from symsph.studies.cli import symsph_main; sys.exit(symsph_main())"]
 
         def env_for(name):
             env = dict(os.environ, SYMSPH_CACHE_DIR=str(tmp / f"cache-{name}"))
@@ -64,7 +64,7 @@ def main():
               f"warm {results['one_item_scene_warm_s']:.1f} s; fig-1 scene cold {results['fig1_scene_cold_s']:.1f} s",
               flush=True)
         if not args.skip_report:
-            rep = [sys.executable, "-m", "symsph.report", "--out", str(tmp / "rep"), "--no-pdf", "--quiet",
+            rep = [sys.executable, "-m", "symsph.studies.report", "--out", str(tmp / "rep"), "--no-pdf", "--quiet",
                    "--jobs", "2"]
             results["full_report_cold_s"] = timed(rep, env_for("report"))
             results["full_report_warm_s"] = timed(rep, env_for("report"))

@@ -27,7 +27,7 @@ import numpy as np
 import sympy as sp
 
 import symsph
-from symsph.symbols import K as Ksym, phi as phisym, q
+from symsph.core.symbols import K as Ksym, phi as phisym, q
 
 HERE = Path(__file__).resolve().parent
 

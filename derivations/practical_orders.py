@@ -4,7 +4,7 @@ Viscous Burgers ``u_t + u u_x = nu u_xx`` with particles moving at ``u`` (neighb
 change), ``u(x, 0) = U sin(2 pi x)``, against Cole--Hopf (symsph.simulate).  For each
 scheme and kernel: the order in 1/K at fixed phi, the order in phi at fixed K (self-
 convergence at the same material particles) and the effect of random initial disorder,
-each next to the derived orders (``symsph.simulate.practical_orders``).  Writes
+each next to the derived orders (``symsph.studies.practical.practical_orders``).  Writes
 derivations/results/practical_orders.json, which the report reuses.
 
     python derivations/practical_orders.py [--quick]
@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from symsph import simulate
+from symsph.studies.practical import practical_orders
 
 HERE = Path(__file__).resolve().parent
 
@@ -25,7 +25,7 @@ def main():
     parser.add_argument("--quick", action="store_true", help="fewer resolutions (a smoke test)")
     parser.add_argument("--out", default=str(HERE / "results" / "practical_orders.json"))
     args = parser.parse_args()
-    result = simulate.practical_orders(quick=args.quick, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    result = practical_orders(quick=args.quick, progress=lambda m: print(m, file=sys.stderr, flush=True))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")

@@ -13,7 +13,7 @@ import argparse
 import sympy as sp
 
 import symsph
-from symsph.lattice import SEED_FORMULAS, derive, seed_agreement
+from symsph.derivation.lattice import SEED_FORMULAS, derive, seed_agreement
 
 
 def main():

@@ -1,10 +1,23 @@
-"""symsph: exact dispersion analysis of SPH Laplacians.
+"""symsph: exact dispersion analysis of SPH discretisations.
 
 From a declared neighbour-sum operator symsph derives the exact lattice
 multiplier ``M(K, phi) = omega_SPH / omega_exact``, its expansions in
 ``phi = dx/h`` and ``1/K`` (``K = lambda/h``, ``h`` the support radius), the
 orders of approximation and convergence verdicts, and fast, cancellation-free
 numeric evaluators checked against high-precision lattice sums.
+
+The package is layered; each layer imports only the ones above it in this list
+(``tests/test_layers.py`` checks the import graph):
+
+* :mod:`symsph.core` -- errors, symbols, the validator, lattice geometry, integrators, cache
+* :mod:`symsph.definitions` -- kernels and operators declared as neighbour sums
+* :mod:`symsph.derivation` -- Fourier substitution on the lattice and the expansions
+* :mod:`symsph.numeric` -- compiled float evaluators and the mpmath reference
+* :mod:`symsph.analysis` -- dispersion relations, orders, stability and time steps
+* :mod:`symsph.studies` -- scenes, the report and the command line
+* :mod:`symsph.simulate` -- independent particle codes (kernel values only)
+
+Heavy layers load on first use, so ``import symsph`` costs little more than SymPy.
 
 >>> import symsph
 >>> symsph.SCHEMES
@@ -14,20 +27,47 @@ numeric evaluators checked against high-precision lattice sums.
 (4, 3)
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-from .cache import clear_cache
-from .dispersion import Dispersion, dispersion, orders
-from .errors import DomainError, KernelError, SchemeError, SymsphError, UnknownNameError
-from .kernels import KERNELS, Kernel, kernel, pysph_to_symsph, symsph_to_pysph
-from .schemes import SCHEMES, NeighbourSum, Scheme, scheme
-from .stability import dt_coefficient, stability_margin
+import importlib
+
+from .core.errors import DomainError, KernelError, ResourceError, SchemeError, SymsphError, UnknownNameError
+from .definitions.kernels import KERNELS, Kernel, kernel, pysph_to_symsph, symsph_to_pysph
+from .definitions.schemes import SCHEMES, NeighbourSum, Scheme, scheme
+
+# name -> (module, attribute or None for the module itself), loaded on first access
+_LAZY = {
+    "dispersion": ("symsph.analysis.dispersion", "dispersion"),
+    "Dispersion": ("symsph.analysis.dispersion", "Dispersion"),
+    "orders": ("symsph.analysis.dispersion", "orders"),
+    "stability_margin": ("symsph.analysis.stability", "stability_margin"),
+    "dt_coefficient": ("symsph.analysis.stability", "dt_coefficient"),
+    "clear_cache": ("symsph.core.cache", "clear_cache"),
+    "stability": ("symsph.analysis.stability", None),
+    "simulate": ("symsph.simulate", None),
+    "scenes": ("symsph.studies.scenes", None),
+    "cache": ("symsph.core.cache", None),
+}
 
 __all__ = [
     "dispersion", "Dispersion", "orders",
     "kernel", "Kernel", "KERNELS", "pysph_to_symsph", "symsph_to_pysph",
     "scheme", "Scheme", "NeighbourSum", "SCHEMES",
-    "stability_margin", "dt_coefficient",
+    "stability_margin", "dt_coefficient", "stability", "simulate", "scenes",
     "clear_cache",
-    "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError",
+    "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError", "ResourceError",
 ]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        mod = importlib.import_module(module)
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'symsph' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

@@ -4,7 +4,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from symsph.symbols import K as Ksym, q
+from symsph.core.symbols import K as Ksym, q
 
 
 def brute_force_multiplier(scheme_name, kern, phi, periods=1, wavelength_cells=None, n_particles=None):
@@ -52,7 +52,7 @@ def brute_force_multiplier(scheme_name, kern, phi, periods=1, wavelength_cells=N
 
 def continuum_mp(cm, K_value, dps=50):
     """M_0(K) from mpmath quadrature of the derived integrands (no closed form)."""
-    from symsph.symbols import phi
+    from symsph.core.symbols import phi
     with mpmath.workdps(dps):
         Kv = mpmath.mpf(K_value)
         vals = []
@@ -68,7 +68,7 @@ def continuum_mp(cm, K_value, dps=50):
 
 def lattice_mp(cm, K_value, phi_value, dps=50):
     """M(K, phi) by direct mpmath summation of the derived integrands; phi exact (mpf/rational)."""
-    from symsph.symbols import phi
+    from symsph.core.symbols import phi
     with mpmath.workdps(dps):
         Kv = mpmath.mpf(K_value)
         if isinstance(phi_value, (sp.Rational, int)):       # exact rationals converted here,

@@ -4,7 +4,7 @@ import sys
 
 import pytest
 
-from symsph.cli import derive_orders_main
+from symsph.studies.cli import derive_orders_main
 
 REQUIRED = {"scheme", "kernel", "order_phi", "order_phi_generic", "order_K", "unconditional", "leading_term",
             "stable", "failing_phi_intervals", "dt_coefficient", "dt_coefficient_phi"}
@@ -56,6 +56,6 @@ def test_bad_names_one_line_and_nonzero(args, word, capsys):
 
 def test_console_script_runs():
     """The installed entry point exits 2 with one line on a bad name and no traceback."""
-    proc = subprocess.run([sys.executable, "-m", "symsph.cli", "--scheme", "nope"], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "symsph.studies.cli", "--scheme", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "valid schemes" in proc.stderr

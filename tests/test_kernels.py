@@ -6,9 +6,9 @@ import pytest
 import sympy as sp
 
 import symsph
-from symsph.errors import KernelError, UnknownNameError
-from symsph.kernels import Kernel, high_order, kernel, pysph_to_symsph, symsph_to_pysph
-from symsph.symbols import q
+from symsph.core.errors import KernelError, UnknownNameError
+from symsph.definitions.kernels import Kernel, high_order, kernel, pysph_to_symsph, symsph_to_pysph
+from symsph.core.symbols import q
 
 
 @pytest.mark.parametrize("name", symsph.KERNELS)

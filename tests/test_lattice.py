@@ -3,9 +3,9 @@ import pytest
 import sympy as sp
 
 import symsph
-from symsph.errors import SchemeError
-from symsph.lattice import SEED_FORMULAS, derive, seed_agreement
-from symsph.schemes import NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
+from symsph.core.errors import SchemeError
+from symsph.derivation.lattice import SEED_FORMULAS, derive, seed_agreement
+from symsph.definitions.schemes import NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
 
 from helpers import brute_force_multiplier
 

@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 
 import symsph
-from symsph.errors import DomainError
+from symsph.core.errors import DomainError
 
 from helpers import lattice_mp
 

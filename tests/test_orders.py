@@ -12,7 +12,7 @@ import pytest
 import sympy as sp
 
 import symsph
-from symsph.symbols import K as Ksym, N as Nsym, phi as phisym
+from symsph.core.symbols import K as Ksym, N as Nsym, phi as phisym
 
 from helpers import continuum_mp, lattice_mp, loglog_slope
 

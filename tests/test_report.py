@@ -6,9 +6,9 @@ import shutil
 
 import pytest
 
-from symsph import report
-from symsph.cli import derive_orders_main
-from symsph.errors import SymsphError
+from symsph.studies import report
+from symsph.studies.cli import derive_orders_main
+from symsph.core.errors import SymsphError
 
 SUBSET = dict(schemes=["difference", "brookshaw"], kernels=["wendland_c2", "quartic_spline"])
 

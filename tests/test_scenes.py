@@ -7,9 +7,10 @@ from pathlib import Path
 import pytest
 
 import symsph
-from symsph import cache, scenes
-from symsph.cli import symsph_main
-from symsph.scenes import SceneError, load_scene, run_scene
+from symsph.core import cache
+from symsph.studies import scenes
+from symsph.studies.cli import symsph_main
+from symsph.studies.scenes import SceneError, load_scene, run_scene
 
 DERIVATIONS = Path(__file__).resolve().parent.parent / "derivations"
 
@@ -45,41 +46,59 @@ def kinds(steps):
     return {s.split(":")[0] for s in steps}
 
 
-def test_one_order_derives_nothing_else(tmp_path):
-    result = run_scene(write(tmp_path, ONE_ORDER), tmp_path / "out", use_cache=False)
-    assert result.steps == ["kernel:brookshaw/wendland_c2", "lattice:brookshaw/wendland_c2",
-                            "expansion:brookshaw/wendland_c2"]
+def test_one_order_derives_nothing_else(tmp_path, no_disk_cache):
+    result = run_scene(write(tmp_path, ONE_ORDER), tmp_path / "out")
+    assert result.steps == ["lattice:brookshaw/wendland_c2", "expansion:brookshaw/wendland_c2"]
     assert [p.name for p in result.files] == ["o.json"]
 
 
-def test_rerun_reuses_the_cached_block(tmp_path, monkeypatch):
-    cache.set_cache_dir(tmp_path / "cache")
-    try:
-        path = write(tmp_path, CURVE)
-        first = run_scene(path, tmp_path / "a")
-        assert "evaluator:difference/wendland_c4" in first.steps
-        monkeypatch.setattr(scenes, "_run_block", lambda *a, **k: pytest.fail("recomputed a cached block"))
-        cache._memory.clear()                      # from disk, not from this process's memory
-        second = run_scene(path, tmp_path / "b")
-        assert second.steps == ["cached:difference/wendland_c4"]
-        assert (tmp_path / "a" / "c.json").read_bytes() == (tmp_path / "b" / "c.json").read_bytes()
-    finally:
-        cache.set_cache_dir(None)
+def test_steps_say_what_ran_and_what_came_from_the_cache(tmp_path, fresh_cache, monkeypatch):
+    """With a cold cache the expansion runs; with a warm one it does not, and the steps say so."""
+    import symsph.derivation.asymptotics as asym
+    calls = []
+    real = asym.analyse
+    monkeypatch.setattr(asym, "analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
+    path = write(tmp_path, ONE_ORDER)
+    cold = run_scene(path, tmp_path / "a")
+    assert calls == [1] and "expansion:brookshaw/wendland_c2" in cold.steps and not cold.cached
+    cache._memory.clear()
+    warm = run_scene(path, tmp_path / "b")
+    assert calls == [1]                                  # the expansion did not run again
+    assert not any(s.startswith("expansion") for s in warm.steps)
+    assert warm.cached == ["block:brookshaw/wendland_c2"]
+    # a new block whose orders are cached: the expansion is listed as cached, not as run
+    two = write(tmp_path, ONE_ORDER + "    stability = false\n", "two.toml")
+    cache._memory.clear()
+    third = run_scene(two, tmp_path / "c")
+    assert calls == [1]
+    assert "expansion:brookshaw/wendland_c2" in third.cached
+    assert not any(s.startswith("expansion") for s in third.steps)
 
 
-def test_numeric_curves_never_run_the_expansion(tmp_path, monkeypatch):
-    import symsph.asymptotics as asym
+def test_rerun_reuses_the_cached_block(tmp_path, fresh_cache, monkeypatch):
+    path = write(tmp_path, CURVE)
+    first = run_scene(path, tmp_path / "a")
+    assert "evaluator:difference/wendland_c4" in first.steps
+    monkeypatch.setattr(scenes, "_run_block", lambda *a, **k: pytest.fail("recomputed a cached block"))
+    cache._memory.clear()                      # from disk, not from this process's memory
+    second = run_scene(path, tmp_path / "b")
+    assert second.steps == [] and second.cached == ["block:difference/wendland_c4"]
+    assert (tmp_path / "a" / "c.json").read_bytes() == (tmp_path / "b" / "c.json").read_bytes()
+
+
+def test_numeric_curves_never_run_the_expansion(tmp_path, monkeypatch, no_disk_cache):
+    import symsph.derivation.asymptotics as asym
 
     def forbidden(*a, **k):
         raise AssertionError("the asymptotic expansion ran")
     monkeypatch.setattr(asym, "analyse", forbidden)
-    result = run_scene(write(tmp_path, CURVE), tmp_path / "out", use_cache=False)
-    assert kinds(result.steps) == {"kernel", "lattice", "evaluator"}
+    result = run_scene(write(tmp_path, CURVE), tmp_path / "out")
+    assert kinds(result.steps) == {"lattice", "evaluator"}
     assert (tmp_path / "out" / "c.json").stat().st_size > 100
 
 
-def test_simulations_run_only_when_asked(tmp_path):
-    stab = run_scene(use_cache=False, out=tmp_path / "a", scene=write(tmp_path, """
+def test_simulations_run_only_when_asked(tmp_path, no_disk_cache):
+    stab = run_scene(out=tmp_path / "a", scene=write(tmp_path, """
         [select]
         schemes = ["nested"]
         kernels = ["wendland_c2"]
@@ -89,7 +108,7 @@ def test_simulations_run_only_when_asked(tmp_path):
         file = "s.json"
     """))
     assert "simulation" not in kinds(stab.steps) and "stability" in kinds(stab.steps)
-    sim = run_scene(use_cache=False, out=tmp_path / "b", scene=write(tmp_path, """
+    sim = run_scene(out=tmp_path / "b", scene=write(tmp_path, """
         [select]
         schemes = ["nested"]
         kernels = ["wendland_c2"]
@@ -114,14 +133,14 @@ BAD = [
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
      "file = 'm.json'\nK = 0.1\nphi = 0.25\n", "output[0].K", "resolvable limit"),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
-     "file = 'm.json'\nK = 10.0\nphi = 1.5\n", "output[0].phi", "outside (0, 1]"),
+     "file = 'm.json'\nK = 10.0\nphi = 1.5\n", "output[0]", "must lie in (0, 1]"),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'error_map'\n"
      "file = 'e.pdf'\nK = {min = 10, max = 10, points = 5}\nphi = {min = 0.1, max = 0.5, points = 4}\n",
      "output[0].K", "empty range"),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'adr_curve'\n"
      "file = 'c.json'\nK = '500'\nphi = {min = 0.1, max = 0.5, points = 4}\n", "output[0].K", "must be"),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'stability'\n"
-     "file = 'x.json'\nphi = [0.5, 0.0]\n", "output[0].phi", "outside (0, 1]"),
+     "file = 'x.json'\nphi = [0.5, 0.0]\n", "output[0].phi", "must lie in (0, 1]"),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\n"
      "file = '../o.json'\n", "output[0].file", "plain file name"),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n", "output", "at least one"),
@@ -150,7 +169,7 @@ def test_missing_scene_file(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
 
 
-def test_parallel_run_is_identical_to_serial(tmp_path):
+def test_parallel_run_is_identical_to_serial(tmp_path, no_disk_cache):
     text = """
         [select]
         schemes = ["difference", "brookshaw"]
@@ -168,9 +187,10 @@ def test_parallel_run_is_identical_to_serial(tmp_path):
         file = "map.json"
     """
     path = write(tmp_path, text)
-    serial = run_scene(path, tmp_path / "serial", jobs=1, use_cache=False)
-    parallel = run_scene(path, tmp_path / "parallel", jobs=2, use_cache=False)
-    assert serial.steps == parallel.steps
+    serial = run_scene(path, tmp_path / "serial", jobs=1)
+    parallel = run_scene(path, tmp_path / "parallel", jobs=2)
+    # forked workers may find in memory what the serial run computed: the same steps, either way
+    assert set(serial.steps) | set(serial.cached) == set(parallel.steps) | set(parallel.cached)
     for name in ("cheap.json", "map.json"):
         assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "parallel" / name).read_bytes()
 
@@ -200,11 +220,22 @@ def test_concurrent_writes_leave_one_valid_entry(tmp_path):
 
 
 def test_clear_cache_command(tmp_path, capsys):
-    (tmp_path / "ab").mkdir()
-    (tmp_path / "ab" / "abcd.pkl").write_bytes(b"x")
-    assert symsph_main(["clear-cache", "--cache-dir", str(tmp_path)]) == 0
-    assert not list(tmp_path.glob("*/*.pkl"))
-    cache.set_cache_dir(None)
+    folder = tmp_path / "cache"
+    cache.set_cache_dir(folder)
+    try:
+        cache.cached("unit", ("clear-cache",), lambda: 1)
+        (folder / "ab").mkdir(exist_ok=True)
+        (folder / "ab" / "abcd.pkl").write_bytes(b"x")            # not written by symsph: kept
+        assert symsph_main(["clear-cache", "--cache-dir", str(folder)]) == 0
+        assert [p.name for p in folder.glob("*/*.pkl")] == ["abcd.pkl"]
+        project = tmp_path / "project"
+        project.mkdir()
+        (project / "model.pkl").write_bytes(b"user")
+        assert symsph_main(["clear-cache", "--cache-dir", str(project)]) == 2
+        assert "not a symsph cache" in capsys.readouterr().err
+        assert (project / "model.pkl").exists()
+    finally:
+        cache.set_cache_dir(None)
 
 
 @pytest.mark.slow

@@ -7,8 +7,8 @@ import pytest
 
 import symsph
 from symsph import simulate
-from symsph.cli import simulate_main
-from symsph.errors import DomainError, SymsphError, UnknownNameError
+from symsph.studies.cli import simulate_main
+from symsph.core.errors import DomainError, SymsphError, UnknownNameError
 
 
 def test_neighbour_search_matches_brute_force():

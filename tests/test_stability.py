@@ -9,8 +9,10 @@ import sympy as sp
 
 import symsph
 from symsph import simulate, stability
-from symsph.errors import DomainError, UnknownNameError
-from symsph.symbols import q
+from symsph.core.errors import DomainError, UnknownNameError
+from symsph.core.integrators import REAL_AXIS_LIMIT
+from symsph.core.validate import K_MAX
+from symsph.core.symbols import q
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +43,10 @@ def test_margin_is_the_minimum_over_a_dense_scan(scheme, kern, phi):
     dense = d.multiplier(K, np.full_like(K, phi)).min()
     assert m.M_min <= dense + 1e-13
     assert m.M_min >= dense - 1e-6 * abs(dense) - 1e-13        # found, not just bounded
-    assert d.multiplier(m.K_at_min, phi) == pytest.approx(m.M_min, rel=1e-9, abs=1e-15)
+    assert m.certified
+    # K_at_min = inf: the infimum is the long-wave limit, reached within rounding at K_MAX
+    K_at = m.K_at_min if math.isfinite(m.K_at_min) else K_MAX
+    assert d.multiplier(K_at, phi) == pytest.approx(m.M_min, rel=1e-9, abs=1e-15)
 
 
 def test_margin_is_vectorised_and_checks_phi():
@@ -108,7 +113,7 @@ def test_verdicts_for_classical_and_high_order_kernels():
 
 
 def test_dt_coefficient_is_consistent_with_the_spectrum():
-    for method, beta in stability.INTEGRATORS.items():
+    for method, beta in REAL_AXIS_LIMIT.items():
         c = stability.dt_coefficient("difference", "wendland_c2", 0.25, method)
         rho = stability.max_eigen_coefficient("difference", "wendland_c2", 0.25)
         assert c == pytest.approx(beta / rho, rel=1e-12)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import symsph
-from symsph.errors import DomainError
+from symsph.core.errors import DomainError
 
 KERNELS = ["wendland_c2", "wendland_c6", "cubic_spline", "quartic_spline", "gaussian", "wendland_c4_ho4"]
 

@@ -30,27 +30,26 @@ float64.  ``phi`` outside ``(0, 1]``, ``K < 2 phi`` (no lattice wave is shorter
 than ``2 dx``) and non-finite values raise :class:`~symsph.errors.DomainError`
 with one line naming the first offending value: a sweep never returns NaN.
 
-Lattice points within ``SNAP_ULPS`` ulps of a breakpoint lie on it, so a float
-``1/phi`` within 8 ulps of an integer ``n`` is the lattice ``phi = 1/n``, whose
-``n``-th neighbour sits on the edge ``q = 1`` and does not interact.
+Which lattice a float ``phi`` means is decided by :mod:`symsph.core.geometry`.
 """
 
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import mpmath
 import numpy as np
 import sympy as sp
 
-from . import _compiled as cc
-from ._integrals import derivatives_at, integrate_q
-from .errors import DomainError
-from .symbols import K, kappa, phi, q
+from . import native as cc
+from ..definitions._integrals import derivatives_at, integrate_q
+from ..core import bernoulli, validate
+from ..core.geometry import lattices, offsets as lattice_offsets
+from ..core.symbols import K, kappa, phi, q
 
-__all__ = ["Evaluator", "validate_inputs", "lattice_offsets", "SNAP_ULPS", "KAPPA_SWITCH"]
+__all__ = ["Evaluator", "KAPPA_SWITCH"]
 
-SNAP_ULPS = 8
 KAPPA_SWITCH = 4.0       # Taylor series below, integration by parts above (measured)
 TAYLOR_TERMS = 48
 M_NONPOLY = 30           # derivatives kept for non-polynomial pieces
@@ -62,46 +61,40 @@ _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
 _EPS = np.finfo(float).eps
 
 
-# ---- inputs and lattice geometry ----------------------------------------------------------
-
-def validate_inputs(K_in, phi_in):
-    """Broadcast to float64 and refuse points outside ``0 < phi <= 1``, ``K >= 2 phi``."""
-    Kv = np.asarray(K_in, dtype=np.float64)
-    ph = np.asarray(phi_in, dtype=np.float64)
-    Kv, ph = np.broadcast_arrays(Kv, ph)
-    for name, arr in (("K", Kv), ("phi", ph)):
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            raise DomainError(f"{name} must be finite; got {arr[bad].flat[0]} "
-                              f"({int(bad.sum())} value(s))")
-    bad = (ph <= 0) | (ph > 1)
-    if bad.any():
-        raise DomainError(f"phi = dx/h must lie in (0, 1]; got phi = {ph[bad].flat[0]!r} "
-                          f"({int(bad.sum())} value(s))")
-    bad = Kv < 2 * ph * (1 - 4 * _EPS)
-    if bad.any():
-        i = np.flatnonzero(bad.ravel())[0]
-        raise DomainError(f"K = {Kv.flat[i]!r} is below the resolvable limit 2*phi = {2 * ph.flat[i]!r} "
-                          f"({int(bad.sum())} value(s)); the shortest lattice wave has K = 2 phi")
-    return Kv, ph
-
-
-def lattice_offsets(ph, breakpoints):
-    """``(N, {b: x_b})`` with ``x_b = ceil(b/phi) - b/phi`` (snapped near integers)."""
-    ph = np.asarray(ph, dtype=float)
-    N = np.empty(ph.shape, dtype=np.int64)
-    offsets = {b: np.empty(ph.shape) for b in breakpoints}
-    fr = {b: (int(sp.Rational(b).p), int(sp.Rational(b).q)) for b in breakpoints}
-    for idx in np.ndindex(ph.shape):
-        n, on_int, inv = cc.lattice_geometry(float(ph[idx]))
-        N[idx] = n
-        for b, (p, s) in fr.items():
-            offsets[b][idx] = cc.offset(p, s, n, on_int, inv)
-    return N, offsets
-
-
 def _float(v):
     return float(sp.N(v, 30))
+
+
+def _fraction(v):
+    """A SymPy rational as a ``Fraction`` (exact arithmetic for the tables)."""
+    v = sp.nsimplify(v) if not isinstance(v, sp.Rational) else v
+    return Fraction(int(v.p), int(v.q))
+
+
+def _offset(b, n):
+    """``x_b = ceil(b n) - b n`` for an integer lattice ``1/phi = n`` (exact)."""
+    t = Fraction(int(sp.Rational(b).p), int(sp.Rational(b).q)) * n
+    return math.ceil(t) - t
+
+
+_POLY_COEFFS = {}
+
+
+def _polynomial_moment(r, a, b, p):
+    """``int_a^b q^p r(q) dq`` exactly for a polynomial piece (``Fraction``)."""
+    key = (r, a, b)
+    if key not in _POLY_COEFFS:
+        if len(_POLY_COEFFS) > 4096:
+            _POLY_COEFFS.clear()
+        _POLY_COEFFS[key] = ([_fraction(c) for c in sp.Poly(sp.expand(r), q).all_coeffs()[::-1]],
+                             _fraction(a), _fraction(b))
+    coeffs, fa, fb = _POLY_COEFFS[key]
+    total = Fraction(0)
+    for i, c in enumerate(coeffs):
+        if c:
+            n = p + i + 1
+            total += c * (fb ** n - fa ** n) / n
+    return total
 
 
 # ---- per-term data ------------------------------------------------------------------------
@@ -141,9 +134,22 @@ class _TermData:
         self.taylor_exact = self._taylor(term)
         self.taylor = np.array([_float(c) for c in self.taylor_exact])
         self.singular_distance = self._singular_distance(term)
-        self.piece_fns = [(float(a), float(b), _piece_function(r, b)) for a, b, r in term.pieces]
+        self.piece_data = [(float(a), float(b), _piece_data(r, b)) for a, b, r in term.pieces]
         self._parts_data(term)
         self._direct_data(term)
+
+    @property
+    def piece_fns(self):
+        """``[(a, b, f)]`` with ``f`` a NumPy function of ``q`` on each piece (built on first use)."""
+        fns = self.__dict__.get("_piece_fns")
+        if fns is None:
+            fns = self.__dict__["_piece_fns"] = [(a, b, _piece_function(data)) for a, b, data in self.piece_data]
+        return fns
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_piece_fns", None)
+        return state
 
     @staticmethod
     def _zero_frequency_table(jumps, modulus):
@@ -155,16 +161,16 @@ class _TermData:
         """
         m_max = len(next(iter(jumps.values()))) - 1
         table = np.zeros((modulus, m_max + 1))
+        exact = {b: [_fraction(v) for v in vals] for b, vals in jumps.items()}
         for rho in range(modulus):
             n = rho + modulus
             for m in range(m_max + 1):
-                total = 0
-                for b, vals in jumps.items():
+                total = Fraction(0)
+                for b, vals in exact.items():
                     if vals[m] == 0 or (b == 0 and m == 0):
                         continue
-                    x = sp.ceiling(b * n) - b * n
-                    total += vals[m] * sp.bernoulli(m + 1, x) / (m + 1)
-                table[rho, m] = _float(total)
+                    total += vals[m] * bernoulli.polynomial(m + 1, _offset(b, n)) / (m + 1)
+                table[rho, m] = float(total)
         return table
 
     def _integer_tables(self, jumps, bps, modulus, LT=64):
@@ -185,21 +191,23 @@ class _TermData:
             return
         cyc = {"cos": [(1, 0), (0, -1), (-1, 0), (0, 1)], "sin": [(0, 1), (1, 0), (0, -1), (-1, 0)],
                "sin2": [(-0.5, 0), (0, 0.5), (0.5, 0), (0, -0.5)], "one": [(0, 0)] * 4}[self.kind]
+        exact = {b: [_fraction(v) for v in jumps[b]] for b in bps}
         for rho in range(modulus):
             n = rho + modulus
             for ib, b in enumerate(bps):
-                x = sp.ceiling(b * n) - b * n
+                x = _offset(b, n)
                 for m in range(mm):
-                    jm = jumps[b][m]
+                    jm = exact[b][m]
                     if jm == 0:
                         continue
                     for l in range(LT):
                         if b == 0 and m == 0 and l == 0:
                             continue
-                        c = jm / sp.factorial(m) * sp.bernoulli(m + l + 1, x) / (m + l + 1) / sp.factorial(l)
+                        c = jm / math.factorial(m) * bernoulli.polynomial(m + l + 1, x) / (m + l + 1) \
+                            / math.factorial(l)
                         if c == 0:
                             continue
-                        cf = _float(c)
+                        cf = float(c)
                         if l == 0:
                             self.C0[rho, ib, m] = cf
                         else:
@@ -216,9 +224,9 @@ class _TermData:
         for rho in range(modulus):
             n = rho + modulus
             for ib, b in enumerate(bps):
-                x = sp.ceiling(b * n) - b * n
+                x = _offset(b, n)
                 for k in range(1, k_max):
-                    table[rho, ib, k] = _float(sp.bernoulli(k, x) / k)
+                    table[rho, ib, k] = float(bernoulli.polynomial(k, x) / k)
         return table
 
     def _taylor(self, term):
@@ -234,7 +242,10 @@ class _TermData:
             else:   # sin^2(y/2) = (1 - cos y)/2
                 c = 0 if (p % 2 or p == 0) else (-1) ** (p // 2 + 1) * sp.Rational(1, 2 * math.factorial(p))
             moment = 0
-            if c != 0:
+            if c != 0 and term.polynomial:
+                moment = sp.Rational(sum((_polynomial_moment(r, a, b, p) for a, b, r in term.pieces if r != 0),
+                                         Fraction(0)))
+            elif c != 0:
                 for a, b, r in term.pieces:
                     if r == 0:
                         continue
@@ -296,14 +307,40 @@ class _TermData:
                                     if r != 0 else 0 for a, b, r in term.pieces], dtype=np.int64)
 
 
-def _piece_function(r, end):
-    """A NumPy function of ``q`` for one piece (Taylor form about ``end`` for polynomials)."""
+def _piece_data(r, end):
+    """Plain data for one piece: Taylor coefficients about ``end`` (polynomials) or the
+    expression (anything else)."""
     if r.is_polynomial(q):
         t = sp.Symbol("t")
-        coeffs = np.array([_float(c) for c in sp.Poly(sp.expand(r.subs(q, end - t)), t).all_coeffs()])
-        e = float(end)
-        return lambda x: np.polyval(coeffs, e - np.asarray(x, dtype=float))
-    return sp.lambdify(q, r, "numpy")
+        return ("poly", float(end), np.array([_float(c) for c in sp.Poly(sp.expand(r.subs(q, end - t)), t).all_coeffs()]))
+    return ("expr", r, None)
+
+
+def _piece_function(data):
+    kind, a, b = data
+    if kind == "poly":
+        return lambda x: np.polyval(b, a - np.asarray(x, dtype=float))
+    return sp.lambdify(q, a, "numpy")
+
+
+class _Polynomial:
+    """A polynomial with float coefficients in the given symbols, evaluated monomial by
+    monomial on arrays: plain data (picklable), no code generation."""
+
+    def __init__(self, expr, symbols):
+        poly = sp.Poly(sp.expand(expr), *symbols)
+        self.terms = [(tuple(int(e) for e in exps), _float(c)) for exps, c in poly.terms()]
+
+    def __call__(self, *args):
+        total = 0.0
+        for exps, c in self.terms:
+            value = c
+            for x, e in zip(args, exps):
+                for _ in range(e):
+                    value = value * x
+            total = total + value
+        shape = np.broadcast_shapes(*[np.shape(a) for a in args]) if args else ()
+        return np.broadcast_to(np.asarray(total, dtype=float), shape)
 
 
 def _trig(kind, y):
@@ -325,10 +362,11 @@ class Evaluator:
     """
 
     def __init__(self, cm):
-        self.cm = cm
         self.modulus = cm.residue_modulus
         self.terms = [[_TermData(t, self.modulus) for t in s.terms] for s in cm.sums]
         self.breakpoints = cm.breakpoints
+        # the offsets matrix has one column per breakpoint, in the terms' own order
+        assert all(td.breakpoints == tuple(self.breakpoints) for ts in self.terms for td in ts)
         n = len(cm.sums)
         I_s = sp.symbols(f"I0:{n}")
         D_s = sp.symbols(f"D0:{n}")
@@ -336,16 +374,20 @@ class Evaluator:
         full = cm.combination.subs({L: I + D - phi * h0 for L, I, D, h0 in zip(cm.symbols, I_s, D_s, half_origin)})
         m0 = cm.combination.subs(phi, 0).subs(dict(zip(cm.symbols, I_s)))
         args = (K, phi) + tuple(I_s) + tuple(D_s)
-        self._M = sp.lambdify(args, sp.expand(full), "numpy")
-        self._E = sp.lambdify((K, phi) + tuple(cm.symbols), cm.combination, "numpy")
-        self._M0 = sp.lambdify((K,) + tuple(I_s), m0, "numpy")
-        self._Bdiff = sp.lambdify(args, sp.expand(full - m0), "numpy")
-        self._origin_half_fns = [sp.lambdify(K, sp.sympify(h0), "numpy") for h0 in half_origin]
+        self._M = _Polynomial(full, args)
+        self._E = _Polynomial(cm.combination, (K, phi) + tuple(cm.symbols))
+        self._M0 = _Polynomial(m0, (K,) + tuple(I_s))
+        self._Bdiff = _Polynomial(full - m0, args)
+        self._origin_half_fns = [_Polynomial(h0, (K,)) for h0 in half_origin]
         self._m0_low, self._m0_coeffs = self._m0_minus_one_series(I_s, m0)
         dists = [td.singular_distance for ts in self.terms for td in ts if not td.polynomial]
         self.N_em = min(256, max(16, int(math.ceil(7.0 / min(dists))))) if dists else 0
         # the E-form's asymptotic m-series for non-polynomial pieces needs kappa d >= 40
         self.N_short_nonpoly = int(math.ceil(40.0 / (THETA_E * min(dists)))) if dists else 0
+        # exact data needed only while building: not kept (the evaluator is cached on disk)
+        for ts in self.terms:
+            for td in ts:
+                del td.taylor_exact, td.pieces, td.prefactor_coeff
 
     def _m0_minus_one_series(self, I_s, m0):
         """``(p_min, c)`` with ``M_0 - 1 = sum_p c_p kappa^(p_min + p)`` from exact coefficients.
@@ -421,25 +463,26 @@ class Evaluator:
             _, on_int = self._integer_mask(ph)
             if on_int.any():
                 sub = np.empty(int(on_int.sum()))
-                cc.lattice_correction_integer(Kv[on_int], ph[on_int], td.code, td.nu, td.pre_a, td.pre_s,
+                _, _, rho, _ = self._geometry(ph[on_int])
+                cc.lattice_correction_integer(Kv[on_int], ph[on_int], rho, td.code, td.nu, td.pre_a, td.pre_s,
                                               td.bp_p, td.bp_s, td.angle_den, td.C0, td.Cc, td.Cs,
-                                              td.col_top, td.col_nonzero, td.zf_table, self.modulus,
-                                              td.m_max, sub)
+                                              td.col_top, td.col_nonzero, td.zf_table, td.m_max, sub)
                 out[on_int] = sub
                 rest = ~on_int | np.isnan(out)
                 if not rest.any():
                     return out
                 Kv, ph, mask = Kv[rest], ph[rest], rest
                 tmp = np.empty_like(Kv)
-                cc.lattice_correction(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
-                                      td.m_top, td.jump_sums, td.zf_table, td.bern_table, self.modulus,
-                                      td.angle_den, tmp)
+                self._general_correction(td, Kv, ph, tmp)
                 out[mask] = tmp
                 return out
-        cc.lattice_correction(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
-                              td.m_top, td.jump_sums, td.zf_table, td.bern_table, self.modulus,
-                              td.angle_den, out)
+        self._general_correction(td, Kv, ph, out)
         return out
+
+    def _general_correction(self, td, Kv, ph, out):
+        _, on, rho, offs = self._geometry(ph)
+        cc.lattice_correction(Kv, ph, on, rho, offs, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s,
+                              td.jumps, td.m_top, td.jump_sums, td.zf_table, td.bern_table, td.angle_den, out)
 
     def _direct_sum(self, ts, Kv, ph, N):
         """``phi sum_{j=1}^{N} F(j phi)`` by direct summation (small ``N`` only)."""
@@ -447,7 +490,8 @@ class Evaluator:
         polynomial = [td for td in ts if td.polynomial]
         for td in polynomial:
             out = np.empty_like(ph)
-            cc.direct_sum_polynomial(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.direct_ends,
+            Ng, on, _, _ = self._geometry(ph)
+            cc.direct_sum_polynomial(Kv, ph, Ng, on, td.code, td.nu, td.pre_a, td.pre_s, td.direct_ends,
                                      td.direct_coeffs, td.direct_deg, out)
             total += out
         rest = [td for td in ts if not td.polynomial]
@@ -473,13 +517,19 @@ class Evaluator:
 
     @staticmethod
     def _integer_mask(ph):
-        inv = 1.0 / ph
-        n = np.rint(inv)
-        return n, np.abs(inv - n) <= SNAP_ULPS * _EPS * inv
+        N, on_int, _ = lattices(ph)
+        return N, on_int
+
+    def _geometry(self, ph):
+        """``(N, on_integer (uint8), N mod L, offsets[point, breakpoint])`` from
+        :mod:`symsph.core.geometry` (the one copy of the lattice rule)."""
+        N, on, offs = lattice_offsets(ph, self.breakpoints)
+        matrix = np.stack([offs[b] for b in self.breakpoints], axis=-1) if self.breakpoints else \
+            np.zeros(ph.shape + (0,))
+        return N, on.astype(np.uint8), N % self.modulus, np.ascontiguousarray(matrix)
 
     def _lattice_N(self, ph):
-        n, on_int = self._integer_mask(ph)
-        return np.where(on_int, n, np.floor(1.0 / ph)).astype(np.int64)
+        return lattices(ph)[0]
 
     def _parts(self, Kv, ph):
         """``(I_i, D_i, short, L_i)`` with ``L_i = I_i + D_i - phi F_i(0+)/2``.
@@ -521,14 +571,14 @@ class Evaluator:
 
     def _term_eform(self, td, Kv, ph):
         out = np.empty_like(Kv)
-        cc.lattice_sum_eform(Kv, ph, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s, td.jumps,
-                             td.m_top, td.origin_r, td.plain, td.bern_table, self.modulus, td.angle_den,
-                             td.pcoef, out)
+        _, on, rho, offs = self._geometry(ph)
+        cc.lattice_sum_eform(Kv, ph, on, rho, offs, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s,
+                             td.jumps, td.m_top, td.origin_r, td.plain, td.bern_table, td.pcoef, out)
         return out
 
     # -- public ---------------------------------------------------------------------------
     def _flat(self, K_in, phi_in):
-        Kv, ph = validate_inputs(K_in, phi_in)
+        Kv, ph = validate.resolution(K_in, phi_in)
         return Kv.shape, np.ascontiguousarray(Kv.ravel()), np.ascontiguousarray(ph.ravel())
 
     def multiplier(self, K_in, phi_in):

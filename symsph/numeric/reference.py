@@ -6,9 +6,9 @@ requested precision (no continuum split, no Euler--Maclaurin series, no
 closed form), so it is the yardstick the orders and the float evaluators are
 tested against.  Its cost grows like ``N = floor(1/phi)``.
 
-The lattice geometry follows :mod:`symsph.numeric`: a float ``1/phi`` within
-``SNAP_ULPS`` ulps of an integer ``n`` means ``phi = 1/n`` exactly; other
-floats are taken at their exact binary value.
+The lattice geometry is :mod:`symsph.core.geometry`'s: a float ``1/phi`` within
+``SNAP_ULPS`` ulps of an integer ``n`` means ``phi = 1/n`` exactly; other floats are
+taken at their exact binary value.
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from .numeric import SNAP_ULPS, validate_inputs
-from .symbols import K, phi, q
+from ..core import validate
+from ..core.geometry import SNAP_ULPS, exact_phi
+from ..core.symbols import K, phi, q
 
 __all__ = ["ReferenceEvaluator"]
 
@@ -38,13 +39,10 @@ class ReferenceEvaluator:
 
     @staticmethod
     def exact_phi(ph):
-        """``phi`` as an mpmath number (snapped to ``1/n`` near integer ``1/phi``)."""
-        inv = 1.0 / float(ph)
-        n = round(inv)
-        if n >= 1 and abs(inv - n) <= SNAP_ULPS * np.finfo(float).eps * inv:
-            return mpmath.mpf(1) / n, n
-        p = mpmath.mpf(float(ph))
-        return p, int(mpmath.floor(1 / p))
+        """``(phi, N)`` with ``phi`` an mpmath number at the working precision
+        (``1/n`` exactly on integer lattices, :func:`symsph.core.geometry.exact_phi`)."""
+        fr, N = exact_phi(ph)
+        return mpmath.mpf(fr.numerator) / fr.denominator, N
 
     def _lattice_sum(self, pieces, Kv, ph, N):
         tol = mpmath.mpf(SNAP_ULPS) * mpmath.mpf(2) ** -52
@@ -81,7 +79,7 @@ class ReferenceEvaluator:
 
     def evaluate(self, K_in, phi_in, dps=50, what="multiplier"):
         """Vectorised wrapper: an object array of mpmath numbers (or a scalar)."""
-        Kv, ph = validate_inputs(K_in, phi_in)
+        Kv, ph = validate.resolution(K_in, phi_in)
         fn = self.multiplier if what == "multiplier" else self.error
         out = np.empty(Kv.shape, dtype=object)
         for idx in np.ndindex(Kv.shape):

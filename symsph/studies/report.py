@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .errors import SymsphError
+from ..core.errors import SymsphError
 
 __all__ = ["build_report", "report_main", "REPORT_NAME"]
 
@@ -124,8 +124,8 @@ class _Figures:
 
 # ---- sections -----------------------------------------------------------------------------
 def _section_schemes(schemes):
-    from .lattice import SEED_FORMULAS, derive, seed_agreement
-    from .schemes import scheme
+    from ..derivation.lattice import SEED_FORMULAS, derive, seed_agreement
+    from ..definitions.schemes import scheme
     out = [r"\section{The four SPH Laplacians and their dispersion relations}",
            r"Each scheme is declared once as a sum over neighbours with an abstract kernel $W$. "
            r"symsph substitutes $u_b = e^{i k x_b}$ on the lattice $x_b = x_a - j\Delta x$, folds $j$ and $-j$, "
@@ -153,13 +153,13 @@ def _section_schemes(schemes):
 
 def _leading_curve(leading_term, K_value, Ns):
     """``|c(K) phi^p|`` of the derived leading term at each integer ``N``."""
-    from .symbols import K as Ksym, N as Nsym, phi as phisym
+    from ..core.symbols import K as Ksym, N as Nsym, phi as phisym
     expr = sp.sympify(leading_term, locals={"K": Ksym, "N": Nsym, "phi": phisym}).subs(Ksym, K_value)
     return np.array([abs(float(sp.N(expr.subs({Nsym: int(n), phisym: sp.Rational(1, int(n))})))) for n in Ns])
 
 
 def _section_seed_figures(figs, data, orders_by):
-    from .dispersion import dispersion, orders
+    from ..analysis.dispersion import dispersion, orders
     out = [r"\section{The seed's figures reproduced}"]
     specs = [("02_fig1", "fig1", r"Fig.~1 of the seed: $B(K=500,\phi)$ for the difference scheme with Wendland C2 and C4."),
              ("03_fig2", "fig2", r"Fig.~2 of the seed: $B(K=1000,\phi)$ with Wendland C2, difference against Brookshaw.")]
@@ -211,7 +211,7 @@ def _short_latex(e, limit=160):
 
 def _leading_latex(text):
     """The large-K leading term in LaTeX; residue cases of ``N`` on separate lines."""
-    from .symbols import K as Ksym, N as Nsym, phi as phisym
+    from ..core.symbols import K as Ksym, N as Nsym, phi as phisym
     expr = sp.sympify(text, locals={"K": Ksym, "N": Nsym, "phi": phisym})
     pw = [f for f in sp.Mul.make_args(expr) if isinstance(f, sp.Piecewise)]
     if not pw:
@@ -271,7 +271,7 @@ def _orders_table(records):
             conv = "uncond." if r["unconditional"] else _condition_latex(r.get("condition"))
             smooth = r["smoothness"] if r["smoothness"] != "inf" else r"$\infty$"
             stable = "--" if "stable" not in r else ("yes" if r["stable"] else "no")
-            C = _num(r["dt_coefficient"]["rk4"]) if "dt_coefficient" in r else "--"
+            C = "--" if not r.get("dt_coefficient") else _num(r["dt_coefficient"]["rk4"])
             out.append(f"\\texttt{{{_tex_escape(r['kernel'])}}} & {smooth} & {p} & {r['order_phi_generic']} & "
                        f"{r['order_K']} & {conv} & {stable} & {C} \\\\")
         out.append(r"\hline\end{tabular}\end{table}")
@@ -342,7 +342,7 @@ def _section_error_maps(figs, data):
 
 
 def _section_stability(figs, data, records, schemes):
-    from .stability import continuum_condition
+    from ..analysis.stability import continuum_condition
     out = [r"\section{Stability}",
            r"The Fourier modes are eigenvectors of every scheme on a uniform lattice, with eigenvalue "
            r"$-A^2k^2M$. So $M\ge0$ at every resolvable wave ($K\ge2\phi$) is necessary for stability (a "
@@ -437,7 +437,7 @@ def _section_verification(figs, data, root, progress):
 
 
 def _practical_orders_text(figs, root, progress):
-    from . import simulate
+    from .practical import practical_orders
     out = [r"\subsection{Practical convergence: Lagrangian viscous Burgers}"]
     path = root / PRACTICAL_JSON
     if path.exists():
@@ -445,7 +445,7 @@ def _practical_orders_text(figs, root, progress):
         source = r"reused from \texttt{derivations/results/practical\_orders.json}"
     else:
         progress("  running the practical-order study (quick) ...")
-        data = simulate.practical_orders(quick=True)
+        data = practical_orders(quick=True)
         source = "computed for this build (quick variant)"
     flow = data["flow"]
     out.append(rf"$u_t+uu_x=\nu u_{{xx}}$ with moving particles, $u(x,0)={flow['U']}\sin 2\pi x$, "
@@ -511,7 +511,7 @@ def _work_precision_text(root):
 
 
 def _section_claims(records, schemes):
-    from .lattice import SEED_FORMULAS, seed_agreement
+    from ..derivation.lattice import SEED_FORMULAS, seed_agreement
     by = {(r["scheme"], r["kernel"]): r for r in records}
     out = [r"\section{The derived results against the seed's claims}", r"\begin{enumerate}"]
     for s in schemes:
@@ -584,10 +584,10 @@ def _report_scenes(root, schemes, kernels):
 def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, progress=None,
                  cache_dir=None, use_cache=True, project=None):
     """Build the report into ``out`` from the scenes in ``derivations/report``; returns the paths written."""
-    from . import cache
-    from .kernels import kernel
+    from ..core import cache
+    from ..definitions.kernels import kernel
     from .scenes import output_folder, run_scene
-    from .schemes import SCHEMES, scheme
+    from ..definitions.schemes import SCHEMES, scheme
     progress = _progress(progress)
     for s in schemes or ():
         scheme(s)
@@ -607,7 +607,7 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
         data = {}
         for sc in scenes:
             progress(f"scene {sc.stem}: {len(sc.schemes)} x {len(sc.kernels)} pairs ...")
-            res = run_scene(sc, build / "scenes" / sc.stem, jobs=jobs, cache_dir=cache_dir, use_cache=use_cache,
+            res = run_scene(sc, build / "scenes" / sc.stem, jobs=jobs,
                             progress=lambda m: progress("  " + m))
             data[sc.stem] = {p.name: json.loads(p.read_text()) for p in res.files if p.suffix == ".json"}
         records = data.get("01_orders", {}).get("orders.json", [])
@@ -618,7 +618,7 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
                  _orders_table(records), _section_error_maps(figs, data),
                  _section_stability(figs, data, records, used_schemes),
                  _section_verification(figs, data, root, progress), _section_claims(records, used_schemes)]
-        from . import __version__
+        from .. import __version__
         head = (r"\documentclass[10pt]{article}" "\n"
                 r"\usepackage[margin=2cm]{geometry}\usepackage{amsmath,amssymb,graphicx}" "\n"
                 r"\title{symsph: dispersion analysis of SPH Laplacians}" "\n"
@@ -648,8 +648,8 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
 
 def report_main(argv=None):
     """``symsph-report``: build the LaTeX report."""
-    from .cli import _Parser
-    parser = _Parser(prog="symsph-report", description="Build the symsph LaTeX report (tex, figures, PDF).")
+    from .console import Parser
+    parser = Parser(prog="symsph-report", description="Build the symsph LaTeX report (tex, figures, PDF).")
     parser.add_argument("--out", default="reports", help="output folder (default: reports/)")
     parser.add_argument("--scheme", action="append", metavar="NAME", help="restrict to these schemes")
     parser.add_argument("--kernel", action="append", metavar="NAME", help="restrict to these kernels")
@@ -664,7 +664,7 @@ def report_main(argv=None):
     if args.jobs < 1:
         parser.error("--jobs must be at least 1")
     progress = None if args.quiet else (lambda m: print(f"symsph-report: {m}", file=sys.stderr, flush=True))
-    from .cli import guarded
+    from .console import guarded
     status, _ = guarded("symsph-report", lambda: build_report(
         args.out, args.scheme, args.kernel, jobs=args.jobs, pdf=not args.no_pdf, progress=progress,
         cache_dir=args.cache_dir, use_cache=not args.no_cache, project=args.project))

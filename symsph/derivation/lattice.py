@@ -13,7 +13,7 @@ neighbours ``j`` and ``-j`` leaves lattice sums
 of functions ``F_i(q; K)`` of the neighbour distance ``q = j phi`` alone, and
 ``M`` is a polynomial ``E(phi, L_1, ...)`` of them.
 
->>> from symsph.lattice import derive
+>>> from symsph.derivation.lattice import derive
 >>> m = derive("difference")
 >>> m.combination
 L_0
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import mpmath
 import sympy as sp
 
-from . import schemes as sch
-from .errors import SchemeError
-from .symbols import K, N, j, phi, q
+from ..definitions import schemes as sch
+from ..core.errors import SchemeError
+from ..core.symbols import K, N, j, phi, q
 
 __all__ = ["KernelDerivative", "wd", "LatticeSum", "LatticeMultiplier", "derive",
            "SEED_FORMULAS", "seed_agreement", "concrete_integrand"]

@@ -5,14 +5,14 @@ A scheme is a sum over neighbours ``b`` of an expression in the field values
 ``dx = m/rho`` and derivatives of an abstract kernel ``W(x_ab)``
 (``dW(n)`` is ``d^n W(x_a - x_b) / d x_a^n``).  A nested scheme applies one
 neighbour sum to the output of another (``operand``).  Nothing here knows
-about Fourier modes: :mod:`symsph.lattice` derives the dispersion relation
+about Fourier modes: :mod:`symsph.derivation.lattice` derives the dispersion relation
 from these declarations.
 
 A fifth scheme is a declaration, nothing more; for example Morris' regularised
 form of Brookshaw's Laplacian:
 
 >>> import sympy as sp
->>> from symsph.schemes import Scheme, NeighbourSum, u_a, u_b, x_ab, dx, h, dW
+>>> from symsph.definitions.schemes import Scheme, NeighbourSum, u_a, u_b, x_ab, dx, h, dW
 >>> morris = Scheme("morris", NeighbourSum(
 ...     2 * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab**2 + (h / 10)**2)))
 >>> morris.name
@@ -21,12 +21,13 @@ form of Brookshaw's Laplacian:
 
 from __future__ import annotations
 
+import functools
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import sympy as sp
 
-from .errors import SchemeError, UnknownNameError
+from ..core.errors import SchemeError, UnknownNameError
 
 __all__ = ["u_a", "u_b", "x_ab", "dx", "h", "W", "dW", "NeighbourSum", "Scheme",
            "scheme", "SCHEMES", "DIRECT", "DIFFERENCE", "NESTED", "BROOKSHAW"]
@@ -69,10 +70,13 @@ class NeighbourSum:
             if f.func != W or f.args != (x_ab,):
                 raise SchemeError(f"neighbour sum may use the kernel only as W(x_ab) and its "
                                   f"derivatives, found {f}")
-        # Linear and homogeneous in the field: L[c u] = c L[u].
-        c = sp.Symbol("c")
-        if sp.simplify(summand.subs({u_a: c * u_a, u_b: c * u_b}, simultaneous=True) - c * summand) != 0:
-            raise SchemeError(f"neighbour sum {summand} is not linear in (u_a, u_b)")
+        # Linear and homogeneous in the field: every term is u_a or u_b times a factor free of both.
+        for term in sp.Add.make_args(sp.expand(summand)):
+            powers = term.as_powers_dict()
+            degree = powers.get(u_a, 0) + powers.get(u_b, 0)
+            rest = term.subs({u_a: 1, u_b: 1})
+            if degree != 1 or rest.has(u_a, u_b):
+                raise SchemeError(f"neighbour sum {summand} is not linear in (u_a, u_b)")
 
     @property
     def chain(self):
@@ -84,7 +88,7 @@ class NeighbourSum:
                           for ns in self.chain)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=True)
 class Scheme:
     """A named SPH Laplacian ``L_a ~ u_xx(x_a)``."""
 
@@ -92,10 +96,10 @@ class Scheme:
     operator: NeighbourSum
     description: str = ""
     reference: str = ""
-    aliases: tuple = field(default=())
 
-    @property
+    @functools.cached_property
     def content_key(self):
+        """A hash of the declaration (summands and self terms), used to key cached derivations."""
         parts = [(sp.srepr(ns.summand), ns.self_term) for ns in self.operator.chain]
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:24]
 

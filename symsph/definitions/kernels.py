@@ -6,7 +6,7 @@ A kernel is an even function ``W(x) = w(|x|/h) / h`` with support radius
 ``w = 0`` for ``q >= 1`` (a neighbour at exactly one support radius does not
 interact).  Every kernel is normalised in 1D: ``int_{-1}^{1} w(q) dq = 1``.
 
->>> from symsph.kernels import kernel
+>>> from symsph.definitions.kernels import kernel
 >>> wc2 = kernel("wendland_c2")
 >>> wc2.expression
 Piecewise((5*(1 - q)**3*(3*q + 1)/4, q < 1), (0, True))
@@ -19,11 +19,11 @@ Piecewise((5*(1 - q)**3*(3*q + 1)/4, q < 1), (0, True))
 
 User kernels are validated; a bad one is refused with a one-line message:
 
->>> from symsph.kernels import Kernel
+>>> from symsph.definitions.kernels import Kernel
 >>> Kernel("bad", [(0, 1, 1 - q**2)])
 Traceback (most recent call last):
 ...
-symsph.errors.KernelError: kernel 'bad' is not normalised: int W dx = 4/3 (expected 1); pass normalise=True to rescale it
+symsph.core.errors.KernelError: kernel 'bad' is not normalised: int W dx = 4/3 (expected 1); pass normalise=True to rescale it
 """
 
 from __future__ import annotations
@@ -37,9 +37,9 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from .errors import KernelError, UnknownNameError
+from ..core.errors import KernelError, UnknownNameError
 from ._integrals import integrate_q
-from .symbols import q
+from ..core.symbols import q
 
 __all__ = [
     "Kernel", "Piece", "kernel", "KERNELS", "high_order",
@@ -292,7 +292,7 @@ class Kernel:
                 return n
         return math.inf
 
-    @property
+    @functools.cached_property
     def content_key(self):
         """A hash of the exact definition, used to key cached derivations."""
         text = repr([(sp.srepr(a), sp.srepr(b), sp.srepr(e)) for a, b, e in self.pieces])

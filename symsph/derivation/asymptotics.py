@@ -33,17 +33,17 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mpmath
 import sympy as sp
 
 from . import lattice
-from .errors import SchemeError
-from .kernels import Kernel
+from ..core.errors import SchemeError
+from ..definitions.kernels import Kernel
 from .lattice import KernelDerivative
-from ._integrals import derivatives_at, integrate_q
-from .symbols import K, kappa, phi, q
+from ..definitions._integrals import derivatives_at, integrate_q, numeric_moments
+from ..core.symbols import K, kappa, phi, q
 
 __all__ = ["Term", "ConcreteTerm", "ConcreteSum", "ConcreteMultiplier", "concretise",
            "trig_derivative", "Orders", "analyse", "closed_form", "continuum_transform"]
@@ -192,20 +192,83 @@ class ConcreteTerm:
                 total += _piece_integral(self.kind, self.nu, r, a, b)
         return self.prefactor * total
 
+    def moment(self, p):
+        """``int_0^1 q^p r(q) dq`` exactly (cached)."""
+        cache = self.__dict__.setdefault("_moment_cache", {})
+        if p not in cache:
+            cache[p] = sum((integrate_q(q ** p * r, a, b) for a, b, r in self.pieces if r != 0), sp.Integer(0))
+        return cache[p]
+
+    def numeric_moments(self, p_max, dps):
+        """``[int_0^1 q^p r dq for p <= p_max]`` as mpmath numbers (cached per precision)."""
+        cache = self.__dict__.setdefault("_numeric_moment_cache", {})
+        have = cache.get(dps)
+        if have is None or len(have) <= p_max:
+            total = [mpmath.mpf(0)] * (p_max + 1)
+            for a, b, r in self.pieces:
+                if r != 0:
+                    for i, v in enumerate(numeric_moments(r, a, b, p_max, dps)):
+                        total[i] += v
+            cache[dps] = have = total
+        return have
+
+    def prefactor_power(self):
+        """``(c, s)`` with ``prefactor = c K^s``."""
+        c, s_ = sp.sympify(self.prefactor).as_coeff_exponent(K)
+        if c.has(K):
+            raise SchemeError(f"prefactor {self.prefactor} is not a power of K")
+        return c, int(s_)
+
+    def kappa_coefficients(self, order):
+        """``{p: c_p}`` with ``int A T(nu kappa q) r dq = sum_p c_p kappa^p`` up to ``kappa**order``
+        (exact: Taylor coefficients of ``T`` times exact moments; ``A = c K^s = c (2 pi/kappa)^s``)."""
+        c, s_ = self.prefactor_power()
+        pre = c * (2 * sp.pi) ** s_
+        out = {}
+        for n in range(0, order + s_ + 1):
+            t = trig_derivative(self.kind, n, 0)
+            if t == 0:
+                continue
+            out[n - s_] = pre * t * sp.Integer(self.nu) ** n / sp.factorial(n) * self.moment(n)
+        return out
+
     def kappa_series(self, order):
         """Taylor series of ``int A T r dq`` in ``kappa`` up to ``kappa**order`` (exact)."""
-        pre = sp.expand(self.prefactor.subs(K, 2 * sp.pi / kappa))
-        coeff, e = pre.as_coeff_exponent(kappa)
-        if coeff.has(kappa):
-            raise SchemeError(f"prefactor {self.prefactor} is not a power of K")
-        tseries = sp.series(trig_derivative(self.kind, 0, self.nu * kappa * q), kappa, 0,
-                            int(order - e + 1)).removeO()
-        total = 0
-        for coeff_pow in sp.Poly(sp.expand(tseries), kappa).terms():
-            (p,), c = coeff_pow
-            moment = sum(integrate_q(c * r, a, b) for a, b, r in self.pieces if r != 0)
-            total += moment * kappa ** p
-        return sp.expand(pre * total)
+        return sp.Add(*[v * kappa ** p for p, v in self.kappa_coefficients(order).items()])
+
+    def continuum_mp(self, Kv):
+        """``int A T(nu 2 pi q/K) r dq`` at the working precision, from the Taylor series of
+        ``T`` and cached high-precision moments (``kappa nu <= 8``: at most a digit lost)."""
+        c, s_ = self.prefactor_power()
+        kap = 2 * mpmath.pi / Kv
+        y = self.nu * kap
+        if y > 8:
+            raise SchemeError("continuum_mp is meant for kappa nu <= 8")
+        dps = mpmath.mp.dps
+        p_max = 40
+        while p_max < 400 and (y ** p_max / mpmath.factorial(p_max)) > mpmath.mpf(10) ** (-dps - 5):
+            p_max += 20
+        moments = self.numeric_moments(p_max, dps + 20)
+        total, power = mpmath.mpf(0), mpmath.mpf(1)
+        for n in range(p_max + 1):
+            t = _trig0(self.kind, n)
+            if t:
+                total += t * power * moments[n] / mpmath.factorial(n)
+            power *= y
+        return mpmath.mpf(sp.N(c, dps + 5)) * Kv ** s_ * total
+
+
+def _trig0(kind, n):
+    """``T^(n)(0)`` as a small number: 1, cos, sin, sin^2(y/2)."""
+    if kind == "one":
+        return 1 if n == 0 else 0
+    if kind == "cos":
+        return (1, 0, -1, 0)[n % 4]
+    if kind == "sin":
+        return (0, 1, 0, -1)[n % 4]
+    if n == 0:
+        return 0
+    return (-0.5, 0, 0.5, 0)[n % 4]
 
 
 @dataclass(frozen=True)
@@ -311,48 +374,85 @@ def _generic_offsets(bps, residue, modulus, f):
     return {b: mpmath.ceil(mpmath.mpf(b.p) / b.q * (n + f)) - mpmath.mpf(b.p) / b.q * (n + f) for b in bps}
 
 
-_TEST_K = (mpmath.mpf("3.3"), mpmath.mpf("17.9"), mpmath.mpf("230.7"))
+_TEST_K = ("3.3", "17.9", "230.7")
 _GENERIC_F = (lambda: (mpmath.sqrt(2) - 1) / 2, lambda: (mpmath.sqrt(5) - 1) / 2, lambda: mpmath.pi - 3)
 K_MAX_ORDER = 24
 
 
-@dataclass
 class _Expansion:
-    """``M - M_0 = sum_k C_k(K, offsets) phi^k`` as a polynomial in placeholders."""
+    """``M = sum_k C_k phi^k`` with ``L_i = I_i + sum_k c_{i,k} phi^k``, built on demand.
 
-    cm: ConcreteMultiplier
-    coefficients: dict = field(default_factory=dict)   # k -> expr in I_i, c_i_k, K
-    I_syms: tuple = ()
+    The combination is a polynomial in ``phi`` and the ``L_i``; the coefficient of
+    ``phi^k`` is a polynomial in the placeholders ``I_i`` (continuum values) and
+    ``c_{i,k}`` (Euler--Maclaurin coefficients), computed only for the ``k`` asked for.
+    """
 
-    def build(self, k_max):
-        I_syms = tuple(sp.Symbol(f"I_{i}") for i in range(len(self.cm.symbols)))
-        c = {(i, kk): sp.Symbol(f"c_{i}_{kk}") for i in range(len(I_syms)) for kk in range(1, k_max + 1)}
-        eps = sp.Symbol("eps")
-        rep = {L: I + sum(c[(i, kk)] * eps ** kk for kk in range(1, k_max + 1))
-               for i, (L, I) in enumerate(zip(self.cm.symbols, I_syms))}
-        expanded = sp.expand(self.cm.combination.subs(phi, eps).subs(rep))
-        poly = sp.Poly(expanded, eps)
-        self.I_syms, self.c_syms = I_syms, c
-        self.coefficients = {kk: poly.coeff_monomial(eps ** kk) for kk in range(0, k_max + 1)}
-        return self
+    def __init__(self, cm):
+        self.cm = cm
+        n = len(cm.symbols)
+        self.I_syms = tuple(sp.Symbol(f"I_{i}") for i in range(n))
+        self._monomials = sp.Poly(cm.combination, phi, *cm.symbols).terms()
+        self._power = {}
+        self._coefficients = {}
 
-    def coefficient(self, k, offsets, bernoulli=sp.bernoulli):
-        """``C_k(K)`` for given offsets; continuum values left as ``I_i``."""
-        expr = self.coefficients[k]
+    def c_sym(self, i, k):
+        return self.I_syms[i] if k == 0 else sp.Symbol(f"c_{i}_{k}")
+
+    def _power_coefficient(self, i, b, k):
+        """Coefficient of ``phi^k`` in ``L_i^b`` (memoised convolution)."""
+        if b == 0:
+            return sp.Integer(1 if k == 0 else 0)
+        if b == 1:
+            return self.c_sym(i, k)
+        key = (i, b, k)
+        if key not in self._power:
+            self._power[key] = sp.expand(sum(self._power_coefficient(i, b - 1, m) * self.c_sym(i, k - m)
+                                             for m in range(k + 1)))
+        return self._power[key]
+
+    def _product_coefficient(self, powers, k):
+        """Coefficient of ``phi^k`` in ``prod_i L_i^{powers[i]}``."""
+        active = [(i, b) for i, b in enumerate(powers) if b]
+        if not active:
+            return sp.Integer(1 if k == 0 else 0)
+        (i, b), rest = active[0], [p if j != active[0][0] else 0 for j, p in enumerate(powers)]
+        return sp.expand(sum(self._power_coefficient(i, b, m) * self._product_coefficient(rest, k - m)
+                             for m in range(k + 1)))
+
+    def coefficient_placeholders(self, k):
+        """``C_k`` as a polynomial in ``I_i`` and ``c_{i,k}``."""
+        if k not in self._coefficients:
+            total = sp.Integer(0)
+            for exps, coeff in self._monomials:
+                a, powers = exps[0], exps[1:]
+                if a <= k:
+                    total += coeff * self._product_coefficient(powers, k - a)
+            self._coefficients[k] = sp.expand(total)
+        return self._coefficients[k]
+
+    def placeholders(self, k):
+        """``{symbol: (i, kk)}`` of the placeholders in ``C_k``."""
+        out = {}
+        for sym in self.coefficient_placeholders(k).free_symbols:
+            name = sym.name
+            if name.startswith("I_"):
+                out[sym] = (int(name[2:]), 0)
+            elif name.startswith("c_"):
+                _, i, kk = name.split("_")
+                out[sym] = (int(i), int(kk))
+        return out
+
+    def coefficient(self, k, offsets, bernoulli=sp.bernoulli, continuum=None):
+        """``C_k(K)`` for given offsets; continuum values left as ``I_i`` unless ``continuum``
+        maps ``i`` to an expression."""
+        expr = self.coefficient_placeholders(k)
         rep = {}
-        for (i, kk), sym in self.c_syms.items():
-            if expr.has(sym):
+        for sym, (i, kk) in self.placeholders(k).items():
+            if kk:
                 rep[sym] = self.cm.sums[i].em_coefficient(kk, offsets, bernoulli)
-        return expr.subs(rep)
-
-
-def _continuum_mp(csum, Kv):
-    """``int_0^1 F dq`` by mpmath quadrature (independent of the closed forms)."""
-    total = mpmath.mpf(0)
-    for a, b, expr in csum.integrand_pieces():
-        f = sp.lambdify(q, expr.subs(K, Kv), "mpmath")
-        total += mpmath.quad(f, [mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q])
-    return total
+            elif continuum is not None:
+                rep[sym] = continuum(i)
+        return expr.xreplace(rep)
 
 
 class _Numerics:
@@ -365,7 +465,7 @@ class _Numerics:
 
     def __init__(self, exp_obj):
         self.exp, self.cm = exp_obj, exp_obj.cm
-        self._fn, self._I = {}, {}
+        self._fn, self._I, self._em = {}, {}, {}
 
     def _lambdified(self, key, expr):
         if key not in self._fn:
@@ -373,27 +473,22 @@ class _Numerics:
             self._fn[key] = (syms, sp.lambdify(syms, expr, "mpmath"))
         return self._fn[key]
 
-    def _call(self, key, expr, env):
-        syms, f = self._lambdified(key, expr)
-        return f(*[env[str(s)] for s in syms])
-
     def I(self, Kv):
         key = (str(Kv), mpmath.mp.dps)
         if key not in self._I:
-            self._I[key] = [_continuum_mp(s, Kv) for s in self.cm.sums]
+            self._I[key] = [sum(t.continuum_mp(Kv) for t in s.terms) for s in self.cm.sums]
         return self._I[key]
 
     def em(self, i, k, offsets, Kv):
         csum = self.cm.sums[i]
         total = mpmath.mpf(0)
         if k == 1:
-            total -= self._call(("origin", i), sp.sympify(csum.origin_value), {"K": Kv})
+            syms, f = self._lambdified(("origin", i), sp.sympify(csum.origin_value))
+            total -= f(*[Kv for _ in syms])
         for b in csum.breakpoints:
-            jump = sum(t.jump_of_F(b, k - 1) for t in csum.terms) if ("jump", i, b, k) not in self._fn \
-                else None
             key = ("jump", i, b, k)
-            if jump is not None:
-                self._lambdified(key, sp.sympify(jump))
+            if key not in self._fn:
+                self._lambdified(key, sp.sympify(sum(t.jump_of_F(b, k - 1) for t in csum.terms)))
             syms, f = self._fn[key]
             if not syms and f() == 0:
                 continue
@@ -401,18 +496,14 @@ class _Numerics:
         return total
 
     def coefficient(self, k, offsets_of, Kv):
-        expr = self.exp.coefficients[k]
-        env = {"K": Kv}
-        Ivals = self.I(Kv)
+        expr = self.exp.coefficient_placeholders(k)
+        Ivals = self.I(Kv) if any(kk == 0 for _, kk in self.exp.placeholders(k).values()) else None
         offsets = offsets_of()
-        for s in expr.free_symbols:
-            name = str(s)
-            if name.startswith("I_"):
-                env[name] = Ivals[int(name[2:])]
-            elif name.startswith("c_"):
-                _, i, kk = name.split("_")
-                env[name] = self.em(int(i), int(kk), offsets, Kv)
-        return self._call(("coef", k), expr, env)
+        env = {"K": Kv}
+        for sym, (i, kk) in self.exp.placeholders(k).items():
+            env[sym.name] = Ivals[i] if kk == 0 else self.em(i, kk, offsets, Kv)
+        syms, f = self._lambdified(("coef", k), expr)
+        return f(*[env[str(s)] for s in syms])
 
     def nonzero(self, k, offsets_of, Kv):
         with mpmath.workdps(50):
@@ -424,7 +515,13 @@ class _Numerics:
 
 @dataclass(frozen=True)
 class Orders:
-    """Orders of approximation of one (scheme, kernel) as plain data."""
+    """Orders of approximation of one (scheme, kernel) as plain data (SymPy objects and numbers).
+
+    ``order_phi_by_residue`` and ``leading_term_by_residue`` are keyed by ``N mod
+    residue_modulus`` (integers).  ``condition`` is the quantity that must tend to 0
+    for convergence (``None`` when unconditional or divergent); :attr:`verdict` says
+    it in words.  :meth:`as_record` renders everything as JSON-ready strings.
+    """
 
     scheme: str
     kernel: str
@@ -435,33 +532,58 @@ class Orders:
     order_K: int | None
     converges: bool
     unconditional: bool
-    condition: str | None
-    leading_term: str
-    leading_term_latex: str
-    leading_term_large_K: str
-    leading_term_generic: str
-    leading_term_generic_latex: str
-    leading_term_K: str
-    leading_term_K_latex: str
-    continuum_bias: str | None
+    condition: sp.Expr | None
+    leading_term: sp.Expr
+    leading_term_by_residue: dict
+    leading_term_large_K: sp.Expr
+    leading_term_large_K_by_residue: dict
+    leading_term_generic: sp.Expr
+    leading_term_generic_readable: sp.Expr
+    leading_term_K: sp.Expr
+    continuum_bias: sp.Expr | None
     growth_exponents: dict
     smoothness: object
     edge_smoothness: object
     kernel_order: object
 
+    @property
+    def verdict(self):
+        """Convergence in words: unconditional, the condition, or why it does not converge."""
+        if self.unconditional:
+            return "unconditional"
+        if self.converges:
+            return f"{sp.sstr(self.condition)} -> 0"
+        if self.order_K is not None and self.order_K < 0:
+            return f"does not converge: the continuum limit grows like K**{-self.order_K}"
+        if self.continuum_bias is not None:
+            return "does not converge: the continuum limit keeps a bias as K -> oo"
+        return "does not converge"
+
     def as_record(self):
+        """JSON-ready record (exact expressions as strings; LaTeX alongside)."""
         def plain(v):
             if isinstance(v, float) and math.isinf(v):
                 return "inf"
             return v
-        return {key: plain(getattr(self, key)) for key in self.__dataclass_fields__}
-
-
-def _lowest_nonzero(values_by_k):
-    for k in sorted(values_by_k):
-        if values_by_k[k]:
-            return k
-    return None
+        return {
+            "scheme": self.scheme, "kernel": self.kernel, "order_phi": self.order_phi,
+            "order_phi_by_residue": {str(r): v for r, v in self.order_phi_by_residue.items()},
+            "residue_modulus": self.residue_modulus, "order_phi_generic": self.order_phi_generic,
+            "order_K": self.order_K, "converges": self.converges, "unconditional": self.unconditional,
+            "condition": self.verdict if not self.unconditional else None,
+            "leading_term": sp.sstr(self.leading_term), "leading_term_latex": sp.latex(self.leading_term),
+            "leading_term_by_residue": {str(r): sp.sstr(e) for r, e in self.leading_term_by_residue.items()},
+            "leading_term_large_K": sp.sstr(self.leading_term_large_K),
+            "leading_term_large_K_by_residue": {str(r): sp.sstr(e)
+                                                for r, e in self.leading_term_large_K_by_residue.items()},
+            "leading_term_generic": sp.sstr(self.leading_term_generic),
+            "leading_term_generic_latex": sp.latex(self.leading_term_generic_readable),
+            "leading_term_K": sp.sstr(self.leading_term_K), "leading_term_K_latex": sp.latex(self.leading_term_K),
+            "continuum_bias": None if self.continuum_bias is None else sp.sstr(self.continuum_bias),
+            "growth_exponents": {str(k): v for k, v in self.growth_exponents.items()},
+            "smoothness": plain(self.smoothness), "edge_smoothness": plain(self.edge_smoothness),
+            "kernel_order": plain(self.kernel_order),
+        }
 
 
 class BernoulliB(sp.Function):
@@ -494,12 +616,20 @@ def offset_symbols(bps):
     return {b: sp.Symbol("x_{%s}" % sp.Rational(b), nonnegative=True) for b in bps}
 
 
+def _by_residue(values, modulus):
+    """One expression if every residue agrees, else a ``Piecewise`` in ``N mod modulus``."""
+    from ..core.symbols import N as Nsym
+    if len(set(map(sp.srepr, values.values()))) == 1:
+        return next(iter(values.values()))
+    return sp.Piecewise(*[(v, sp.Eq(sp.Mod(Nsym, modulus), r)) for r, v in values.items()], (sp.nan, True))
+
+
 def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
     """Orders of approximation, leading terms and the convergence verdict."""
     bps = cm.breakpoints
     L = cm.residue_modulus
     k_max = K_MAX_ORDER
-    exp_obj = _Expansion(cm).build(k_max)
+    exp_obj = _Expansion(cm)
     num = _Numerics(exp_obj)
 
     def integer(rho):
@@ -520,57 +650,45 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
                 break
     orders = [v for v in by_residue.values() if v is not None]
     order_phi = min(orders) if orders else None
-    # generic 1/phi
+    # generic 1/phi (a lower order than the integer one needs only be looked for below it)
     order_generic = None
     for k in range(1, k_max + 1):
         if any(num.nonzero(k, generic(rho, fgen), Kv)[0]
                for rho in range(L) for fgen in _GENERIC_F for Kv in _TEST_K[1:]):
             order_generic = k
             break
-    # growth in K of the coefficients (max over residues): a_k > 0 means conditional
-    growth, lead_growth = {}, {}
-    for k in range(order_phi or 1, min(k_max, (order_phi or 1) + 4) + 1):
+    # exact large-K behaviour c K^a of each coefficient: a > 0 means conditional convergence
+    growth, large_K = {}, {}
+    lowest = [rho for rho, k in by_residue.items() if k == order_phi]
+    for k in range(order_phi or 1, min(k_max, (order_phi or 1) + 4) + 1) if order_phi else ():
         exps = {}
         for rho in range(L):
-            # moderate K: a coefficient that decays like K^-4 is still far above the
-            # working precision there (at K = 1e8 it would drown in cancellation)
-            ok1, c1 = num.nonzero(k, integer(rho), 10 ** 3)
-            ok2, c2 = num.nonzero(k, integer(rho), 10 ** 4)
-            if ok1 and ok2:
-                exps[rho] = int(round(float(mpmath.log(abs(c2 / c1)) / mpmath.log(10))))
+            lead = _large_K_leading(exp_obj, cm, _integer_offsets(bps, rho, L), k)
+            if lead is not None:
+                exps[rho] = lead[1]
+                if k == order_phi and rho in lowest:
+                    large_K[rho] = lead[0] * K ** lead[1] * phi ** k
         if exps:
             growth[k] = max(exps.values())
-        if k == order_phi:
-            lead_growth = exps
     # leading term, integer 1/phi (exact in K)
-    lowest = [rho for rho, k in by_residue.items() if k == order_phi]
     leading_by_residue = {}
     for rho in lowest:
         offs = _integer_offsets(bps, rho, L)
-        expr = exp_obj.coefficient(order_phi, offs)
-        expr = expr.subs({I: s.continuum() for I, s in zip(exp_obj.I_syms, cm.sums)})
-        leading_by_residue[rho] = _tidy(expr)
-    if len(set(map(sp.srepr, leading_by_residue.values()))) == 1:
-        lead = next(iter(leading_by_residue.values()))
-    else:
-        from .symbols import N as Nsym
-        lead = sp.Piecewise(*[(e, sp.Eq(sp.Mod(Nsym, L), rho)) for rho, e in leading_by_residue.items()],
-                            (sp.nan, True))
-    leading = lead * phi ** order_phi if order_phi else sp.Integer(0)
-    # K -> oo behaviour of the leading coefficient
-    large_K = _large_K_term(exp_obj, cm, bps, L, lowest, order_phi, lead_growth)
+        expr = exp_obj.coefficient(order_phi, offs, continuum=lambda i: cm.sums[i].continuum())
+        leading_by_residue[rho] = _tidy(expr) * phi ** order_phi
+    leading = _by_residue(leading_by_residue, L) if order_phi else sp.Integer(0)
+    large = _by_residue(large_K, L) if large_K else sp.Integer(0)
     # generic leading term with symbolic offsets x_b = ceiling(b/phi) - b/phi
-    generic, generic_readable = sp.Integer(0), sp.Integer(0)
+    generic_term, generic_readable = sp.Integer(0), sp.Integer(0)
     if order_generic:
         syms = offset_symbols(bps)
-        expr = exp_obj.coefficient(order_generic, syms, BernoulliB)
-        expr = expr.subs({I: s.continuum() for I, s in zip(exp_obj.I_syms, cm.sums)})
+        expr = exp_obj.coefficient(order_generic, syms, BernoulliB, continuum=lambda i: cm.sums[i].continuum())
         expr = expr.subs({syms[0]: 0})    # the origin is always a lattice point
         generic_readable = sp.factor_terms(sp.collect(sp.expand(expr), list(expr.atoms(BernoulliB)))) \
             * phi ** order_generic
         explicit = generic_readable.replace(lambda e: isinstance(e, BernoulliB),
                                             lambda e: _bernoulli_poly(int(e.args[0]), e.args[1]))
-        generic = explicit.subs({syms[b]: sp.ceiling(b / phi) - b / phi for b in bps})
+        generic_term = explicit.subs({syms[b]: sp.ceiling(b / phi) - b / phi for b in bps})
     # continuum: 1/K expansion
     order_K, lead_K, bias = _continuum_order(cm, exp_obj)
     max_growth = max(growth.values()) if growth else 0
@@ -579,30 +697,18 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
     condition = None
     if converges and not unconditional:
         k_star = max(growth, key=lambda kk: (growth[kk] / kk, -kk))
-        condition = f"K**{growth[k_star]}*phi**{k_star} -> 0"
-    elif not converges:
-        if order_K is not None and order_K < 0:
-            condition = f"does not converge: the continuum limit grows like K**{-order_K}"
-        elif bias is not None:
-            condition = "does not converge: the continuum limit keeps a bias as K -> oo"
-        else:
-            condition = "does not converge"
+        condition = K ** growth[k_star] * phi ** k_star
     return Orders(
         scheme=cm.scheme, kernel=cm.kernel,
-        order_phi=order_phi,
-        order_phi_by_residue={f"N mod {L} = {rho}": v for rho, v in by_residue.items()},
-        residue_modulus=L,
+        order_phi=order_phi, order_phi_by_residue=dict(by_residue), residue_modulus=L,
         order_phi_generic=order_generic,
         order_K=order_K, converges=converges, unconditional=unconditional, condition=condition,
-        leading_term=sp.sstr(leading), leading_term_latex=sp.latex(leading),
-        leading_term_large_K=sp.sstr(large_K),
-        leading_term_generic=sp.sstr(generic),
-        leading_term_generic_latex=sp.latex(generic_readable),
-        leading_term_K=sp.sstr(lead_K), leading_term_K_latex=sp.latex(lead_K),
-        continuum_bias=sp.sstr(bias) if bias else None,
-        growth_exponents={str(k): v for k, v in growth.items()},
-        smoothness=kern.smoothness, edge_smoothness=kern.edge_smoothness,
-        kernel_order=kern.order)
+        leading_term=leading, leading_term_by_residue=leading_by_residue,
+        leading_term_large_K=large, leading_term_large_K_by_residue=large_K,
+        leading_term_generic=generic_term, leading_term_generic_readable=generic_readable,
+        leading_term_K=lead_K, continuum_bias=bias,
+        growth_exponents=growth,
+        smoothness=kern.smoothness, edge_smoothness=kern.edge_smoothness, kernel_order=kern.order)
 
 
 def _tidy(expr):
@@ -612,27 +718,127 @@ def _tidy(expr):
     return sp.factor_terms(expr)
 
 
-def _large_K_term(exp_obj, cm, bps, L, residues, order_phi, growth_by_residue):
-    """Leading ``K -> oo`` behaviour ``c K^a phi^p`` of the leading ``phi`` term (exact)."""
-    if not order_phi:
-        return sp.Integer(0)
-    values = {}
-    for rho in residues:
-        a = growth_by_residue.get(rho, 0)
-        offs = _integer_offsets(bps, rho, L)
-        expr = exp_obj.coefficient(order_phi, offs)
-        series_I = {I: s.kappa_series(4 + 2 * max(a, 0)).subs(kappa, 2 * sp.pi / K)
-                    for I, s in zip(exp_obj.I_syms, cm.sums)}
-        expr = sp.expand(expr.subs(series_I)).subs(K, 2 * sp.pi / kappa)
-        ser = sp.series(expr * (2 * sp.pi / kappa) ** (-a), kappa, 0, 1).removeO().subs(kappa, 0)
-        coeff = sp.nsimplify(sp.simplify(ser)) if cm.polynomial else sp.simplify(ser)
-        values[rho] = coeff * K ** a
-    if len(set(map(sp.srepr, values.values()))) == 1:
-        lead = next(iter(values.values()))
-    else:
-        from .symbols import N as Nsym
-        lead = sp.Piecewise(*[(v, sp.Eq(sp.Mod(Nsym, L), r)) for r, v in values.items()], (sp.nan, True))
-    return lead * phi ** order_phi
+# ---- exact Laurent series in kappa = 2 pi / K ---------------------------------------------
+
+def _is_zero(c):
+    c = sp.expand(c)
+    if c == 0:
+        return True
+    value = sp.N(c, 60)
+    return value == 0 or abs(value) < 1e-45
+
+
+class _Series:
+    """A truncated Laurent series ``sum c_p kappa^p``, exact for every ``p < valid``."""
+
+    __slots__ = ("c", "valid")
+
+    def __init__(self, coeffs, valid):
+        self.c = {p: v for p, v in coeffs.items() if v != 0}
+        self.valid = valid
+
+    def low(self):
+        return min(self.c) if self.c else self.valid
+
+    def __add__(self, other):
+        out = dict(self.c)
+        for p, v in other.c.items():
+            out[p] = out.get(p, 0) + v
+        valid = min(self.valid, other.valid)
+        return _Series({p: v for p, v in out.items() if p < valid}, valid)
+
+    def __mul__(self, other):
+        valid = min(self.valid + other.low(), other.valid + self.low())
+        out = {}
+        for p, v in self.c.items():
+            for r, w in other.c.items():
+                if p + r < valid:
+                    out[p + r] = out.get(p + r, 0) + v * w
+        return _Series(out, valid)
+
+    def leading(self):
+        """``(c, p)`` of the lowest nonzero exact power, or ``None`` if none is known."""
+        for p in sorted(self.c):
+            if p < self.valid and not _is_zero(self.c[p]):
+                return sp.expand(self.c[p]), p
+        return None
+
+
+def _kappa_series(expr, depth):
+    """``expr`` (in ``kappa``, after ``K -> 2 pi / kappa``) as a :class:`_Series` with about
+    ``depth`` exact orders beyond the lowest power of each elementary factor."""
+    if not expr.has(kappa):
+        return _Series({0: expr}, math.inf)
+    if expr == kappa:
+        return _Series({1: sp.Integer(1)}, math.inf)
+    if expr.is_Add:
+        out = _Series({}, math.inf)
+        for a in expr.args:
+            out = out + _kappa_series(a, depth)
+        return out
+    if expr.is_Mul:
+        out = _Series({0: sp.Integer(1)}, math.inf)
+        for a in expr.args:
+            out = out * _kappa_series(a, depth)
+        return out
+    if expr.is_Pow and expr.exp.is_Integer:
+        base, n = expr.base, int(expr.exp)
+        if base == kappa:
+            return _Series({n: sp.Integer(1)}, math.inf)
+        s = _kappa_series(base, depth)
+        if n < 0:
+            s, n = _reciprocal(s, depth), -n
+        out = _Series({0: sp.Integer(1)}, math.inf)
+        for _ in range(n):
+            out = out * s
+        return out
+    if isinstance(expr, (sp.sin, sp.cos)):
+        arg = sp.expand(expr.args[0])
+        c = sp.expand(arg / kappa)
+        if c.has(kappa):
+            raise SchemeError(f"cannot expand {expr} in powers of 1/K")
+        coeffs = {}
+        for n in range(depth + 1):       # d^n/dy^n of cos or sin at 0
+            deriv = (1, 0, -1, 0)[n % 4] if isinstance(expr, sp.cos) else (0, 1, 0, -1)[n % 4]
+            if deriv:
+                coeffs[n] = deriv * c ** n / sp.factorial(n)
+        return _Series(coeffs, depth + 1)
+    # anything else: SymPy's own series (rare: user schemes)
+    ser = sp.series(expr, kappa, 0, depth + 1).removeO()
+    coeffs = {}
+    for term in sp.Add.make_args(sp.expand(ser)):
+        cc, p = term.as_coeff_exponent(kappa)
+        coeffs[int(p)] = coeffs.get(int(p), 0) + cc
+    return _Series(coeffs, depth + 1)
+
+
+def _reciprocal(s, depth):
+    p0 = s.low()
+    c0 = s.c[p0]
+    # 1/s = kappa^-p0 / c0 * 1/(1 + u), u = (s kappa^-p0 / c0 - 1)
+    minus_u = _Series({p - p0: -v / c0 for p, v in s.c.items() if p != p0}, s.valid - p0)
+    out = _Series({0: sp.Integer(1)}, math.inf)
+    term = _Series({0: sp.Integer(1)}, math.inf)
+    for _ in range(depth):          # 1/(1 + u) = sum (-u)^n, u = O(kappa)
+        term = term * minus_u
+        out = out + term
+    out = _Series(out.c, min(out.valid, depth + 1))
+    return _Series({p - p0: v / c0 for p, v in out.c.items()}, out.valid - p0)
+
+
+def _large_K_leading(exp_obj, cm, offsets, k):
+    """``(c, a)`` with ``C_k(K) ~ c K^a`` as ``K -> oo`` (exact), or ``None`` if ``C_k = 0``."""
+    for depth in (8, 16, 28):
+        expr = exp_obj.coefficient(k, offsets, continuum=lambda i: sp.Symbol(f"I_{i}"))
+        if expr == 0:
+            return None
+        series_I = {sp.Symbol(f"I_{i}"): cm.sums[i].kappa_series(depth) for i in range(len(cm.sums))}
+        expr = sp.expand(expr.subs(K, 2 * sp.pi / kappa).xreplace(series_I))
+        lead = _kappa_series(expr, depth).leading()
+        if lead is not None:
+            c, p = lead
+            return sp.factor_terms(sp.expand(c * (2 * sp.pi) ** p)), -p
+    return None
 
 
 def _continuum_order(cm, exp_obj, order=12):
@@ -641,7 +847,7 @@ def _continuum_order(cm, exp_obj, order=12):
     ``order_K = p`` means ``M_0 - 1 ~ c (2 pi/K)^p``; ``p = 0`` is a bias that
     survives ``K -> oo`` and ``p < 0`` a continuum limit that grows with ``K``.
     """
-    m0 = exp_obj.coefficients[0].subs(
+    m0 = exp_obj.coefficient_placeholders(0).subs(
         {I: s.kappa_series(order) for I, s in zip(exp_obj.I_syms, cm.sums)})
     m0 = sp.expand(sp.expand(m0) - 1)
     by_power = {}

@@ -1,4 +1,4 @@
-"""Direct 1D particle simulation of the four SPH Laplacians.
+"""Direct 1D particle simulation of the four SPH Laplacians (diffusion and viscous Burgers).
 
 This module is the independent check of the dispersion analysis.  It shares no
 code with the derivation (``schemes``, ``lattice``, ``asymptotics``,
@@ -6,7 +6,8 @@ code with the derivation (``schemes``, ``lattice``, ``asymptotics``,
 space, over neighbours found by a sorted sweep over periodic images, and
 integrated in time with explicit Runge--Kutta methods.  The only thing taken
 from the rest of symsph is the kernel's values and derivatives
-(:meth:`symsph.Kernel.value`).
+(:meth:`symsph.Kernel.value`), plus the lattice geometry rule and the integrators'
+amplification polynomials from :mod:`symsph.core`.
 
 Conventions: the kernel has support radius ``h``, ``W(x) = w(|x|/h)/h``,
 ``V_b = m_b/rho_b`` is the particle volume (``dx`` on a uniform lattice, as in
@@ -22,7 +23,7 @@ the seed), and the diffusion problem is ``u_t = A^2 u_xx``.  With
 >>> r.n_particles, r.n_wavelengths
 (100, 1)
 >>> import symsph      # the derived ADR, computed by the other half of the package
->>> abs(r.M_sim / float(symsph.dispersion("difference", "wendland_c2").multiplier(10.0, 0.1)) - 1) < 1e-12
+>>> bool(abs(r.M_sim / float(symsph.dispersion("difference", "wendland_c2").multiplier(10.0, 0.1)) - 1) < 1e-12)
 True
 """
 
@@ -31,99 +32,50 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from fractions import Fraction
 
 import numpy as np
 
-from .errors import DomainError, SymsphError, UnknownNameError
-from .kernels import Kernel, kernel as _kernel
+from ..core import validate
+import warnings
+
+from ..core.errors import DomainError, SymsphError, UnknownNameError
+from ..core.integrators import invert_real_amplification, method as check_method
+from .particles import (SAFETY, as_kernel, check_resources, kernel_distances, neighbours, realise_lattice,
+                        stable_dt, step, STAGES)
 
 __all__ = [
-    "SCHEMES", "AMPLIFICATION", "INTEGRATORS", "SAFETY", "Neighbours", "neighbours", "Laplacian",
-    "stiffness_bound", "stable_dt", "step", "ModeResult", "mode_multiplier", "realise_lattice",
-    "GrowthResult", "growth_run", "cole_hopf", "BurgersResult", "burgers",
-    "order_in_K", "order_in_phi", "practical_orders", "PRACTICAL_FLOW",
+    "SCHEMES", "Laplacian", "stiffness_bound", "ModeResult", "mode_multiplier",
+    "GrowthResult", "growth_run", "cole_hopf", "BurgersResult", "burgers", "order_in_K", "order_in_phi",
+    "SimulationWarning", "REQUIRED_ACCURACY",
 ]
 
+#: ``mode_multiplier`` warns when its run cannot measure ``M`` to better than this
+REQUIRED_ACCURACY = 1e-8
+
+
+class SimulationWarning(UserWarning):
+    """A run that completed but whose result is less accurate than asked, or risky."""
+
+
+def _common(scheme, kernel, A, method, safety):
+    """Validate what every run takes (one-line errors), warn about risky settings."""
+    _check_scheme(scheme)
+    kern = as_kernel(kernel)
+    # A^2 multiplies the operator: keep it (and A^2 k^2 dt) far from overflow and underflow
+    A = validate.real(A, "A", lo=1e-100, hi=1e100)
+    check_method(method)
+    safety = validate.real(safety, "safety", lo=0, lo_open=True)
+    if safety > 1:
+        warnings.warn(f"safety = {safety:g} exceeds 1: the step is above the Gershgorin bound of the "
+                      "stability limit and may be unstable", SimulationWarning, stacklevel=3)
+    return kern, A, safety
+
+
+def _pairs_per_particle(phi):
+    return 2 * math.floor(1.0 / phi) + 1
+
+
 SCHEMES = ("direct", "difference", "nested", "brookshaw")
-
-#: Amplification polynomials ``R(z)`` of one step on ``y' = lambda y`` (``z = lambda dt``),
-#: coefficients from the constant term up.
-AMPLIFICATION = {"euler": (1.0, 1.0), "rk2": (1.0, 1.0, 1 / 2), "rk4": (1.0, 1.0, 1 / 2, 1 / 6, 1 / 24)}
-
-
-def _real_axis_limit(coeffs):
-    """``beta`` with ``|R(-x)| <= 1`` on ``[0, beta]``: the smallest positive root of ``R(-x) = +-1``.
-
-    >>> round(_real_axis_limit(AMPLIFICATION["euler"]), 12), round(_real_axis_limit(AMPLIFICATION["rk4"]), 6)
-    (2.0, 2.785294)
-    """
-    roots = []
-    for target in (1.0, -1.0):
-        c = [(-1) ** k * a for k, a in enumerate(coeffs)]
-        c[0] -= target
-        roots += [r.real for r in np.roots(c[::-1]) if abs(r.imag) < 1e-9 and r.real > 1e-9]
-    return float(min(roots))
-
-
-#: Real-axis stability limits ``|z|`` of the explicit integrators, derived from
-#: :data:`AMPLIFICATION` (forward Euler and RK2: 2; RK4: 2.7853).
-INTEGRATORS = {method: _real_axis_limit(c) for method, c in AMPLIFICATION.items()}
-
-#: Default safety factor on the time step: dt = SAFETY * limit / (A^2 * bound), where
-#: ``bound`` is a Gershgorin bound of the operator's spectrum (so this is conservative).
-SAFETY = 0.5
-
-
-# ---- neighbours --------------------------------------------------------------------
-@dataclass(frozen=True)
-class Neighbours:
-    """All pairs ``(a, b)`` with ``|x_a - x_b| < h`` over periodic images.
-
-    ``xab`` is ``x_a - x_b`` with ``x_b`` the image actually within reach (so one
-    particle may appear several times as neighbour when the box is shorter than
-    ``2h``).  ``self_pair`` marks ``b = a`` at zero distance.
-    """
-    a: np.ndarray
-    b: np.ndarray
-    xab: np.ndarray
-    self_pair: np.ndarray
-    n: int
-
-    @property
-    def count(self):
-        return self.a.size
-
-
-def neighbours(x, box, h):
-    """Sorted sweep over periodic images: cost O(n log n + pairs).
-
-    >>> nb = neighbours(np.arange(10) * 0.1, 1.0, 0.25)
-    >>> int(np.bincount(nb.a).max())   # 5 neighbours each (2 per side + self)
-    5
-    """
-    x = np.asarray(x, dtype=float)
-    n = x.size
-    if box <= 0 or h <= 0:
-        raise DomainError("box length and h must be positive")
-    xm = np.mod(x, box)
-    images = int(math.ceil(h / box))
-    shifts = np.arange(-images, images + 1) * box
-    xe = (xm[None, :] + shifts[:, None]).ravel()
-    ie = np.tile(np.arange(n), shifts.size)
-    keep = (xe > -h) & (xe < box + h)
-    xe, ie = xe[keep], ie[keep]
-    order = np.argsort(xe, kind="stable")
-    xe, ie = xe[order], ie[order]
-    lo = np.searchsorted(xe, xm - h, side="right")
-    hi = np.searchsorted(xe, xm + h, side="left")
-    counts = hi - lo
-    a = np.repeat(np.arange(n), counts)
-    start = np.repeat(lo - np.concatenate(([0], np.cumsum(counts)[:-1])), counts)
-    pos = np.arange(a.size) + start
-    b = ie[pos]
-    xab = xm[a] - xe[pos]
-    return Neighbours(a, b, xab, (a == b) & (xab == 0.0), n)
 
 
 # ---- operators ---------------------------------------------------------------------
@@ -131,26 +83,6 @@ def _check_scheme(name):
     if name not in SCHEMES:
         raise UnknownNameError("scheme", name, SCHEMES)
     return name
-
-
-def _as_kernel(kern):
-    return kern if isinstance(kern, Kernel) else _kernel(kern)
-
-
-def _snap_to_breakpoints(s, kern, tol):
-    """A distance within a few ulps of a kernel breakpoint lies on it (right piece).
-
-    On a lattice ``x_a - x_b`` is ``j dx`` up to rounding; where ``j dx = h`` exactly
-    a kernel with a jump at the edge (truncated Gaussians) would otherwise be counted
-    or not at random.  ``tol`` is the rounding of ``x_a - x_b`` (positions up to the box
-    length).  Same convention as the lattice sums.
-    """
-    mag = np.abs(s)
-    for c in kern.breakpoints:
-        c = float(c)
-        if c > 0:
-            mag = np.where(np.abs(mag - c) <= tol, c, mag)
-    return np.copysign(mag, s)
 
 
 class Laplacian:
@@ -162,11 +94,11 @@ class Laplacian:
 
     def __init__(self, scheme, kern, x, box, h, volume=None):
         self.scheme = _check_scheme(scheme)
-        self.kernel = _as_kernel(kern)
+        self.kernel = as_kernel(kern)
         self.h = float(h)
         x = np.asarray(x, dtype=float)
         self.nb = nb = neighbours(x, box, h)
-        s = _snap_to_breakpoints(nb.xab / h, self.kernel, 16 * 2.0 ** -52 * (1.0 + box / h))
+        s = kernel_distances(nb, self.kernel, box, h)
         if volume is None:     # SPH summation density, m_b = box / n, rho_0 = 1
             m = box / x.size
             rho = np.bincount(nb.a, weights=m * self.kernel.value(s) / h, minlength=nb.n)
@@ -216,91 +148,8 @@ def stiffness_bound(scheme, kern, x, box, h, volume=None):
     return Laplacian(scheme, kern, x, box, h, volume).stiffness_bound()
 
 
-def stable_dt(bound, A=1.0, method="rk4", safety=SAFETY):
-    """``dt = safety * limit(method) / (A^2 bound)`` with the real-axis limit of the method."""
-    if method not in INTEGRATORS:
-        raise UnknownNameError("integrator", method, INTEGRATORS)
-    if not 0 < safety:
-        raise DomainError("safety factor must be positive")
-    return safety * INTEGRATORS[method] / (A * A * bound)
-
-
-def step(rhs, y, dt, method="rk4"):
-    """One explicit step of ``y' = rhs(y)``: forward Euler, RK2 (Heun) or classical RK4."""
-    if method == "euler":
-        return y + dt * rhs(y)
-    if method == "rk2":
-        k1 = rhs(y)
-        return y + 0.5 * dt * (k1 + rhs(y + dt * k1))
-    if method == "rk4":
-        k1 = rhs(y)
-        k2 = rhs(y + 0.5 * dt * k1)
-        k3 = rhs(y + 0.5 * dt * k2)
-        k4 = rhs(y + dt * k3)
-        return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    raise UnknownNameError("integrator", method, INTEGRATORS)
-
-
-def _invert_amplification(log_g, method):
-    """The real ``z`` near 0 with ``R(z) = g``: the exact ``lambda dt`` behind a measured
-    per-step factor ``g = exp(log_g)``.
-
-    Solved as ``R(z) - 1 = expm1(log_g)`` (``R - 1`` has no constant term), so that no
-    ``1 - g`` cancellation occurs for slow modes (Newton from ``log_g``).
-    """
-    coeffs = AMPLIFICATION[method]
-    target = math.expm1(log_g)
-    z = log_g
-    for _ in range(60):
-        f = sum(c * z ** k for k, c in enumerate(coeffs) if k) - target
-        df = sum(k * c * z ** (k - 1) for k, c in enumerate(coeffs) if k)
-        dz = f / df
-        z -= dz
-        if abs(dz) <= 1e-17 * abs(z):
-            break
-    return z
-
 
 # ---- Fourier modes on uniform lattices -----------------------------------------------
-def _check_domain(K, phi):
-    if not (isinstance(phi, (int, float)) and math.isfinite(phi)) or not 0 < phi <= 1:
-        raise DomainError(f"phi = dx/h must lie in (0, 1], got {phi!r}")
-    if not math.isfinite(K) or K < 2 * phi * (1 - 1e-12):
-        raise DomainError(f"K = lambda/h = {K!r} is below the resolvable limit 2 phi = {2 * phi!r}")
-
-
-def realise_lattice(K, phi, max_particles=200_000, rtol=1e-12):
-    """Particle count ``n`` and wavelength count ``m`` with ``K = n phi / m``.
-
-    With ``h = 1`` and ``dx = phi`` the box ``n dx`` holds ``m`` wavelengths of length
-    ``K h`` exactly when ``K / phi = n / m``.  Returns ``(n, m, K_realised)``; raises when
-    no ``n <= max_particles`` reaches ``rtol``.
-
-    >>> realise_lattice(10.0, 0.1)
-    (100, 1, 10.0)
-    >>> realise_lattice(2.5, 0.2)
-    (25, 2, 2.5)
-    """
-    _check_domain(K, phi)
-    ratio = Fraction(K / phi).limit_denominator(max(1, max_particles // 2))
-    best = None
-    for m_max in (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 64, 128, 256, 1024, 4096, 16384, 65536):
-        r = Fraction(K / phi).limit_denominator(m_max)
-        n, m = r.numerator, r.denominator
-        # periodic box must hold the support at least once (few images) and n <= max
-        while n * phi < 2.0:
-            n, m = 2 * n, 2 * m
-        if n > max_particles:
-            break
-        K_real = n * phi / m
-        best = (n, m, K_real)
-        if abs(K_real - K) <= rtol * K:
-            return best
-    del ratio
-    raise DomainError(f"K = {K!r}, phi = {phi!r}: no periodic lattice with <= {max_particles} particles "
-                      f"realises K/phi to {rtol:g}" + (f" (closest K = {best[2]!r})" if best else ""))
-
-
 @dataclass(frozen=True)
 class ModeResult:
     """One measured Fourier mode: ``M_sim = rate / (A^2 k^2)``."""
@@ -319,6 +168,7 @@ class ModeResult:
     rate_raw: float      # -log(g)/dt without removing the integrator's error
     M_sim: float
     M_sim_raw: float
+    accuracy: float      # estimated relative accuracy of the measured rate (rounding)
     seconds: float
 
     def as_dict(self):
@@ -337,13 +187,14 @@ def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", sa
     ``rate_raw = -log(g)/dt`` is the uncorrected value, which approaches it as
     ``O(dt^p)``.  ``dt`` defaults to :func:`stable_dt` of the Gershgorin bound.
     """
-    _check_scheme(scheme)
-    kern = _as_kernel(kernel)
-    K, phi = float(K), float(phi)
-    if not (math.isfinite(A) and A > 0) or not (math.isfinite(eps) and eps != 0):
-        raise DomainError("A must be positive and eps nonzero")
+    kern, A, safety = _common(scheme, kernel, A, method, safety)
+    eps = validate.real(eps, "eps", lo=1e-200, hi=1e100)
     start = time.perf_counter()
     n, m, K_real = realise_lattice(K, phi, max_particles)
+    K, phi = float(K), float(phi)
+    cap = 2000 if steps is None else validate.integer(steps, "steps", lo=1)
+    check_resources(n, _pairs_per_particle(phi), (cap + 4) * STAGES[method] * (2 if scheme == "nested" else 1),
+                    f"a mode run with {n} particles at phi = {phi:g}")
     h = 1.0
     dx = phi * h
     box = n * dx
@@ -380,14 +231,22 @@ def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", sa
             progress(f"step {done}/{steps}")
     steps = done
     g_total = float(u @ mode) / (eps * norm)
+    if not math.isfinite(g_total):
+        raise SymsphError("the mode amplitude overflowed: the time step is unstable for this mode")
     if not g_total > 0:
         raise SymsphError("mode amplitude changed sign: the time step is unstable for this mode")
+    # rounding of the state accumulates like sqrt(steps) eps relative; log(g_total) carries it
+    accuracy = (1 + math.sqrt(steps)) * 2.2e-16 / max(abs(math.log(g_total)), 1e-300)
+    if accuracy > REQUIRED_ACCURACY:
+        warnings.warn(f"the mode changed by a factor {g_total:.6g} over {steps} steps: the measured rate "
+                      f"is only accurate to about {accuracy:.1e} (use a larger safety or dt)",
+                      SimulationWarning, stacklevel=2)
     log_g = math.log(g_total) / steps
-    z = _invert_amplification(log_g, method)
+    z = invert_real_amplification(log_g, method)
     rate, rate_raw = -z / dt, -log_g / dt
     k2 = A2 * k * k
     return ModeResult(scheme, kern.name, K, phi, K_real, n, m, lap.nb.count / n, method, dt, steps,
-                      rate, rate_raw, rate / k2, rate_raw / k2, time.perf_counter() - start)
+                      rate, rate_raw, rate / k2, rate_raw / k2, accuracy, time.perf_counter() - start)
 
 
 # ---- growth of unstable modes and of noise -------------------------------------------
@@ -410,20 +269,27 @@ def growth_run(scheme, kernel, phi, *, K=None, n_particles=None, t_end=None, A=1
     ``rate`` converts the per-step factor through the integrator's amplification
     polynomial (as in :func:`mode_multiplier`), so it is the operator's own rate.
     """
-    _check_scheme(scheme)
-    kern = _as_kernel(kernel)
-    h, dx = 1.0, float(phi)
+    kern, A, safety = _common(scheme, kernel, A, method, safety)
+    phi = float(validate.spacing(phi))
+    h, dx = 1.0, phi
     if K is not None:
-        n, m, _ = realise_lattice(float(K), float(phi))
+        n, m, _ = realise_lattice(K, phi)
     else:
-        if not 0 < phi <= 1:
-            raise DomainError(f"phi must lie in (0, 1], got {phi!r}")
-        n, m = int(n_particles or max(64, math.ceil(8.0 / dx))), 0
+        n = max(64, math.ceil(8.0 / dx)) if n_particles is None else \
+            validate.integer(n_particles, "n_particles", lo=2)
+        m = 0
+    what = f"a growth run with {n} particles at phi = {phi:g}"
+    check_resources(n, _pairs_per_particle(phi), 1, what)
     box = n * dx
     x = (np.arange(n) + 0.5) * dx
     lap = Laplacian(scheme, kern, x, box, h, volume=dx)
     if dt is None:
         dt = stable_dt(lap.stiffness_bound(), A, method, safety)
+    dt = validate.real(dt, "dt", lo=0, lo_open=True)
+    if t_end is not None:
+        t_end = validate.real(t_end, "t_end", lo=0, lo_open=True)
+        check_resources(n, _pairs_per_particle(phi), math.ceil(t_end / dt) * STAGES[method]
+                        * (2 if scheme == "nested" else 1), what)
     if K is not None:
         mode = np.sin(2 * math.pi * m * x / box)
         u = eps * mode
@@ -448,7 +314,7 @@ def growth_run(scheme, kernel, phi, *, K=None, n_particles=None, t_end=None, A=1
     t, a = np.array(times), np.array(amps)
     half = t.size // 2
     rate_raw = float(np.polyfit(t[half:], np.log(np.maximum(a[half:], 1e-300)), 1)[0])
-    rate = _invert_amplification(rate_raw * dt, method) / dt
+    rate = invert_real_amplification(rate_raw * dt, method) / dt
     return GrowthResult(t, a, rate, rate_raw, n, dt)
 
 
@@ -515,18 +381,21 @@ def burgers(scheme, kernel, *, K, n_particles, U=1.0, nu=0.05, t_end=0.2, pertur
     smaller of the diffusive limit (Gershgorin, ``safety``) and ``cfl * dx / max|u|``,
     fixed from the initial state.
     """
-    _check_scheme(scheme)
-    kern = _as_kernel(kernel)
-    if volume not in ("summation", "constant"):
-        raise UnknownNameError("volume", volume, ("summation", "constant"))
-    n = int(n_particles)
-    if n < 4 or K <= 0:
-        raise DomainError("need n_particles >= 4 and K > 0")
-    box, h = 1.0, 1.0 / float(K)
+    kern, _, safety = _common(scheme, kernel, 1.0, method, safety)
+    validate.choice(volume, "volume", ("summation", "constant"))
+    n = validate.integer(n_particles, "n_particles", lo=4)
+    K = validate.real(K, "K", lo=0, lo_open=True)
+    U = validate.real(U, "U", lo=-1e100, hi=1e100)
+    nu = validate.real(nu, "nu", lo=1e-100, hi=1e100)
+    t_end = validate.real(t_end, "t_end", lo=0, lo_open=True)
+    perturb = validate.real(perturb, "perturb", lo=0, hi=1)
+    cfl = validate.real(cfl, "cfl", lo=0, lo_open=True)
+    box, h = 1.0, 1.0 / K
     dx = box / n
     phi = dx / h
     if not 0 < phi <= 1:
         raise DomainError(f"phi = K / n_particles = {phi!r} must lie in (0, 1]")
+    check_resources(n, 3 * _pairs_per_particle(phi), 1, f"a Burgers run with {n} particles at phi = {phi:g}")
     start = time.perf_counter()
     x0 = np.arange(n) * dx
     if perturb:
@@ -541,6 +410,8 @@ def burgers(scheme, kernel, *, K, n_particles, U=1.0, nu=0.05, t_end=0.2, pertur
              cfl * dx / max(abs(U), 1e-300))
     steps = int(math.ceil(t_end / dt))
     dt = t_end / steps
+    check_resources(n, 3 * _pairs_per_particle(phi), steps * STAGES[method] * (2 if scheme == "nested" else 1) * 4,
+                    f"a Burgers run with {n} particles and {steps} steps")
 
     def rhs(y):
         xs, us = y[:n], y[n:]
@@ -578,7 +449,7 @@ def order_in_K(scheme, kernel, *, phi, Ks, **options):
             raise DomainError(f"K / phi = {n!r} is not an integer particle count")
         errors.append(burgers(scheme, kernel, K=K, n_particles=int(round(n)), **options).error_max)
     local = [math.log(errors[i] / errors[i + 1]) / math.log(Ks[i + 1] / Ks[i]) for i in range(len(Ks) - 1)]
-    return {"scheme": scheme, "kernel": _as_kernel(kernel).name, "phi": phi, "K": list(Ks),
+    return {"scheme": scheme, "kernel": as_kernel(kernel).name, "phi": phi, "K": list(Ks),
             "error_max": errors, "local_orders": local, "order": -_slope(Ks, errors)}
 
 
@@ -597,44 +468,9 @@ def order_in_phi(scheme, kernel, *, K, n_particles, **options):
     diffs = [float(np.max(np.abs(runs[i].u - runs[i + 1].u[::2]))) for i in range(len(ns) - 1)]
     phis = [r.phi for r in runs[:-1]]
     local = [math.log2(diffs[i] / diffs[i + 1]) for i in range(len(diffs) - 1)]
-    return {"scheme": scheme, "kernel": _as_kernel(kernel).name, "K": K, "phi": phis,
+    return {"scheme": scheme, "kernel": as_kernel(kernel).name, "K": K, "phi": phis,
             "difference_max": diffs, "local_orders": local,
             "error_max": [r.error_max for r in runs]}
 
 
 #: The flow of the practical-convergence study: moderate nonlinearity, smooth to t_end.
-PRACTICAL_FLOW = dict(U=0.5, nu=0.1, t_end=0.1)
-
-
-def practical_orders(kernels=("wendland_c4", "wendland_c4_ho4"), schemes=SCHEMES, quick=False, progress=None):
-    """Orders in practice for each (scheme, kernel), next to the derived ones (plain data).
-
-    Order in ``1/K`` at ``phi = 1/32`` (``K = 4, 8, 16``), order in ``phi`` at ``K = 16``
-    (``n = 64 ... 512``, self-convergence), and the error with random initial disorder of
-    0.1 and 0.3 ``dx`` at ``K = 16``, ``n = 256``.  ``quick`` drops the finest runs.
-    """
-    from .dispersion import orders
-    Ks = [4, 8] if quick else [4, 8, 16]
-    ns = [64, 128, 256] if quick else [64, 128, 256, 512]
-    flow = PRACTICAL_FLOW
-    rows = []
-    start = time.perf_counter()
-    for kern in kernels:
-        for scheme in schemes:
-            derived = orders(scheme, kern)
-            in_K = order_in_K(scheme, kern, phi=1 / 32, Ks=Ks, **flow)
-            in_phi = order_in_phi(scheme, kern, K=16, n_particles=ns, **flow)
-            regular = burgers(scheme, kern, K=16, n_particles=256, **flow).error_max
-            disorder = {str(p): burgers(scheme, kern, K=16, n_particles=256, perturb=p, seed=1, **flow).error_max
-                        for p in (0.1, 0.3)}
-            rows.append({"scheme": scheme, "kernel": _as_kernel(kern).name,
-                         "derived": {"order_phi": derived.order_phi, "order_phi_generic": derived.order_phi_generic,
-                                     "order_K": derived.order_K, "unconditional": derived.unconditional},
-                         "order_in_K": in_K, "order_in_phi": in_phi,
-                         "disorder": {"K": 16, "n_particles": 256, "regular_error_max": regular,
-                                      "perturbed_error_max": disorder}})
-            if progress:
-                progress(f"[{time.perf_counter() - start:6.1f} s] {scheme} x {kern}: order in 1/K "
-                         f"{in_K['local_orders'][-1]:.2f} (derived {derived.order_K}), in phi "
-                         f"{in_phi['local_orders'][-1]:.2f} (derived {derived.order_phi}/{derived.order_phi_generic})")
-    return {"flow": flow, "quick": quick, "rows": rows}

@@ -8,7 +8,7 @@ expensive step) is also cached on disk (:mod:`symsph.cache`).
 >>> d.order_phi, d.order_phi_generic, d.order_K, d.unconditional
 (2, 2, 2, True)
 >>> d.leading_term
-'-5*K**2*phi**2*sin(pi/K)**2/(2*pi**2)'
+-5*K**2*phi**2*sin(pi/K)**2/(2*pi**2)
 >>> M = d.multiplier(500.0, 0.01)                # float64
 >>> M_ref = d.multiplier(500.0, 0.01, precision=30)  # exact lattice sum, 30 digits
 >>> bool(abs(M - float(M_ref)) < 1e-15)
@@ -22,14 +22,27 @@ import functools
 import numpy as np
 import sympy as sp
 
-from . import asymptotics, cache, lattice
-from .kernels import kernel as get_kernel
-from .numeric import Evaluator
-from .reference import ReferenceEvaluator
-from .schemes import scheme as get_scheme
-from .symbols import K, N, j, phi, q
+from ..derivation import asymptotics
 
-__all__ = ["Dispersion", "dispersion", "orders"]
+from ..core import cache
+
+from ..derivation import lattice
+from ..definitions.kernels import kernel as get_kernel
+from ..numeric.evaluator import Evaluator
+from ..numeric.reference import ReferenceEvaluator
+from ..definitions.schemes import scheme as get_scheme
+from ..core.symbols import K, N, j, phi, q
+
+__all__ = ["Dispersion", "dispersion", "orders", "ORDERS_DEPEND", "EVALUATOR_DEPEND"]
+
+#: the modules whose code the float evaluator's tables depend on (their cache key)
+EVALUATOR_DEPEND = ("symsph.numeric.evaluator", "symsph.numeric.native", "numeric/_kernels.c", "symsph.derivation.asymptotics",
+                    "symsph.derivation.lattice", "symsph.definitions._integrals", "symsph.definitions.kernels",
+                    "symsph.definitions.schemes")
+
+#: the modules whose code the orders of one (scheme, kernel) depend on (their cache key)
+ORDERS_DEPEND = ("symsph.derivation.asymptotics", "symsph.derivation.lattice", "symsph.definitions._integrals",
+                 "symsph.definitions.kernels", "symsph.definitions.schemes")
 
 
 class Dispersion:
@@ -86,7 +99,7 @@ class Dispersion:
         return asymptotics.closed_form(self.concrete, phi_value, K_value)
 
     # ---- orders -----------------------------------------------------------------------
-    @functools.cached_property
+    @property
     def orders(self):
         """:class:`~symsph.asymptotics.Orders` (cached on disk by content)."""
         return orders(self.scheme, self.kernel)
@@ -99,9 +112,14 @@ class Dispersion:
     leading_term = property(lambda self: self.orders.leading_term)
 
     # ---- numbers ----------------------------------------------------------------------
-    @functools.cached_property
-    def _evaluator(self):
-        return Evaluator(self.concrete)
+    @property
+    def evaluator(self):
+        """The float :class:`~symsph.numeric.evaluator.Evaluator` (tables cached in memory and on
+        disk by content; the lookup is what a scene's step list reports)."""
+        sch, kern = self.scheme, self.kernel
+        return cache.cached("evaluator", (sch.name, sch.content_key, kern.name, kern.content_key),
+                            lambda: Evaluator(self.concrete), depends=EVALUATOR_DEPEND,
+                            label=f"evaluator:{sch.name}/{kern.name}")
 
     @functools.cached_property
     def _reference(self):
@@ -111,27 +129,32 @@ class Dispersion:
         """``M(K, phi)``: float64 (broadcasting), or mpmath at ``precision`` digits."""
         if precision is not None:
             return self._reference.evaluate(K_value, phi_value, precision, "multiplier")
-        return self._evaluator.multiplier(K_value, phi_value)
+        return self.evaluator.multiplier(K_value, phi_value)
 
     def error(self, K_value, phi_value, precision=None):
         """``B = M - 1`` without cancellation: float64, or mpmath at ``precision`` digits."""
         if precision is not None:
             return self._reference.evaluate(K_value, phi_value, precision, "error")
-        return self._evaluator.error(K_value, phi_value)
+        return self.evaluator.error(K_value, phi_value)
 
     def continuum_error(self, K_value):
         """``M_0(K) - 1``, the error left when ``phi -> 0``."""
-        return self._evaluator.continuum_minus_one(np.asarray(K_value, dtype=float))
+        return self.evaluator.continuum_minus_one(np.asarray(K_value, dtype=float))
 
 
-@functools.lru_cache(maxsize=None)
-def _dispersion(scheme_obj, kernel_obj):
-    return Dispersion(scheme_obj, kernel_obj)
+_memo: dict = {}
 
 
 def dispersion(scheme, kernel):
-    """The (memoised) :class:`Dispersion` of ``scheme`` with ``kernel``."""
-    return _dispersion(get_scheme(scheme), get_kernel(kernel))
+    """The (memoised) :class:`Dispersion` of ``scheme`` with ``kernel``.
+
+    Memoised by name and content: a user kernel with a built-in's expression but its own
+    name gets its own object (and keeps its name)."""
+    sch, kern = get_scheme(scheme), get_kernel(kernel)
+    key = (sch.name, sch.content_key, kern.name, kern.content_key)
+    if key not in _memo:
+        _memo[key] = Dispersion(sch, kern)
+    return _memo[key]
 
 
 def orders(scheme, kernel, progress=None):
@@ -142,4 +165,5 @@ def orders(scheme, kernel, progress=None):
         cm = asymptotics.concretise(lattice.derive(sch), kern)
         return asymptotics.analyse(cm, kern, progress=progress)
 
-    return cache.cached("orders", (sch.name, sch.content_key, kern.name, kern.content_key), compute)
+    return cache.cached("orders", (sch.name, sch.content_key, kern.name, kern.content_key), compute,
+                        depends=ORDERS_DEPEND, label=f"expansion:{sch.name}/{kern.name}")

@@ -11,7 +11,7 @@ import functools
 
 import sympy as sp
 
-from .symbols import q
+from ..core.symbols import q
 
 __all__ = ["integrate_q", "derivatives_at"]
 
@@ -163,3 +163,59 @@ def _rational_taylor(expr, point, m_max):
             acc -= d[i] * series[k - i]
         series.append(sp.expand(acc / d[0]))
     return [(sp.factorial(k) * s).xreplace(constants) for k, s in enumerate(series)]
+
+
+def numeric_moments(expr, a, b, p_max, dps):
+    """``[int_a^b q^p expr dq for p = 0..p_max]`` as mpmath numbers at ``dps`` digits.
+
+    Polynomials: exact rational moments, rounded once.  ``P(q) exp(-c q^2 + d)``: the
+    recursion ``G_n = (a^(n-1) e^(-c a^2) - b^(n-1) e^(-c b^2))/(2c) + (n-1)/(2c) G_(n-2)``,
+    run with enough guard digits for its growth.  Anything else: mpmath quadrature.
+    """
+    import mpmath
+    expr = sp.sympify(expr)
+    a, b = sp.Rational(a), sp.Rational(b)
+    with mpmath.workdps(dps + 10):
+        A, Bv = mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q
+        if expr.is_polynomial(q):
+            coeffs = sp.Poly(sp.expand(expr), q).all_coeffs()[::-1]
+            out = []
+            for p in range(p_max + 1):
+                total = sp.Integer(0)
+                for i, c in enumerate(coeffs):
+                    if c != 0:
+                        n = p + i + 1
+                        total += c * (b ** n - a ** n) / n
+                out.append(mpmath.mpf(total.p) / total.q if total.is_Rational else mpmath.mpf(sp.N(total, dps + 10)))
+            return out
+        form = _exp_polynomial_form(expr)
+        if form is not None and all(sp.Poly(g, q).degree() <= 2 and sp.Poly(g, q).coeff_monomial(q) == 0
+                                    for g in form):
+            guard = int(p_max * 0.6) + 20        # the forward recursion loses ~log10(n!/(2c)^(n/2)) digits
+            with mpmath.workdps(dps + 10 + guard):
+                out = [mpmath.mpf(0)] * (p_max + 1)
+                for g, (P, constants) in form.items():
+                    poly = sp.Poly(g, q)
+                    c = -poly.coeff_monomial(q ** 2)
+                    shift = mpmath.exp(mpmath.mpf(sp.N(poly.coeff_monomial(1).xreplace(constants), dps + guard + 20)))
+                    Pc = [mpmath.mpf(sp.N(v.xreplace(constants), dps + guard + 20)) for v in P.all_coeffs()[::-1]]
+                    top = p_max + len(Pc)
+                    G = [mpmath.mpf(0)] * (top + 1)
+                    A2, B2 = A, Bv
+                    if c == 0:
+                        for n in range(top + 1):
+                            G[n] = (B2 ** (n + 1) - A2 ** (n + 1)) / (n + 1)
+                    else:
+                        cm = mpmath.mpf(sp.N(c, dps + guard + 20))
+                        ea, eb = mpmath.exp(-cm * A2 ** 2), mpmath.exp(-cm * B2 ** 2)
+                        r = mpmath.sqrt(cm)
+                        G[0] = mpmath.sqrt(mpmath.pi) / (2 * r) * (mpmath.erf(r * B2) - mpmath.erf(r * A2))
+                        if top >= 1:
+                            G[1] = (ea - eb) / (2 * cm)
+                        for n in range(2, top + 1):
+                            G[n] = (A2 ** (n - 1) * ea - B2 ** (n - 1) * eb) / (2 * cm) + (n - 1) / (2 * cm) * G[n - 2]
+                    for p in range(p_max + 1):
+                        out[p] += shift * sum(Pc[i] * G[p + i] for i in range(len(Pc)) if Pc[i] != 0)
+            return [+v for v in out]
+        f = sp.lambdify(q, expr, "mpmath")
+        return [mpmath.quad(lambda x, p=p: x ** p * f(x), [A, Bv]) for p in range(p_max + 1)]

@@ -5,7 +5,8 @@ Every error a user can provoke with bad input is a :class:`SymsphError`
 print that line and exit non-zero instead of showing a traceback.
 """
 
-__all__ = ["SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError"]
+__all__ = ["SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError",
+           "ResourceError"]
 
 
 class SymsphError(ValueError):
@@ -17,7 +18,7 @@ class UnknownNameError(SymsphError, KeyError):
 
     def __init__(self, kind, name, valid):
         self.kind, self.name, self.valid = kind, name, tuple(valid)
-        super().__init__(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(self.valid)}")
+        super().__init__(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(map(str, self.valid))}")
 
     def __str__(self):  # KeyError would otherwise quote the message
         return self.args[0]
@@ -32,4 +33,8 @@ class SchemeError(SymsphError):
 
 
 class DomainError(SymsphError):
-    """Parameters outside the domain of the dispersion relation (phi, K)."""
+    """Parameters outside the domain of the dispersion relation (phi, K) or of a function."""
+
+
+class ResourceError(SymsphError):
+    """Work refused before it starts: its estimated memory or time exceeds the budget."""

@@ -1,0 +1,483 @@
+/* Compiled per-point loops for the float evaluators of symsph (the bottom layer).
+ *
+ * The series of symsph.numeric.evaluator are truncated *per point*: a point with
+ * phi = 1e-3 and K = 100 needs a handful of terms, one at the Nyquist wave a hundred.
+ * That adaptivity is what makes the cost independent of N and small, and it needs a
+ * compiled loop.  Every coefficient comes from the symbolic engine and every lattice
+ * geometry (N, whether 1/phi is an integer, the offsets x_b of the breakpoints) from
+ * symsph.core.geometry; these functions only combine them.  Tables of Bernoulli numbers,
+ * factorials and bounds are filled once by symsph_init_tables (from Python, exactly).
+ *
+ * Term kinds: 0 = 1, 1 = cos, 2 = sin, 3 = sin^2(./2).
+ * Arrays are C-contiguous doubles (int64 for integers, uint8 for flags); a table with
+ * logical shape (a, b, c) is indexed [(i * b + j) * c + k].
+ */
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define POLY_ORDERS 25
+#define NMAX 160
+#define FOURIER_N 6
+#define TWO_PI 6.283185307179586
+
+static double B_SCALED[POLY_ORDERS];          /* B_i / i! (B_1 = -1/2) */
+static double FACT[171];
+static double INV[400];
+static int FOURIER_TERMS[NMAX + 3];
+static double INV_POW[NMAX + 3][FOURIER_N + 1];  /* (2 pi n)^-k */
+static double BOUND[NMAX + 3];                 /* |B_k(x)|/k <= BOUND[k] on [0, 1] */
+
+void symsph_init_tables(const double *b_scaled, const double *fact, const double *inv,
+                        const int64_t *fourier_terms, const double *inv_pow, const double *bound)
+{
+    memcpy(B_SCALED, b_scaled, sizeof B_SCALED);
+    memcpy(FACT, fact, sizeof FACT);
+    memcpy(INV, inv, sizeof INV);
+    for (int k = 0; k < NMAX + 3; k++) {
+        FOURIER_TERMS[k] = (int)fourier_terms[k];
+        for (int n = 0; n <= FOURIER_N; n++) INV_POW[k][n] = inv_pow[k * (FOURIER_N + 1) + n];
+        BOUND[k] = bound[k];
+    }
+}
+
+int symsph_table_sizes(int64_t *out)
+{
+    out[0] = POLY_ORDERS; out[1] = 171; out[2] = 400; out[3] = NMAX + 3; out[4] = FOURIER_N + 1;
+    return 5;
+}
+
+static inline double int_power(double x, double s)
+{
+    int n = (int)s;
+    if ((double)n == s && n >= 0 && n <= 8) {
+        double v = 1.0;
+        for (int i = 0; i < n; i++) v *= x;
+        return v;
+    }
+    return pow(x, s);
+}
+
+/* B_k(x)/k!: polynomial form for small k, Fourier series above. */
+static inline double bernoulli_scaled(int k, const double *xpow, const double *fc, const double *fs)
+{
+    if (k < POLY_ORDERS) {
+        double acc = 0.0;
+        for (int i = 0; i <= k; i++) acc += B_SCALED[i] * xpow[k - i];
+        return acc;
+    }
+    double acc = 0.0;
+    int r = k % 4;                         /* cos(2 pi n x - k pi/2) */
+    for (int nn = FOURIER_TERMS[k]; nn > 0; nn--) {
+        double v = (r == 0) ? fc[nn] : (r == 1) ? fs[nn] : (r == 2) ? -fc[nn] : -fs[nn];
+        acc += v * INV_POW[k][nn];
+    }
+    return -2.0 * acc;
+}
+
+/* (B_k(x) - B_k(0)) / k! without cancellation for small x (k < POLY_ORDERS). */
+static inline double bernoulli_shift(int k, const double *xpow)
+{
+    double acc = 0.0;
+    for (int i = 0; i < k; i++) acc += B_SCALED[i] * xpow[k - i];
+    return acc;
+}
+
+static inline void fourier_table(double x, double *fc, double *fs)
+{
+    double c1 = cos(TWO_PI * x), s1 = sin(TWO_PI * x);
+    fc[0] = 1.0; fs[0] = 0.0;
+    for (int j = 1; j <= FOURIER_N; j++) {
+        fc[j] = fc[j - 1] * c1 - fs[j - 1] * s1;
+        fs[j] = fs[j - 1] * c1 + fc[j - 1] * s1;
+    }
+}
+
+static inline void x_powers(double x, double *xpow)
+{
+    xpow[0] = 1.0;
+    for (int j = 1; j <= POLY_ORDERS; j++) xpow[j] = xpow[j - 1] * x * INV[j];
+}
+
+static inline double cycle(int r, double c, double s)
+{
+    return (r == 0) ? c : (r == 1) ? -s : (r == 2) ? -c : s;
+}
+
+/* T^(l)(y) (s2 = sin^2(y/2)); for cos the l = 0 value is -2 s2 (the split-off '1'). */
+static inline double trig_derivative(int kind, int l, double cy, double sy, double s2)
+{
+    if (kind == 0) return l == 0 ? 1.0 : 0.0;
+    int r = l % 4;
+    if (kind == 1) return l == 0 ? -2.0 * s2 : cycle(r, cy, sy);
+    if (kind == 2) return cycle(r, sy, -cy);
+    if (l == 0) return s2;
+    return -0.5 * cycle(r, cy, sy);
+}
+
+/* cos, sin of y/2 for y = omega b, b = p/s a multiple of 1/angle_den, by angle addition. */
+static inline void half_angle(double omega, int64_t p, int64_t s, int64_t angle_den, double *c_half, double *s_half)
+{
+    double half = omega / (2.0 * (double)angle_den);
+    double ch = cos(half), sh = sin(half), c = 1.0, sn = 0.0;
+    int64_t steps = p * (angle_den / s);
+    for (int64_t st = 0; st < steps; st++) {
+        double c2 = c * ch - sn * sh;
+        sn = sn * ch + c * sh;
+        c = c2;
+    }
+    *c_half = c; *s_half = sn;
+}
+
+/* D for every point: L = I + D - phi F(0+)/2 (one term of one lattice sum).
+ * jumps[b, m] = [r^(m)]_b / m!; m_top[b] the highest nonzero m; bern[rho, b, k] = B_k(x_b)/k
+ * on integer lattices with N = rho (mod L); offsets[i, b] = x_b of point i. */
+void symsph_lattice_correction(int64_t npts, const double *Ks, const double *phis, const uint8_t *on_int,
+                               const int64_t *rho, const double *offsets, int kind, double nu, double pre_a,
+                               double pre_s, int64_t nb, const int64_t *bp_p, int64_t mmax, const double *jumps,
+                               const int64_t *m_top, const double *jump_sums, int64_t zf_rows, int64_t zf_cols,
+                               const double *zf, int64_t bt_rows, int64_t kt, const double *bern,
+                               int64_t angle_den, const int64_t *bp_s, double *out)
+{
+    double xpow[POLY_ORDERS + 1], fc[FOURIER_N + 1], fs[FOURIER_N + 1];
+    double jh[64], tl[NMAX + 2], bcache[NMAX + 2];
+    int have_tables = bt_rows > 0;
+    for (int64_t i = 0; i < npts; i++) {
+        double Kv = Ks[i], ph = phis[i];
+        double omega = nu * TWO_PI / Kv, theta = omega * ph, A = pre_a * pow(Kv, pre_s);
+        double total = 0.0, total_abs = 0.0, zero_freq = 0.0;
+        int on = on_int[i];
+        int64_t r_i = rho[i];
+        int tl_ready = 0;
+        tl[0] = 1.0;
+        double r_theta = theta / TWO_PI;
+        for (int64_t b = 0; b < nb; b++) {
+            int64_t M = m_top[b];
+            if (M < 0) continue;
+            int origin = bp_p[b] == 0;
+            double c_half, s_half;
+            half_angle(omega, bp_p[b], bp_s[b], angle_den, &c_half, &s_half);
+            double s2 = s_half * s_half, cy = 1.0 - 2.0 * s2, sy = 2.0 * s_half * c_half;
+            double x = offsets[i * nb + b];
+            int use_table = on && have_tables;
+            int k_ready = 0;
+            int zero_freq_here = kind == 1 && !(on && zf_rows > 0);
+            if (!use_table || zero_freq_here) x_powers(x, xpow);
+            int fourier_ready = 0;
+            double pw = ph;
+            for (int64_t m = 0; m <= M; m++) {
+                jh[m] = jumps[b * mmax + m] * pw;   /* [r^(m)] phi^(m+1) / m! */
+                pw *= ph;
+            }
+            if (zero_freq_here) {     /* zero-frequency part of the cos kind (the '1' of cos = 1 - 2 sin^2) */
+                for (int64_t m = 0; m <= M; m++) {
+                    if (jumps[b * mmax + m] != 0.0 && !(origin && m == 0)) {
+                        double bsh;
+                        if (m + 1 < POLY_ORDERS) {
+                            bsh = bernoulli_shift((int)m + 1, xpow);
+                        } else {
+                            if (!fourier_ready) { fourier_table(x, fc, fs); fourier_ready = 1; }
+                            bsh = bernoulli_scaled((int)m + 1, xpow, fc, fs);
+                        }
+                        zero_freq += jh[m] * bsh * FACT[m + 1] / (double)(m + 1);
+                    }
+                }
+            }
+            /* at the origin (x = 0, y = 0) a column m vanishes unless m has parity (T) + 1 */
+            int parity = kind == 2 ? 0 : 1;
+            double series = 0.0, absum = 0.0;
+            for (int64_t m = 0; m <= M; m++) {
+                if (jh[m] == 0.0) continue;
+                if (origin && m % 2 != parity) continue;
+                int l = (origin && m == 0) ? 1 : 0;
+                while (l < NMAX - m) {
+                    int k = (int)m + l + 1;
+                    if (l > tl_ready) {
+                        for (int ll = tl_ready + 1; ll <= l; ll++) tl[ll] = tl[ll - 1] * theta * INV[ll];
+                        tl_ready = l;
+                    }
+                    /* rigorous tail bound: stop when the ratio of successive bounds is <= 1/2 and the
+                       bound is below 1e-19 of what has been summed */
+                    double bound = 2.0 * fabs(jh[m]) * tl[l] * BOUND[k];
+                    if (r_theta * (double)(m + l + 2) <= 0.5 * (double)(l + 1) && bound <= 1e-19 * (absum + total_abs))
+                        break;
+                    double bk;
+                    if (use_table && k < kt) {
+                        bk = bern[(r_i * nb + b) * kt + k];
+                    } else {
+                        while (k_ready < k) {
+                            k_ready++;
+                            if (k_ready >= POLY_ORDERS && !fourier_ready) { fourier_table(x, fc, fs); fourier_ready = 1; }
+                            if (k_ready >= kt || !use_table) {
+                                if (use_table && k_ready < POLY_ORDERS) x_powers(x, xpow);
+                                bcache[k_ready] = bernoulli_scaled(k_ready, xpow, fc, fs) * FACT[k_ready - 1];
+                            }
+                        }
+                        bk = bcache[k];
+                    }
+                    double t = trig_derivative(kind, l, cy, sy, s2);
+                    double term = jh[m] * tl[l] * t * bk;
+                    series += term;
+                    absum += fabs(term);
+                    if (kind == 0) break;
+                    l++;
+                }
+            }
+            total += series;
+            total_abs += absum;
+        }
+        if (kind == 1) {
+            if (on && zf_rows > 0) {
+                double pw = ph;
+                for (int64_t m = 0; m < zf_cols; m++) {
+                    zero_freq += zf[r_i * zf_cols + m] * pw / FACT[m];
+                    pw *= ph;
+                }
+            } else {
+                double pw = ph;
+                for (int64_t m = 0; m < mmax; m++) {
+                    double b0 = (m + 1 < POLY_ORDERS) ? B_SCALED[m + 1] * FACT[m + 1] / (double)(m + 1) : 0.0;
+                    zero_freq += b0 * jump_sums[m] * pw / FACT[m];
+                    pw *= ph;
+                }
+            }
+            total += zero_freq;
+        }
+        out[i] = -A * total;
+    }
+}
+
+/* I = A int r T(nu kappa q) dq: exact Taylor series below the switch, integration by parts above.
+ * parts_ends[p] = (a, b), parts_vals[p, m] = (r^(m)(b), r^(m)(a)). */
+void symsph_continuum_polynomial(int64_t npts, const double *Ks, int kind, double nu, double pre_a, double pre_s,
+                                 int64_t nt, const double *taylor, int64_t npc, const double *parts_ends,
+                                 int64_t pmax, const double *parts_vals, const int64_t *parts_deg, double plain,
+                                 double kappa_switch, double *out)
+{
+    for (int64_t i = 0; i < npts; i++) {
+        double Kv = Ks[i], kap = TWO_PI / Kv, A = pre_a * pow(Kv, pre_s);
+        if (kap <= kappa_switch || kind == 0) {
+            double acc = 0.0, pw = 1.0, absum = 0.0;
+            for (int64_t p = 0; p < nt; p++) {
+                double c = taylor[p];
+                if (c != 0.0) {
+                    double t = c * pw;
+                    acc += t;
+                    absum += fabs(t);
+                    if (p > 6 && fabs(t) <= 1e-19 * absum) break;
+                }
+                pw *= kap;
+            }
+            out[i] = A * acc;
+            continue;
+        }
+        double omega = nu * kap, re = 0.0, im = 0.0, inv = 1.0 / omega;
+        for (int64_t pc = 0; pc < npc; pc++) {
+            for (int e = 0; e < 2; e++) {
+                double end = parts_ends[pc * 2 + (1 - e)];   /* e = 0: upper end b, e = 1: lower end a */
+                double sign = e == 0 ? 1.0 : -1.0;
+                double cw = cos(omega * end), sw = sin(omega * end), power = inv;
+                for (int64_t m = 0; m <= parts_deg[pc]; m++) {
+                    double val = parts_vals[(pc * pmax + m) * 2 + e];
+                    if (val != 0.0) {
+                        double c = sign * ((m % 2 == 0) ? 1.0 : -1.0) * val * power;
+                        int r = (int)((m + 1) % 4);              /* (-i)^(m+1): 1, -i, -1, i */
+                        if (r == 0) { re += c * cw; im += c * sw; }
+                        else if (r == 1) { re += c * sw; im -= c * cw; }
+                        else if (r == 2) { re -= c * cw; im -= c * sw; }
+                        else { re -= c * sw; im += c * cw; }
+                    }
+                    power *= inv;
+                }
+            }
+        }
+        double val = (kind == 1) ? re : (kind == 2) ? im : 0.5 * plain - 0.5 * re;
+        out[i] = A * val;
+    }
+}
+
+/* sum_p c_p kappa^(low+p) where kappa <= kappa_switch (NaN elsewhere). */
+void symsph_series_in_kappa(int64_t npts, const double *Ks, int64_t low, int64_t nc, const double *coeffs,
+                            double kappa_switch, double *out)
+{
+    for (int64_t i = 0; i < npts; i++) {
+        double kap = TWO_PI / Ks[i];
+        if (kap > kappa_switch) { out[i] = NAN; continue; }
+        double acc = 0.0, absum = 0.0, pw = 1.0;
+        for (int64_t p = 0; p < nc; p++) {
+            double t = coeffs[p] * pw;
+            acc += t;
+            absum += fabs(t);
+            if (p > 6 && fabs(t) <= 1e-19 * absum && t != 0.0) break;
+            pw *= kap;
+        }
+        out[i] = acc * pow(kap, (double)low);
+    }
+}
+
+/* phi sum_{j=1}^{N} A T(nu k j dx) r(j phi) for small N (Horner in b - q). */
+void symsph_direct_sum_polynomial(int64_t npts, const double *Ks, const double *phis, const int64_t *Ns,
+                                  const uint8_t *on_int, int kind, double nu, double pre_a, double pre_s,
+                                  int64_t npc, const double *piece_ends, int64_t ncoef, const double *piece_coeffs,
+                                  const int64_t *piece_deg, double *out)
+{
+    for (int64_t i = 0; i < npts; i++) {
+        double Kv = Ks[i], ph = phis[i];
+        int64_t N = Ns[i];
+        int on = on_int[i];
+        if (on) ph = 1.0 / (double)N;
+        double omega = nu * TWO_PI / Kv, A = pre_a * int_power(Kv, pre_s), acc = 0.0;
+        for (int64_t jj = 1; jj <= N; jj++) {
+            double qq = (on && jj == N) ? 1.0 : (double)jj * ph;   /* exactly the edge: outside [0, 1) */
+            for (int64_t pc = 0; pc < npc; pc++) {
+                double a = piece_ends[pc * 2], b = piece_ends[pc * 2 + 1];
+                if (qq >= a && qq < b) {
+                    double t = b - qq, v = 0.0;
+                    for (int64_t c = 0; c <= piece_deg[pc]; c++) v = v * t + piece_coeffs[pc * ncoef + c];
+                    double y = omega * qq, tv;
+                    if (kind == 0) tv = 1.0;
+                    else if (kind == 1) tv = cos(y);
+                    else if (kind == 2) tv = sin(y);
+                    else { double s = sin(0.5 * y); tv = s * s; }
+                    acc += tv * v;
+                    break;
+                }
+            }
+        }
+        out[i] = A * ph * acc;
+    }
+}
+
+/* The full lattice sum A phi sum_{j>=1} r(j phi) T(nu k j dx) for short waves:
+ * sum_j r(j phi) e^{i omega j phi} phi = -phi r(0) - sum_b e^{i omega b} sum_m phi^(m+1) [r^(m)]_b/m!
+ * E_{x_b}^(m)(i theta), E_x(t) = e^{xt}/(e^t - 1); pcoef[d, c] are the coefficients of P_d(u),
+ * d^d/dt^d u = P_d(u) for u = 1/(e^t - 1). */
+void symsph_lattice_sum_eform(int64_t npts, const double *Ks, const double *phis, const uint8_t *on_int,
+                              const int64_t *rho, const double *offsets, int kind, double nu, double pre_a,
+                              double pre_s, int64_t nb, const int64_t *bp_p, const int64_t *bp_s, int64_t mmax,
+                              const double *jumps, const int64_t *m_top, double origin_value, double plain,
+                              int64_t bt_rows, int64_t kt, const double *bern, int64_t pcols, const double *pcoef,
+                              double *out)
+{
+    double pu_re[66], pu_im[66], xpow[POLY_ORDERS + 1], fc[FOURIER_N + 1], fs[FOURIER_N + 1];
+    for (int64_t i = 0; i < npts; i++) {
+        double Kv = Ks[i], ph = phis[i];
+        double omega = nu * TWO_PI / Kv, th = omega * ph, A = pre_a * pow(Kv, pre_s);
+        int on = on_int[i];
+        int64_t r_i = rho[i];
+        /* u = 1/(e^{i th} - 1) = -1/2 - (i/2) cot(th/2) */
+        double ur = -0.5, ui = -0.5 * cos(0.5 * th) / sin(0.5 * th);
+        for (int64_t d = 0; d <= mmax; d++) {
+            double vr = 0.0, vi = 0.0;
+            for (int64_t c = d + 1; c >= 0; c--) {
+                double nr = vr * ur - vi * ui + pcoef[d * pcols + c];
+                vi = vr * ui + vi * ur;
+                vr = nr;
+            }
+            pu_re[d] = vr;
+            pu_im[d] = vi;
+        }
+        double exp_re = 0.0, exp_im = 0.0, zero = 0.0;
+        for (int64_t b = 0; b < nb; b++) {
+            int64_t M = m_top[b];
+            if (M < 0) continue;
+            double x = offsets[i * nb + b];
+            double y = omega * (double)bp_p[b] / (double)bp_s[b];
+            double cb = cos(y), sb = sin(y), cx = cos(x * th), sx = sin(x * th);
+            double acc_re = 0.0, acc_im = 0.0;
+            int xpow_ready = 0;
+            double pw = ph;
+            for (int64_t m = 0; m <= M; m++) {
+                double jm = jumps[b * mmax + m] * pw;
+                pw *= ph;
+                if (jm == 0.0) continue;
+                double er = 0.0, ei = 0.0, xp = 1.0;      /* E^(m) = e^{x t} sum_i C(m, i) x^(m-i) P_i(u) */
+                for (int64_t ii = m; ii >= 0; ii--) {
+                    double cmb = FACT[m] / (FACT[ii] * FACT[m - ii]);
+                    er += cmb * xp * pu_re[ii];
+                    ei += cmb * xp * pu_im[ii];
+                    xp *= x;
+                }
+                acc_re += jm * er;
+                acc_im += jm * ei;
+                if (kind == 0 || kind == 3) {
+                    double bk;
+                    if (on && bt_rows > 0 && m + 1 < kt) {
+                        bk = bern[(r_i * nb + b) * kt + m + 1];
+                    } else {
+                        if (!xpow_ready) { x_powers(x, xpow); fourier_table(x, fc, fs); xpow_ready = 1; }
+                        bk = bernoulli_scaled((int)m + 1, xpow, fc, fs) * FACT[m];
+                    }
+                    zero += jm * bk;
+                }
+            }
+            double er2 = acc_re * cx - acc_im * sx, ei2 = acc_re * sx + acc_im * cx;  /* times e^{i x th} e^{i y} */
+            exp_re += er2 * cb - ei2 * sb;
+            exp_im += er2 * sb + ei2 * cb;
+        }
+        double le_re = -ph * origin_value - exp_re, le_im = -exp_im, l0 = plain - ph * origin_value - zero;
+        double val = (kind == 0) ? l0 : (kind == 1) ? le_re : (kind == 2) ? le_im : 0.5 * (l0 - le_re);
+        out[i] = A * val;
+    }
+}
+
+/* D on integer lattices from precomputed coefficient tables (the fast path):
+ * sum_m phi^(m+1) [C0 T0 + cos y sum_l Cc theta^l + sin y sum_l Cs theta^l], tables of logical
+ * shape (L, nb, M+1, LT); col_top[rho, b] the last nonzero column.  NaN where the series would
+ * need more than LT terms (the caller falls back to the general kernel). */
+void symsph_lattice_correction_integer(int64_t npts, const double *Ks, const double *phis, const int64_t *rho,
+                                       int kind, double nu, double pre_a, double pre_s, int64_t nb,
+                                       const int64_t *bp_p, const int64_t *bp_s, int64_t angle_den, int64_t mm,
+                                       int64_t LT, const double *C0, const double *Cc, const double *Cs,
+                                       const int64_t *col_top, const uint8_t *col_nonzero, int64_t zf_rows,
+                                       int64_t zf_cols, const double *zf, int64_t M_all, double *out)
+{
+    for (int64_t i = 0; i < npts; i++) {
+        double Kv = Ks[i], ph = phis[i];
+        int64_t r_i = rho[i];
+        double omega = nu * TWO_PI / Kv, theta = omega * ph, A = pre_a * int_power(Kv, pre_s);
+        /* series length: (theta/2 pi)^L C(M + L, L) <= 1e-18 */
+        double r = theta / TWO_PI, bound = r * (double)(M_all + 1);
+        int64_t L = 1;
+        while (bound > 1e-18 && L < LT - 1) {
+            L++;
+            bound *= r * (double)(M_all + L) / (double)L;
+        }
+        if (L >= LT - 1) { out[i] = NAN; continue; }
+        double total = 0.0;
+        for (int64_t b = 0; b < nb; b++) {
+            int64_t top = col_top[r_i * nb + b];
+            if (top < 0) continue;
+            double c_half, s_half;
+            half_angle(omega, bp_p[b], bp_s[b], angle_den, &c_half, &s_half);
+            double s2 = s_half * s_half, cy = 1.0 - 2.0 * s2, sy = 2.0 * s_half * c_half;
+            double t0 = (kind == 0) ? 1.0 : (kind == 1) ? -2.0 * s2 : (kind == 2) ? sy : s2;
+            double acc = 0.0, pw = ph;
+            for (int64_t m = 0; m <= top; m++) {
+                int64_t base = (r_i * nb + b) * mm + m;
+                if (!col_nonzero[base]) { pw *= ph; continue; }
+                double col = C0[base] * t0;
+                if (kind != 0) {
+                    double sc = 0.0, ss = 0.0;
+                    for (int64_t l = L; l > 0; l--) {
+                        sc = (sc + Cc[base * LT + l]) * theta;
+                        ss = (ss + Cs[base * LT + l]) * theta;
+                    }
+                    col += cy * sc + sy * ss;
+                }
+                acc += pw * col;
+                pw *= ph;
+            }
+            total += acc;
+        }
+        if (kind == 1 && zf_rows > 0) {
+            double pw = ph;
+            for (int64_t m = 0; m < zf_cols; m++) {
+                total += zf[r_i * zf_cols + m] * pw / FACT[m];
+                pw *= ph;
+            }
+        }
+        out[i] = -A * total;
+    }
+}

@@ -1,0 +1,1 @@
+"""What users run: scenes, the report and the command line (the top layer)."""

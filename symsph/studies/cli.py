@@ -1,0 +1,259 @@
+"""Command-line entry points: ``derive-orders``, ``symsph-simulate`` and ``symsph``.
+
+    derive-orders                               # the full table
+    derive-orders --scheme brookshaw --kernel wendland_c4 --json
+    symsph run SCENE.toml --out DIR
+    symsph cache --info | --prune [--max-mb MB] | --clear
+
+User errors (unknown names, bad options or values, refused resources) print one line and
+exit with status 2; Ctrl-C cancels pending work and exits with 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+from ..core import cache
+from ..core.errors import SymsphError
+from ..core.integrators import METHODS
+from ..definitions.kernels import KERNELS, kernel
+from ..definitions.schemes import SCHEMES, scheme
+from .console import Parser, guarded
+from .parallel import run_blocks
+from .records import format_table, record
+
+__all__ = ["derive_orders_main", "orders_table", "simulate_main", "symsph_main", "guarded", "Parser"]
+
+
+def _orders_block(scheme_name, kernel_name):
+    from ..analysis.dispersion import orders
+    return orders(scheme_name, kernel_name)
+
+
+def _stability_block(scheme_name, kernel_name):
+    from ..analysis.stability import analyse_stability
+    return analyse_stability(scheme_name, kernel_name)
+
+
+def _block(what, scheme_name, kernel_name):
+    return (_orders_block if what == "orders" else _stability_block)(scheme_name, kernel_name)
+
+
+def _cost(block):
+    """Rough relative cost for scheduling (most expensive first)."""
+    what, s, k = block
+    if what == "orders":
+        return 1.0 + (2.0 if "gaussian" in k else 0.0) + (1.0 if s == "nested" else 0.0)
+    if s == "nested":
+        return 0.5
+    return 3.0 + (3.0 if "spline" in k else 0.0)
+
+
+def orders_table(schemes=None, kernels=None, jobs=1, progress=None, stability=False):
+    """``[Orders]`` for every requested (scheme, kernel), computed only for those.
+
+    With ``stability=True`` the items are ``(Orders, Stability)`` pairs.  Orders and
+    stability are independent blocks; they run in up to ``jobs`` worker processes.
+    """
+    schemes = list(dict.fromkeys(schemes or SCHEMES))
+    kernels = list(dict.fromkeys(kernels or KERNELS))
+    for s in schemes:
+        scheme(s)
+    for k in kernels:
+        kernel(k)
+    pairs = [(s, k) for s in schemes for k in kernels]
+    blocks = [("orders", s, k) for s, k in pairs]
+    if stability:
+        blocks += [("stability", s, k) for s, k in pairs]
+    results = run_blocks(_block, blocks, jobs=jobs, progress=progress, cost=_cost,
+                         label=lambda b: f"{b[0]}: {b[1]} x {b[2]}")
+    by = dict(zip(blocks, results))
+    if stability:
+        return [(by[("orders", s, k)], by[("stability", s, k)]) for s, k in pairs]
+    return [by[("orders", s, k)] for s, k in pairs]
+
+
+def _cache_options(parser):
+    parser.add_argument("--cache-dir", help="disk cache directory (default $SYMSPH_CACHE_DIR or ~/.cache/symsph)")
+    parser.add_argument("--no-cache", action="store_true", help="do not read or write the disk cache")
+
+
+def _apply_cache_options(args):
+    if getattr(args, "cache_dir", None):
+        cache.set_cache_dir(args.cache_dir)
+    cache.set_enabled(not getattr(args, "no_cache", False))
+
+
+def _jobs(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError("must be at least 1")
+    return value
+
+
+def derive_orders_main(argv=None):
+    parser = Parser(prog="derive-orders",
+                    description="Derive the orders of approximation and the stability of SPH Laplacians "
+                                "from their exact dispersion relations.")
+    parser.add_argument("--scheme", action="append", metavar="NAME",
+                        help=f"scheme to analyse (repeatable; default all: {', '.join(SCHEMES)})")
+    parser.add_argument("--kernel", action="append", metavar="NAME",
+                        help=f"kernel to analyse (repeatable; default all: {', '.join(KERNELS)})")
+    parser.add_argument("--json", action="store_true", help="print a JSON list, one record per pair")
+    parser.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
+                        help="worker processes for cold derivations (default and maximum: number of cores)")
+    _cache_options(parser)
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument("--no-stability", action="store_true",
+                        help="skip the stability scan and the time-step coefficients")
+    args = parser.parse_args(argv)
+
+    def work():
+        for s in args.scheme or ():
+            scheme(s)
+        for k in args.kernel or ():
+            kernel(k)
+        _apply_cache_options(args)
+        progress = None if args.quiet else (lambda msg: print(f"derive-orders: {msg}", file=sys.stderr, flush=True))
+        return orders_table(args.scheme, args.kernel, jobs=args.jobs, progress=progress,
+                            stability=not args.no_stability)
+    status, rows = guarded("derive-orders", work)
+    if status is not None:
+        return status
+    if args.json:
+        print(json.dumps([record(*(row if isinstance(row, tuple) else (row,))) for row in rows], indent=1))
+    else:
+        print(format_table(rows))
+    return 0
+
+
+def _number(text):
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def simulate_main(argv=None):
+    """``symsph-simulate``: run one Fourier mode on a particle lattice; predicted vs measured M."""
+    from .. import simulate
+    parser = Parser(prog="symsph-simulate",
+                    description="Measure M(K, phi) by direct particle simulation of one Fourier mode "
+                                "and compare with the derived dispersion relation.")
+    parser.add_argument("--scheme", required=True, help=f"one of {', '.join(simulate.SCHEMES)}")
+    parser.add_argument("--kernel", required=True, help=f"one of {', '.join(KERNELS)}")
+    parser.add_argument("--K", type=_number, required=True, help="wavelength / h (h = support radius)")
+    parser.add_argument("--phi", type=_number, required=True, help="dx / h")
+    parser.add_argument("--method", default="rk4", choices=sorted(METHODS))
+    parser.add_argument("--A", type=_number, default=1.0, help="diffusion coefficient is A^2")
+    parser.add_argument("--safety", type=_number, default=simulate.SAFETY,
+                        help="time step as a fraction of the Gershgorin-bound stability limit")
+    parser.add_argument("--json", action="store_true", help="print one JSON record")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    args = parser.parse_args(argv)
+    progress = None if args.quiet else (lambda msg: print(f"symsph-simulate: {msg}", file=sys.stderr, flush=True))
+
+    def work():
+        scheme(args.scheme)
+        kernel(args.kernel)
+        res = simulate.mode_multiplier(args.scheme, args.kernel, args.K, args.phi, A=args.A,
+                                       method=args.method, safety=args.safety, progress=progress)
+        from ..analysis.dispersion import dispersion
+        return res, float(dispersion(args.scheme, args.kernel).multiplier(res.K_realised, args.phi, precision=40))
+    status, value = guarded("symsph-simulate", work)
+    if status is not None:
+        return status
+    result, predicted = value
+    rel = abs(result.M_sim - predicted) / abs(predicted) if predicted else abs(result.M_sim)
+    if args.json:
+        rec = result.as_dict()
+        rec.update(M_predicted=predicted, relative_difference=rel)
+        print(json.dumps(rec, indent=1))
+    else:
+        print(f"{args.scheme} x {args.kernel}: K = {result.K_realised:.12g} (requested {args.K:.12g}), "
+              f"phi = {args.phi:.12g}")
+        print(f"  lattice: {result.n_particles} particles, {result.n_wavelengths} wavelength(s), "
+              f"{result.neighbours_per_particle:.0f} neighbours each; {result.method}, dt = {result.dt:.4g}, "
+              f"{result.steps} steps, {result.seconds:.2f} s")
+        print(f"  M predicted (ADR, 40 digits) = {predicted:.15g}")
+        print(f"  M measured (simulation)      = {result.M_sim:.15g}   (uncorrected for the "
+              f"integrator: {result.M_sim_raw:.15g})")
+        print(f"  relative difference          = {rel:.2e}   (rounding allows about {result.accuracy:.1e})")
+    return 0
+
+
+def _cache_info_text(data):
+    lines = [f"symsph cache: {data['folder']}" + ("" if data["is_cache"] else " (not created yet)"),
+             f"  {data['entries']} entries, {data['bytes'] / 2 ** 20:.2f} MB "
+             f"(cap {data['max_bytes'] / 2 ** 20:.0f} MB, $SYMSPH_CACHE_MAX_MB)"]
+    for step, st in data["steps"].items():
+        lines.append(f"  {step:16s} {st['entries']:5d} entries  {st['bytes'] / 2 ** 20:8.2f} MB")
+    return "\n".join(lines)
+
+
+def symsph_main(argv=None):
+    """``symsph run SCENE.toml [--out DIR]``, ``symsph cache ...`` and ``symsph clear-cache``."""
+    parser = Parser(prog="symsph", description="symsph: run scenes, manage the cache.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    run = sub.add_parser("run", help="run one scene (a TOML file)")
+    run.add_argument("scene")
+    run.add_argument("--out", help="output folder (default: scene-output/<scene name>)")
+    run.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1)
+    _cache_options(run)
+    run.add_argument("--quiet", action="store_true")
+    run.add_argument("--steps", action="store_true", help="print the steps that ran and those from the cache")
+    clear = sub.add_parser("clear-cache", help="delete what symsph wrote in the disk cache")
+    clear.add_argument("--cache-dir")
+    cache_cmd = sub.add_parser("cache", help="inspect, prune or clear the disk cache")
+    cache_cmd.add_argument("--cache-dir")
+    what = cache_cmd.add_mutually_exclusive_group(required=True)
+    what.add_argument("--info", action="store_true", help="folder, entries and size per step")
+    what.add_argument("--prune", action="store_true", help="remove least recently used entries above the cap")
+    what.add_argument("--clear", action="store_true", help="remove every entry symsph wrote")
+    cache_cmd.add_argument("--max-mb", type=_number, help="cap for --prune (default $SYMSPH_CACHE_MAX_MB or 500)")
+    cache_cmd.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    if args.command in ("clear-cache", "cache"):
+        def manage():
+            if args.cache_dir:
+                cache.set_cache_dir(args.cache_dir)
+            if args.command == "clear-cache" or args.clear:
+                n = cache.clear_cache()
+                return f"symsph: removed {n} entries from {cache.cache_dir()}"
+            if args.prune:
+                n = cache.prune(None if args.max_mb is None else args.max_mb * 2 ** 20)
+                return f"symsph: pruned {n} entries from {cache.cache_dir()}"
+            data = cache.info()
+            return json.dumps(data, indent=1) if args.json else _cache_info_text(data)
+        status, text = guarded("symsph", manage)
+        if status is not None:
+            return status
+        print(text)
+        return 0
+    from .scenes import run_scene
+    progress = None if args.quiet else (lambda m: print(f"symsph: {m}", file=sys.stderr, flush=True))
+
+    def work():
+        _apply_cache_options(args)
+        return run_scene(args.scene, args.out, jobs=args.jobs, progress=progress)
+    status, result = guarded("symsph", work)
+    if status is not None:
+        return status
+    for path in result.files:
+        print(path)
+    if args.steps:
+        for step in result.steps:
+            print(f"ran {step}")
+        for step in result.cached:
+            print(f"cached {step}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(derive_orders_main())

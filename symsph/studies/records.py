@@ -1,0 +1,111 @@
+"""Plain records of the analysis (what ``derive-orders --json`` prints and scenes store) and
+their text rendering.  Exact expressions stay SymPy objects until here; this is the edge
+where they become strings.
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+
+import sympy as sp
+
+__all__ = ["record", "format_table", "short_expression", "TABLE_WIDTH"]
+
+#: the text table of ``derive-orders`` fits a terminal this wide
+TABLE_WIDTH = 120
+
+
+def record(orders, stability=None):
+    """One JSON-ready record: the orders, and the stability verdict when it was computed."""
+    rec = orders.as_record()
+    if stability is not None:
+        rec.update({k: v for k, v in stability.as_record().items() if k not in ("scheme", "kernel")})
+    return rec
+
+
+def short_expression(expr):
+    """A short text form of an exact expression (transcendental constants to 4 digits);
+    a ``Piecewise`` in ``N mod L`` becomes ``N%L=r: ...`` cases."""
+    def short(e):
+        if e.has(sp.erf) or any(isinstance(a, sp.exp) and not a.free_symbols for a in e.atoms(sp.exp)):
+            e = sp.N(e, 4)
+        return sp.sstr(e)
+
+    pw = [p for p in sp.Mul.make_args(expr) if isinstance(p, sp.Piecewise)]
+    if not pw:
+        return short(expr)
+    rest = sp.Mul(*[f for f in sp.Mul.make_args(expr) if not isinstance(f, sp.Piecewise)])
+    cases = []
+    for value, cond in pw[0].args:
+        if cond is sp.true:
+            continue
+        parts = cond.args if isinstance(cond, sp.Or) else (cond,)
+        residues = [c.rhs for c in parts]
+        modulus = parts[0].lhs.args[1]
+        cases.append(f"N%{modulus}={','.join(map(str, residues))}: {short(rest * value)}")
+    return "; ".join(cases)
+
+
+def _order_cell(o):
+    if o.order_phi is None:
+        return "-"
+    vals = sorted({v for v in o.order_phi_by_residue.values() if v is not None})
+    if len(vals) > 1:
+        detail = ",".join(str(o.order_phi_by_residue[r]) for r in sorted(o.order_phi_by_residue))
+        return f"{o.order_phi} (N%{o.residue_modulus}: {detail})"
+    return str(o.order_phi)
+
+
+def _convergence_cell(o):
+    if o.unconditional:
+        return "unconditional"
+    if o.converges:
+        return f"{sp.sstr(o.condition)} -> 0"
+    if o.order_K is not None and o.order_K < 0:
+        return f"no: M_0 ~ K^{-o.order_K}"
+    return "no: bias as K -> oo" if o.continuum_bias is not None else "no"
+
+
+def _stable_cell(st):
+    if st is None:
+        return "-"
+    if st.stable:
+        return "yes"
+    wide = [iv for iv in st.failing_phi_intervals if iv[0] != iv[1]]
+    parts = []
+    if wide:
+        a, b = wide[0]
+        parts.append(f"phi in [{a:.3g},{b:.3g}]" + (f" +{len(wide) - 1}" if len(wide) > 1 else ""))
+    if st.unstable_N and not wide:
+        parts.append(f"{len(st.unstable_N)} of N<={st.N_scanned}")
+    return "no: " + (", ".join(parts) if parts else "continuum")
+
+
+def format_table(rows, width=TABLE_WIDTH):
+    """The ``derive-orders`` table: one line per pair (fits ``width`` columns), then the
+    leading ``phi`` terms as ``K -> oo`` and the unstable sets, wrapped to ``width``."""
+    header = ["scheme", "kernel", "C^s", "order_phi", "generic", "order_K", "convergence", "stable"]
+    body, notes = [], []
+    for row in rows:
+        o, st = row if isinstance(row, tuple) else (row, None)
+        smooth = "inf" if o.smoothness == math.inf else str(o.smoothness)
+        body.append([o.scheme, o.kernel, smooth, _order_cell(o), str(o.order_phi_generic), str(o.order_K),
+                     _convergence_cell(o), _stable_cell(st)])
+        lead = f"{o.scheme} x {o.kernel}: {short_expression(o.leading_term_large_K)}"
+        notes.append(lead)
+    widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in [header] + body]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    lines.append("")
+    lines.append("Leading term of M - M_0 in phi as K -> oo (integer 1/phi, by residue of N where it matters):")
+    for text in notes:
+        lines.extend(textwrap.wrap(text, width=width, subsequent_indent="    ", break_on_hyphens=False))
+    unstable = [r[1] for r in rows if isinstance(r, tuple) and r[1] is not None and r[1].unstable_N]
+    if unstable:
+        lines.append("")
+        lines.append(f"Unstable integer 1/phi = N <= {unstable[0].N_scanned} (certified):")
+        for st in unstable:
+            lines.extend(textwrap.wrap(f"{st.scheme} x {st.kernel}: {st.unstable_pattern}", width=width,
+                                       subsequent_indent="    "))
+    return "\n".join(lines)
