@@ -24,7 +24,7 @@ import sympy as sp
 
 from ..derivation import asymptotics
 
-from ..core import cache
+from ..core import cache, validate
 
 from ..derivation import lattice
 from ..definitions.kernels import kernel as get_kernel
@@ -137,9 +137,23 @@ class Dispersion:
             return self._reference.evaluate(K_value, phi_value, precision, "error")
         return self.evaluator.error(K_value, phi_value)
 
+    @property
+    def continuum_evaluator(self):
+        """A float evaluator of the continuum limit only (no lattice tables: cheaper to build)."""
+        sch, kern = self.scheme, self.kernel
+        full = cache.lookup("evaluator", (sch.name, sch.content_key, kern.name, kern.content_key),
+                            EVALUATOR_DEPEND)
+        if full[0]:
+            return full[1]
+        return cache.cached("continuum-evaluator", (sch.name, sch.content_key, kern.name, kern.content_key),
+                            lambda: Evaluator(self.concrete, continuum_only=True), depends=EVALUATOR_DEPEND,
+                            label=f"evaluator:{sch.name}/{kern.name}")
+
     def continuum_error(self, K_value):
-        """``M_0(K) - 1``, the error left when ``phi -> 0``."""
-        return self.evaluator.continuum_minus_one(np.asarray(K_value, dtype=float))
+        """``M_0(K) - 1``, the error left when ``phi -> 0`` (``K`` in ``(0, K_MAX]``)."""
+        Kv = validate.wavelength(K_value)
+        out = self.continuum_evaluator.continuum_minus_one(Kv.ravel())
+        return out.reshape(Kv.shape) if Kv.ndim else float(out[0])
 
 
 _memo: dict = {}

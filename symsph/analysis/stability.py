@@ -142,10 +142,9 @@ def _verdict(sch, kern, ph, refine=1):
     lp = _lattice_polynomial(sch, kern)
     lat = lattice_of(ph)
     if _structural(sch):
-        # M = L_0^2 >= 0: only the Nyquist value and the long-wave limit are computed
-        f = lp.cosine(ph)
-        M_nyq = float(np.sum(f.a * np.where(np.arange(f.a.size) % 2, -1.0, 1.0))) / math.pi ** 2
-        M_long = float(-f._moments[2] / 2)
+        # M = L_0^2 >= 0 by structure: only the Nyquist value and the long-wave limit are needed
+        f_pi, M_long = lp.endpoint_values(ph)
+        M_nyq = f_pi / math.pi ** 2
         return PhiVerdict(ph, min(max(M_nyq, 0.0), M_long), 2 * ph, 1, M_long, M_nyq)
     f = lp.cosine(ph)
     zero_origin, origin_sign = lp.zero_at_origin, None

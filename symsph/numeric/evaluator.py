@@ -102,7 +102,7 @@ def _polynomial_moment(r, a, b, p):
 class _TermData:
     """Floats derived once from one :class:`~symsph.asymptotics.ConcreteTerm`."""
 
-    def __init__(self, term, modulus):
+    def __init__(self, term, modulus, continuum_only=False):
         self.kind, self.nu = term.kind, term.nu
         self.code = _KIND[term.kind]
         coeff, power = sp.sympify(term.prefactor).as_coeff_exponent(K)
@@ -113,9 +113,16 @@ class _TermData:
         self.polynomial = term.polynomial
         self.pieces = term.pieces
         self.m_max = int(term.degree) if term.polynomial else M_NONPOLY
+        self.breakpoints = tuple(term.breakpoints)
+        self.taylor_exact = self._taylor(term)
+        self.taylor = np.array([_float(c) for c in self.taylor_exact])
+        self.singular_distance = self._singular_distance(term)
+        self.piece_data = [(float(a), float(b), _piece_data(r, b)) for a, b, r in term.pieces]
+        self._parts_data(term)
+        if continuum_only:          # the continuum integral needs nothing else
+            return
         jumps = term.jumps(self.m_max)
         bps = list(jumps)
-        self.breakpoints = tuple(bps)
         self.bp_p = np.array([int(sp.Rational(b).p) for b in bps], dtype=np.int64)
         self.bp_s = np.array([int(sp.Rational(b).q) for b in bps], dtype=np.int64)
         self.jumps = np.array([[_float(v) / math.factorial(m) for m, v in enumerate(jumps[b])] for b in bps])
@@ -131,11 +138,6 @@ class _TermData:
         self.origin_r = _float(sp.sympify(term.origin_value))
         self._integer_tables(jumps, bps, modulus)
         self.pcoef = cc.derivative_polynomials(self.jumps.shape[1])
-        self.taylor_exact = self._taylor(term)
-        self.taylor = np.array([_float(c) for c in self.taylor_exact])
-        self.singular_distance = self._singular_distance(term)
-        self.piece_data = [(float(a), float(b), _piece_data(r, b)) for a, b, r in term.pieces]
-        self._parts_data(term)
         self._direct_data(term)
 
     @property
@@ -361,9 +363,10 @@ class Evaluator:
     ``cm`` is a :class:`~symsph.asymptotics.ConcreteMultiplier`.
     """
 
-    def __init__(self, cm):
+    def __init__(self, cm, continuum_only=False):
         self.modulus = cm.residue_modulus
-        self.terms = [[_TermData(t, self.modulus) for t in s.terms] for s in cm.sums]
+        self.continuum_only = continuum_only
+        self.terms = [[_TermData(t, self.modulus, continuum_only) for t in s.terms] for s in cm.sums]
         self.breakpoints = cm.breakpoints
         # the offsets matrix has one column per breakpoint, in the terms' own order
         assert all(td.breakpoints == tuple(self.breakpoints) for ts in self.terms for td in ts)
@@ -578,6 +581,8 @@ class Evaluator:
 
     # -- public ---------------------------------------------------------------------------
     def _flat(self, K_in, phi_in):
+        if self.continuum_only:
+            raise RuntimeError("this evaluator was built for the continuum limit only")
         Kv, ph = validate.resolution(K_in, phi_in)
         return Kv.shape, np.ascontiguousarray(Kv.ravel()), np.ascontiguousarray(ph.ravel())
 

@@ -42,7 +42,7 @@ P_MAX = 16
 #: local minima of the grid samples refined by Newton when locating the minimum
 REFINED_MINIMA = 8
 #: grid points per degree (at least): the Taylor models cover radius pi/(2 G) <= pi/(2 GRID_FACTOR n)
-GRID_FACTOR = 4
+GRID_FACTOR = 8
 
 
 class RatioMinimum(NamedTuple):
@@ -280,7 +280,14 @@ class CosinePolynomial:
                     if self._series_lower(rho, long_err) >= -tol:
                         covered = rho
                         break
-            ok = (covered > 0) if zero_at_origin else (M_long > 0)
+            elif M_long > 0:
+                # f(0) > 0 (1/theta^2 growth of M): the even series at 0 covers [0, rho] as at pi
+                for rho in (2.0, 1.0, 0.5, 0.25):
+                    rho = min(rho / max(self.n, 1), math.pi)
+                    if self._symmetric_point_lower(0.0, rho, 0.0, G, exact_nonnegative=origin_sign is not None):
+                        covered = rho
+                        break
+            ok = covered > 0 if zero_at_origin else M_long > 0
             if ok:
                 # [pi - rho, pi] from the series at the Nyquist wave (a double zero of f there
                 # defeats the Taylor models, as at the origin)
@@ -315,11 +322,17 @@ class CosinePolynomial:
         return bound
 
     def _nyquist_lower(self, rho, target, G):
-        """Whether ``f >= target`` on ``[pi - rho, pi]`` follows from the series at ``pi``:
-        ``f(pi - t) = sum_p (-1)^p nu_2p t^2p/(2p)!`` with ``nu_2p = sum (-1)^m m^2p a_m``."""
+        """Whether ``f >= target`` on ``[pi - rho, pi]`` (the series at the Nyquist wave)."""
+        return self._symmetric_point_lower(math.pi, rho, target, G)
+
+    def _symmetric_point_lower(self, point, rho, target, G, exact_nonnegative=False):
+        """Whether ``f >= target`` on ``[point - rho, point + rho]`` for ``point`` = 0 or ``pi``,
+        where ``f`` is even: ``f(point + t) = sum_p f^(2p)(point) t^2p/(2p)!`` with the moments
+        of the coefficients; ``f(point) >= target`` (exactly, with ``exact_nonnegative``) and a
+        nonnegative ``t^2`` bracket (``f''/2`` minus bounds of the higher terms) suffice."""
         e0 = self.rounding(0, 2 * G)
-        nyq = self.series_at_nyquist(9)
-        base = nyq[0] - e0
+        nyq = self.series_at_nyquist(9) if point else self.series_at_zero(9)
+        base = nyq[0] if exact_nonnegative else nyq[0] - e0
         if base < target:
             return False
         # the t^2 bracket: f''(pi)/2 minus bounds of the higher terms over t <= rho
@@ -533,6 +546,31 @@ class LatticePolynomial:
                     arr[width - idx] -= r / 4
             out.append(arr)
         return out
+
+    def endpoint_values(self, phi_value):
+        """``(f(pi), f''(0)/2)`` at this spacing in O(N): ``M`` at the Nyquist wave and the
+        long-wave limit ``M(K -> oo)`` when ``f(0) = 0``, without forming ``f``'s coefficients."""
+        lams = self.laurent(phi_value)
+        ph = float(phi_value)
+        at_pi, series = [], []
+        for lam in lams:
+            width = (lam.size - 1) // 2
+            m = np.arange(-width, width + 1, dtype=float)
+            at_pi.append(complex(np.sum(lam * np.where(np.arange(lam.size) % 2 == width % 2, 1.0, -1.0))))
+            series.append([complex(np.sum(lam)), complex(np.sum(1j * m * lam)), complex(np.sum(-m * m * lam)) / 2])
+        f_pi, c2 = 0.0, 0.0
+        for exps, coeff in self._monomials:
+            c = complex(coeff(ph))
+            value = c
+            poly = [c, 0.0, 0.0]                       # truncated Taylor series at 0
+            for lam_pi, ser, e in zip(at_pi, series, exps):
+                for _ in range(e):
+                    value *= lam_pi
+                    poly = [poly[0] * ser[0], poly[0] * ser[1] + poly[1] * ser[0],
+                            poly[0] * ser[2] + poly[1] * ser[1] + poly[2] * ser[0]]
+            f_pi += value.real
+            c2 += poly[2].real
+        return f_pi, c2
 
     def cosine(self, phi_value):
         """:class:`CosinePolynomial` of ``f = theta^2 M`` at this spacing (float64)."""
