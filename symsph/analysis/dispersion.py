@@ -95,7 +95,13 @@ class Dispersion:
         return asymptotics.continuum_transform(self.lattice)
 
     def closed_form(self, phi_value=None, K_value=None):
-        """Exact closed form of ``M`` (polynomial kernels); numeric when values are given."""
+        """Exact closed form of ``M`` (polynomial kernels); numeric when values are given
+        (both, inside the resolvable domain)."""
+        if (phi_value is None) != (K_value is None):
+            raise validate.DomainError("closed_form takes both phi_value and K_value, or neither")
+        if phi_value is not None:
+            validate.resolution(float(sp.N(K_value)) if isinstance(K_value, sp.Basic) else K_value,
+                                float(sp.N(phi_value)) if isinstance(phi_value, sp.Basic) else phi_value)
         return asymptotics.closed_form(self.concrete, phi_value, K_value)
 
     # ---- orders -----------------------------------------------------------------------
@@ -126,16 +132,22 @@ class Dispersion:
         return ReferenceEvaluator(self.concrete)
 
     def multiplier(self, K_value, phi_value, precision=None):
-        """``M(K, phi)``: float64 (broadcasting), or mpmath at ``precision`` digits."""
+        """``M(K, phi)``: float64 (broadcasting), or mpmath at ``precision`` digits.
+
+        Inputs are checked before any work (:func:`symsph.core.validate.resolution`)."""
+        Kv, ph = validate.resolution(K_value, phi_value)
         if precision is not None:
-            return self._reference.evaluate(K_value, phi_value, precision, "multiplier")
-        return self.evaluator.multiplier(K_value, phi_value)
+            validate.precision(precision)
+            return self._reference.evaluate(Kv, ph, precision, "multiplier")
+        return self.evaluator.multiplier(Kv, ph)
 
     def error(self, K_value, phi_value, precision=None):
         """``B = M - 1`` without cancellation: float64, or mpmath at ``precision`` digits."""
+        Kv, ph = validate.resolution(K_value, phi_value)
         if precision is not None:
-            return self._reference.evaluate(K_value, phi_value, precision, "error")
-        return self.evaluator.error(K_value, phi_value)
+            validate.precision(precision)
+            return self._reference.evaluate(Kv, ph, precision, "error")
+        return self.evaluator.error(Kv, ph)
 
     @property
     def continuum_evaluator(self):

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import DomainError, ResourceError, UnknownNameError
 
-__all__ = ["PHI_MIN", "K_MAX", "PRECISION_RANGE", "real", "integer", "real_array", "resolution",
+__all__ = ["DomainError", "PHI_MIN", "K_MAX", "PRECISION_RANGE", "real", "integer", "real_array", "resolution",
            "spacing", "wavelength", "precision", "choice", "memory_budget", "check_memory",
            "time_budget", "check_time", "worker_count"]
 

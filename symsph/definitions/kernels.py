@@ -37,6 +37,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from ..core import validate
 from ..core.errors import KernelError, UnknownNameError
 from ._integrals import integrate_q
 from ..core.symbols import q
@@ -60,15 +61,30 @@ class Piece(NamedTuple):
 
 
 def _exact_number(value, what):
+    """A breakpoint as an exact rational (the lattice analysis needs exact residues)."""
+    if isinstance(value, bool):
+        raise KernelError(f"{what} must be a rational number, got {value!r}")
     if isinstance(value, float):
+        if not math.isfinite(value):
+            raise KernelError(f"{what} must be finite, got {value!r}")
         value = sp.Rational(repr(value))
-    value = sp.sympify(value)
+    try:
+        value = sp.sympify(value)
+    except (sp.SympifyError, TypeError):
+        raise KernelError(f"{what} must be a rational number, got {value!r}") from None
     if not value.is_number or not value.is_real:
         raise KernelError(f"{what} must be a real number, got {value}")
-    return sp.nsimplify(value, rational=True) if value.is_Float else value
+    value = sp.nsimplify(value, rational=True) if value.is_Float else value
+    if not value.is_Rational:
+        raise KernelError(f"{what} must be rational (the lattice residues N mod s need exact breakpoints), "
+                          f"got {value}")
+    return value
 
 
 def _as_expression(expr, name):
+    if expr is None or isinstance(expr, (bool, bytes)):
+        raise KernelError(f"kernel {name!r}: give an expression in q, a Piecewise or a list of (start, end, "
+                          f"expression) pieces, got {expr!r}")
     try:
         expr = sp.sympify(expr)
     except (sp.SympifyError, TypeError) as exc:
@@ -89,14 +105,18 @@ def _pieces_from_piecewise(expr, name):
     pieces, start = [], sp.Integer(0)
     for e, cond in expr.args:
         if cond is sp.true:
-            if sp.simplify(e) != 0 and start < 1:
-                pieces.append((start, sp.Integer(1), e))
-                start = sp.Integer(1)
+            if sp.expand(e) != 0:
+                raise KernelError(f"kernel {name!r}: the kernel must vanish beyond its support radius "
+                                  f"(the Piecewise ends with ({e}, True)); support radius 1 means q < 1")
             break
         if not isinstance(cond, (sp.StrictLessThan, sp.LessThan)) or cond.lhs.free_symbols != {cond.lhs} \
                 or not cond.rhs.is_number:
             raise KernelError(f"kernel {name!r}: Piecewise conditions must read 'q < b', got {cond}")
-        end = min(cond.rhs, sp.Integer(1))
+        end = cond.rhs
+        if end > 1 and sp.expand(e.subs(cond.lhs, q)) != 0:
+            raise KernelError(f"kernel {name!r} is nonzero up to q = {end}: symsph kernels have support radius "
+                              f"1 (q = |x|/h); rescale the kernel to q -> {end} q (and normalise it)")
+        end = min(end, sp.Integer(1))
         if end > start:
             pieces.append((start, end, e.subs(cond.lhs, q)))
             start = end
@@ -141,6 +161,9 @@ class Kernel:
             total = self._normalisation()
             if total == 0:
                 raise KernelError(f"kernel {self.name!r} integrates to zero; it cannot be normalised")
+            if sp.N(total, 30) < 0:
+                raise KernelError(f"kernel {self.name!r} integrates to {sp.N(total, 6)} < 0; normalise=True "
+                                  "rescales by a positive factor only (flip the sign yourself if you mean it)")
             self.pieces = tuple(Piece(a, b, e / total) for a, b, e in self.pieces)
         self.pysph_radius_scale = pysph_radius_scale
         if check:
@@ -180,7 +203,7 @@ class Kernel:
                 with mpmath.workdps(40):
                     part = sp.Float(mpmath.quad(f, [a, b]), 40)
             total += part
-        return sp.nsimplify(2 * total) if self.is_polynomial else sp.simplify(2 * total)
+        return sp.nsimplify(2 * total) if self.is_polynomial else sp.expand(2 * total)
 
     def _validate(self):
         name = self.name
@@ -279,10 +302,7 @@ class Kernel:
         if n % 2:
             return sp.Integer(0)
         total = sum(integrate_q(q ** n * e, a, b) for a, b, e in self.pieces)
-        return sp.nsimplify(2 * total) if self.is_polynomial else sp.simplify(2 * total)
-
-    def moments(self, n_max):
-        return tuple(self.moment(n) for n in range(n_max + 1))
+        return sp.nsimplify(2 * total) if self.is_polynomial else sp.expand(2 * total)
 
     @functools.cached_property
     def order(self):
@@ -475,9 +495,13 @@ def pysph_to_symsph(kern, h_over_dx, wavelength_over_h):
     Resolution(K=10.0, phi=0.3846153846153846)
     """
     s = _radius_scale(kern)
-    if h_over_dx <= 0 or wavelength_over_h <= 0:
-        raise KernelError("h_over_dx and wavelength_over_h must be positive")
-    return Resolution(K=wavelength_over_h / s, phi=1.0 / (s * h_over_dx))
+    h_over_dx = validate.real(h_over_dx, "h_over_dx", lo=0, lo_open=True)
+    wavelength_over_h = validate.real(wavelength_over_h, "wavelength_over_h", lo=0, lo_open=True)
+    phi = 1.0 / (s * h_over_dx)
+    if phi > 1:
+        raise KernelError(f"h/dx = {h_over_dx:g} gives phi = dx/h_support = {phi:.4g} > 1: fewer than one "
+                          f"neighbour per support radius ({s:g} h) on each side")
+    return Resolution(K=wavelength_over_h / s, phi=phi)
 
 
 def symsph_to_pysph(kern, K, phi):
@@ -487,6 +511,6 @@ def symsph_to_pysph(kern, K, phi):
     PySPHResolution(h_over_dx=2.0, wavelength_over_h=20.0)
     """
     s = _radius_scale(kern)
-    if K <= 0 or phi <= 0:
-        raise KernelError("K and phi must be positive")
+    K = validate.real(K, "K", lo=0, lo_open=True)
+    phi = validate.real(phi, "phi", lo=0, lo_open=True, hi=1)
     return PySPHResolution(h_over_dx=1.0 / (s * phi), wavelength_over_h=K * s)

@@ -551,6 +551,8 @@ class Orders:
         """Convergence in words: unconditional, the condition, or why it does not converge."""
         if self.unconditional:
             return "unconditional"
+        if self.order_phi is None and self.continuum_bias is not None and self.continuum_bias == -1:
+            return "does not converge: M = 0 identically (the operator vanishes with this kernel)"
         if self.converges:
             return f"{sp.sstr(self.condition)} -> 0"
         if self.order_K is not None and self.order_K < 0:
@@ -659,7 +661,7 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
             break
     # exact large-K behaviour c K^a of each coefficient: a > 0 means conditional convergence
     growth, large_K = {}, {}
-    lowest = [rho for rho, k in by_residue.items() if k == order_phi]
+    lowest = [rho for rho, k in by_residue.items() if k == order_phi] if order_phi is not None else []
     for k in range(order_phi or 1, min(k_max, (order_phi or 1) + 4) + 1) if order_phi else ():
         exps = {}
         for rho in range(L):

@@ -58,13 +58,15 @@ class ReferenceEvaluator:
         return ph * total
 
     def multiplier(self, K_value, phi_value, dps=50):
-        """``M`` at ``dps`` significant digits (scalar)."""
+        """``M`` to ``dps`` significant digits (scalar).  The ``mpf`` returned carries that
+        precision (it is rounded inside the working precision, not on the way out)."""
         with mpmath.workdps(dps + 10):
             ph, N = self.exact_phi(phi_value)
             Kv = mpmath.mpf(float(K_value)) if not isinstance(K_value, mpmath.mpf) else K_value
             sums = [self._lattice_sum(p, Kv, ph, N) for p in self._pieces]
             value = self._E(Kv, ph, *sums)
-        return +value
+        with mpmath.workdps(dps):
+            return +value
 
     def error(self, K_value, phi_value, dps=50):
         """``B = M - 1`` to ``dps`` significant digits (precision raised when ``B`` is tiny)."""
@@ -73,13 +75,22 @@ class ReferenceEvaluator:
             with mpmath.workdps(dps + extra):
                 B = self.multiplier(K_value, phi_value, dps + extra) - 1
                 if B == 0 or mpmath.log10(abs(B)) > -extra + 5:
-                    return +B
+                    break
                 extra = int(-mpmath.log10(abs(B))) + 20
-        return +B
+        with mpmath.workdps(dps):
+            return +B
 
     def evaluate(self, K_in, phi_in, dps=50, what="multiplier"):
-        """Vectorised wrapper: an object array of mpmath numbers (or a scalar)."""
+        """Vectorised wrapper: an object array of mpmath numbers (or a scalar).
+
+        The cost is ``N = floor(1/phi)`` kernel evaluations per point at ``dps`` digits; the
+        work is estimated and refused above the time budget before it starts."""
+        dps = validate.precision(dps)
         Kv, ph = validate.resolution(K_in, phi_in)
+        terms = float(np.sum(np.floor(1.0 / ph))) * len(self._pieces)
+        # measured: about 6 microseconds per lattice term at 50 digits, growing like dps^1.6
+        validate.check_time(terms * 6e-6 * (dps / 50) ** 1.6, f"the {dps}-digit reference sum",
+                            "use fewer points, fewer digits or a larger phi")
         fn = self.multiplier if what == "multiplier" else self.error
         out = np.empty(Kv.shape, dtype=object)
         for idx in np.ndindex(Kv.shape):
