@@ -293,10 +293,6 @@ class Kernel:
         """Smoothness at the edge of the support, ``q = 1``."""
         return self.smoothness_at(self.breakpoints[-1])
 
-    @functools.cached_property
-    def origin_smoothness(self):
-        return self.smoothness_at(self.breakpoints[0])
-
     def moment(self, n):
         """Exact moment ``int_{-1}^{1} q^n w(q) dq`` (zero for odd ``n``)."""
         if n % 2:

@@ -83,10 +83,6 @@ class NeighbourSum:
         """The neighbour sums from the innermost operand out."""
         return (self.operand.chain if self.operand is not None else ()) + (self,)
 
-    def describe(self):
-        return ";  ".join(f"sum_b {ns.summand}" + (" (b = a included)" if ns.self_term else "")
-                          for ns in self.chain)
-
 
 @dataclass(frozen=True, eq=True)
 class Scheme:

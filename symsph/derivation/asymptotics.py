@@ -48,7 +48,6 @@ from ..core.symbols import K, kappa, phi, q
 __all__ = ["Term", "ConcreteTerm", "ConcreteSum", "ConcreteMultiplier", "concretise",
            "trig_derivative", "Orders", "analyse", "closed_form", "continuum_transform"]
 
-TRIG_KINDS = ("one", "cos", "sin", "sin2")
 _X = sp.Symbol("x")   # fractional lattice offset
 _Y = sp.Symbol("y")
 
@@ -465,7 +464,7 @@ class _Numerics:
 
     def __init__(self, exp_obj):
         self.exp, self.cm = exp_obj, exp_obj.cm
-        self._fn, self._I, self._em = {}, {}, {}
+        self._fn, self._I = {}, {}
 
     def _lambdified(self, key, expr):
         if key not in self._fn:

@@ -81,10 +81,6 @@ class LatticeSum:
         coeff, rest = self.integrand.as_independent(q, as_Add=False)
         return phi * coeff * sp.Sum(rest.subs(q, j * phi), (j, 1, N))
 
-    @property
-    def kernel_derivatives(self):
-        return tuple(sorted({int(f.args[0]) for f in self.integrand.atoms(KernelDerivative)}))
-
 
 @dataclass(frozen=True)
 class LatticeMultiplier:
@@ -99,11 +95,6 @@ class LatticeMultiplier:
     def expression(self):
         """``M`` with the lattice sums written out (``N = floor(1/phi)``)."""
         return self.combination.subs({s: ls.as_sum for s, ls in zip(self.symbols, self.sums)})
-
-    @property
-    def self_values(self):
-        """The kernel values at the origin that the combination uses (self terms)."""
-        return tuple(sorted(self.combination.atoms(KernelDerivative), key=str))
 
 
 def _split_power(expr, symbol, what):

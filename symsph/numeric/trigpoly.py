@@ -28,7 +28,7 @@ import sympy as sp
 
 from ..core import bernoulli
 from ..core.errors import SchemeError
-from ..core.geometry import exact_phi, lattice_of, snap_to_points
+from ..core.geometry import lattice_of, snap_to_points
 from ..core.symbols import K, phi, q
 
 __all__ = ["LatticePolynomial", "CosinePolynomial", "RatioMinimum", "P_MAX"]
@@ -39,8 +39,6 @@ _theta = sp.Symbol("theta", positive=True)
 _EPS = float(np.finfo(float).eps)
 #: Taylor models stop at this derivative order (the remainder is then below rounding)
 P_MAX = 16
-#: local minima of the grid samples refined by Newton when locating the minimum
-REFINED_MINIMA = 8
 #: grid points per degree (at least): the Taylor models cover radius pi/(2 G) <= pi/(2 GRID_FACTOR n)
 GRID_FACTOR = 8
 
@@ -345,15 +343,6 @@ class CosinePolynomial:
         bracket -= self.norm(20) * rho ** 18 / fact
         return bracket >= 0
 
-    def _derivatives_at(self, t, P):
-        """``[f^(p)(t) for p <= P]`` at one point (direct summation)."""
-        c, s_ = np.cos(t * self.m), np.sin(t * self.m)
-        out = []
-        for p in range(P + 1):
-            w = self.m ** p * self.a
-            out.append(float((c @ w, -(s_ @ w), -(c @ w), s_ @ w)[p % 4]))
-        return out
-
     def _subdivide(self, centres, r, tol, depth=10, max_points=8192):
         """Certify ``f >= -tol theta^2`` on the intervals ``[c - r, c + r]`` by splitting each
         into four and re-bounding with Taylor models (``depth`` times).
@@ -493,10 +482,6 @@ class LatticePolynomial:
     def exact_capable(self):
         return all(kind[0] == "poly" and kind[2] is not None
                    for ts in self._pieces for td in ts for _, _, kind in td["pieces"])
-
-    def degree_at(self, phi_value):
-        """Degree ``n`` of ``f`` in ``theta`` at this spacing."""
-        return max(1, self.degree * self.max_nu * lattice_of(phi_value).N)
 
     # -- float coefficients --------------------------------------------------------------
     def _values(self, td, qs, on_integer, N):
@@ -651,8 +636,3 @@ def _alternating_power_sum(i, lo, hi):
     """``sum_{j=lo}^{hi} (-1)^j j^i``: twice the even terms minus all of them."""
     evens = 2 ** i * _power_sum(i, (lo + 1) // 2, hi // 2) if hi // 2 >= (lo + 1) // 2 else Fraction(0)
     return 2 * evens - _power_sum(i, lo, hi)
-
-
-def exact_spacing(phi_value):
-    """The exact spacing symsph uses for ``phi_value`` (see :mod:`symsph.core.geometry`)."""
-    return exact_phi(phi_value)[0]

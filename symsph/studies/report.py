@@ -57,7 +57,7 @@ def project_root(start=None):
     env = os.environ.get("SYMSPH_PROJECT_ROOT")
     candidates = [Path(env)] if env else []
     here = Path(start or os.getcwd()).resolve()
-    candidates += [here, *here.parents, Path(__file__).resolve().parent.parent]
+    candidates += [here, *here.parents, Path(__file__).resolve().parents[2]]
     for c in candidates:
         if (c / SCENES_SUBDIR).is_dir():
             return c
@@ -593,11 +593,11 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
         scheme(s)
     for k in kernels or ():
         kernel(k)
+    out = output_folder(out, probe_write=True)
     root = Path(project).resolve() if project else project_root()
     if project and not (root / SCENES_SUBDIR).is_dir():
         raise SymsphError(f"{str(root)!r} has no {SCENES_SUBDIR}/ folder")
     scenes = _report_scenes(root, schemes, kernels)
-    out = output_folder(out, probe_write=True)
     if cache_dir:
         cache.set_cache_dir(cache_dir)
     cache.set_enabled(use_cache)
