@@ -36,7 +36,7 @@ def test_order_phi_integer(scheme, kern):
     L = o.residue_modulus
     with mpmath.workdps(50):
         for rho in range(L):
-            expected = o.order_phi_by_residue[f"N mod {L} = {rho}"]
+            expected = o.order_phi_by_residue[rho]
             Ns = _N_values(L, rho)
             phis = [mpmath.mpf(1) / n for n in Ns]
             errs = [_disc_error(d, K_TEST, p) for p in phis]
@@ -99,7 +99,7 @@ def test_leading_term_value(scheme, kern):
     lead = sp.sympify(o.leading_term, locals={"N": Nsym, "K": Ksym, "phi": phisym})
     L = o.residue_modulus
     for rho in range(L):
-        if o.order_phi_by_residue[f"N mod {L} = {rho}"] != o.order_phi:
+        if o.order_phi_by_residue[rho] != o.order_phi:
             continue
         Ns = _N_values(L, rho, base=(60, 90, 120, 180, 240))
         coeff = lead.subs({Nsym: Ns[0], Ksym: K_TEST}) / phisym ** o.order_phi
@@ -121,7 +121,8 @@ def test_conditional_or_unconditional(scheme):
     if d.unconditional:
         assert 0.8 < ratio < 1.25
     else:
-        assert d.condition == f"K**2*phi**{d.order_phi} -> 0"
+        assert d.condition == Ksym ** 2 * phisym ** d.order_phi
+        assert d.orders.verdict == f"K**2*phi**{d.order_phi} -> 0"
         assert 0.5e4 < ratio < 2e4
 
 

@@ -481,3 +481,85 @@ void symsph_lattice_correction_integer(int64_t npts, const double *Ks, const dou
         out[i] = -A * total;
     }
 }
+
+/* Small integer lattices (1/phi = N <= N_SMALL): per point either the exact even series of
+ * B = M - 1 in theta = k dx (long waves, theta <= theta_switch[t]) or direct sums (short waves).
+ *
+ * Table t (one lattice N): series[t, 0..ns) = (b_-1, b_0, ...) with B = b_-1/theta^2 + sum_k b_k theta^(2k);
+ * terms term_first[t] .. term_first[t+1]: lambda index, kind, nu, weight (re, im), values
+ * r_j = rvals[roff + j - 1] for j = 1..count; monomials mono_first[t] .. mono_first[t+1]:
+ * coefficient (re, im) and exponents mono_exp[m * nlam + i].  theta^2 M = sum_m c_m prod_i
+ * Lambda_i^e_mi with Lambda_i = sum_terms w sum_j r_j T(nu j theta). */
+static void small_point(double th, int64_t t, int direct_ok, int64_t ns, const double *series,
+                        const double *theta_switch, const int64_t *term_first, const int64_t *term_lam,
+                        const int64_t *term_kind, const int64_t *term_nu, const double *term_w,
+                        const int64_t *term_roff, const int64_t *term_count, const double *rvals, int64_t nlam,
+                        const int64_t *mono_first, const double *mono_c, const int64_t *mono_exp,
+                        double *M_out, double *B_out)
+{
+    double lam_re[8], lam_im[8];
+    if (th <= theta_switch[t]) {
+        /* series[t] = (b_-1, b_0, b_1, ...): B = b_-1 / theta^2 + sum_k b_k theta^(2k) */
+        double x = th * th, acc = 0.0;
+        for (int64_t k = ns - 1; k >= 1; k--) acc = acc * x + series[t * ns + k];
+        if (series[t * ns] != 0.0) acc += series[t * ns] / x;
+        *B_out = acc;
+        *M_out = 1.0 + acc;
+        return;
+    }
+    if (!direct_ok) { *M_out = NAN; *B_out = NAN; return; }
+    for (int64_t l = 0; l < nlam; l++) { lam_re[l] = 0.0; lam_im[l] = 0.0; }
+    for (int64_t tt = term_first[t]; tt < term_first[t + 1]; tt++) {
+        int kind = (int)term_kind[tt];
+        double a = (double)term_nu[tt] * th;
+        double c1 = cos(a), s1 = sin(a), c = 1.0, s = 0.0, acc = 0.0;
+        const double *r = rvals + term_roff[tt];
+        for (int64_t j = 0; j < term_count[tt]; j++) {
+            double c2 = c * c1 - s * s1;       /* cos, sin of (j+1) a by angle addition */
+            s = s * c1 + c * s1;
+            c = c2;
+            double T;
+            if (kind == 0) T = 1.0;
+            else if (kind == 1) T = c;
+            else if (kind == 2) T = s;
+            else T = 0.5 * (1.0 - c);          /* sin^2(y/2) */
+            acc += r[j] * T;
+        }
+        int64_t l = term_lam[tt];
+        lam_re[l] += term_w[2 * tt] * acc;
+        lam_im[l] += term_w[2 * tt + 1] * acc;
+    }
+    double f = 0.0;
+    for (int64_t m = mono_first[t]; m < mono_first[t + 1]; m++) {
+        double vr = mono_c[2 * m], vi = mono_c[2 * m + 1];
+        for (int64_t l = 0; l < nlam; l++) {
+            for (int64_t e = 0; e < mono_exp[m * nlam + l]; e++) {
+                double nr = vr * lam_re[l] - vi * lam_im[l];
+                vi = vr * lam_im[l] + vi * lam_re[l];
+                vr = nr;
+            }
+        }
+        f += vr;
+    }
+    *M_out = f / (th * th);
+    *B_out = *M_out - 1.0;
+}
+
+/* One spacing phi (table t) for every point, theta = 2 pi phi / K computed here: the common
+ * case of a sweep over K on one lattice costs one pass.  NaN where neither form applies. */
+void symsph_small_lattice(int64_t npts, const double *Ks, const double *phis, const int64_t *table,
+                          int64_t uniform, int64_t direct_max_table, int64_t ns, const double *series,
+                          const double *theta_switch, const int64_t *term_first, const int64_t *term_lam,
+                          const int64_t *term_kind, const int64_t *term_nu, const double *term_w,
+                          const int64_t *term_roff, const int64_t *term_count, const double *rvals, int64_t nlam,
+                          const int64_t *mono_first, const double *mono_c, const int64_t *mono_exp,
+                          double *M_out, double *B_out)
+{
+    for (int64_t i = 0; i < npts; i++) {
+        int64_t t = uniform ? table[0] : table[i];
+        double ph = uniform ? phis[0] : phis[i];
+        small_point(TWO_PI * ph / Ks[i], t, t <= direct_max_table, ns, series, theta_switch, term_first,
+                    term_lam, term_kind, term_nu, term_w, term_roff, term_count, rvals, nlam, mono_first,
+                    mono_c, mono_exp, M_out + i, B_out + i);
+    }
+}

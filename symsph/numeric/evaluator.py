@@ -43,9 +43,11 @@ import numpy as np
 import sympy as sp
 
 from . import native as cc
+from .small import N_SHORT, N_SMALL, SmallLattices
+from .trigpoly import LatticePolynomial
 from ..definitions._integrals import derivatives_at, integrate_q
 from ..core import bernoulli, validate
-from ..core.geometry import lattices, offsets as lattice_offsets
+from ..core.geometry import lattice_of, lattices, offsets as lattice_offsets
 from ..core.symbols import K, kappa, phi, q
 
 __all__ = ["Evaluator", "KAPPA_SWITCH"]
@@ -387,6 +389,8 @@ class Evaluator:
         self.N_em = min(256, max(16, int(math.ceil(7.0 / min(dists))))) if dists else 0
         # the E-form's asymptotic m-series for non-polynomial pieces needs kappa d >= 40
         self.N_short_nonpoly = int(math.ceil(40.0 / (THETA_E * min(dists)))) if dists else 0
+        # small integer lattices: exact long-wave series and short direct sums (plain tables)
+        self.small = SmallLattices(cm) if LatticePolynomial.supports(cm) else None
         # exact data needed only while building: not kept (the evaluator is cached on disk)
         for ts in self.terms:
             for td in ts:
@@ -586,11 +590,64 @@ class Evaluator:
         Kv, ph = validate.resolution(K_in, phi_in)
         return Kv.shape, np.ascontiguousarray(Kv.ravel()), np.ascontiguousarray(ph.ravel())
 
+    def _small(self, Kf, pf):
+        """``(mask, M, B)`` for the points on small integer lattices (:mod:`symsph.numeric.small`):
+        long waves for ``N <= N_SMALL``, every wave for ``N <= N_SHORT``; ``None`` if none.
+        One spacing for all points (a sweep over ``K``) is the fast path: one compiled pass."""
+        if self.small is None:
+            return None
+        lo, hi = float(pf.min()), float(pf.max())
+        if lo == hi:
+            lat = lattice_of(lo)
+            if not (lat.on_integer and lat.N <= N_SMALL):
+                return None
+            M, B = np.empty_like(Kf), np.empty_like(Kf)
+            cc.small_lattice(Kf, np.array([1.0 / lat.N]), np.array([lat.N - 1]), self.small, N_SHORT - 1, M, B)
+            mask = ~np.isnan(M)
+            return mask, M[mask] if not mask.all() else M, B[mask] if not mask.all() else B
+        if hi < 1.0 / (N_SMALL + 1):
+            return None
+        N, on, _ = lattices(pf)
+        mask = on & (N <= N_SMALL)
+        if not mask.any():
+            return None
+        Ns = N[mask]
+        M, B = np.empty(Ns.size), np.empty(Ns.size)
+        cc.small_lattice(Kf[mask], 1.0 / Ns, Ns - 1, self.small, N_SHORT - 1, M, B)
+        good = ~np.isnan(M)
+        full = np.zeros_like(mask)
+        full[np.flatnonzero(mask)[good]] = True
+        return full, M[good], B[good]
+
     def multiplier(self, K_in, phi_in):
         """``M(K, phi)`` (float64, broadcasting)."""
         shape, Kf, pf = self._flat(K_in, phi_in)
-        M = self._multiplier_flat(Kf, pf)
+        small = self._small(Kf, pf)
+        if small is None:
+            return self._multiplier_flat(Kf, pf).reshape(shape)
+        mask, M_small, _ = small
+        if mask.all():
+            return M_small.reshape(shape)
+        M = np.empty_like(Kf)
+        M[mask] = M_small
+        rest = ~mask
+        M[rest] = self._multiplier_flat(Kf[rest], pf[rest])
         return M.reshape(shape)
+
+    def error(self, K_in, phi_in):
+        """``B = M - 1`` computed without cancellation between ``M`` and 1."""
+        shape, Kf, pf = self._flat(K_in, phi_in)
+        small = self._small(Kf, pf)
+        if small is None:
+            return self._error_flat(Kf, pf).reshape(shape)
+        mask, _, B_small = small
+        if mask.all():
+            return B_small.reshape(shape)
+        B = np.empty_like(Kf)
+        B[mask] = B_small
+        rest = ~mask
+        B[rest] = self._error_flat(Kf[rest], pf[rest])
+        return B.reshape(shape)
 
     def _multiplier_flat(self, Kf, pf, parts=None):
         I, D, short, L_short = self._parts(Kf, pf) if parts is None else parts
@@ -609,9 +666,7 @@ class Evaluator:
             M[few] = np.broadcast_to(self._E(Kf[few], pf[few], *L), (int(few.sum()),))
         return M
 
-    def error(self, K_in, phi_in):
-        """``B = M - 1`` computed without cancellation between ``M`` and 1."""
-        shape, Kf, pf = self._flat(K_in, phi_in)
+    def _error_flat(self, Kf, pf):
         parts = self._parts(Kf, pf)
         I, D, short, L_short = parts
         B = np.empty_like(Kf)
@@ -622,7 +677,7 @@ class Evaluator:
                 self._Bdiff(Kf[long_], pf[long_], *Il, *[a[long_] for a in D]), (int(long_.sum()),))
         if short.any():   # short waves: M is far from 1, so M - 1 loses nothing
             B[short] = self._multiplier_flat(Kf[short], pf[short]) - 1.0
-        return B.reshape(shape)
+        return B
 
     def continuum_minus_one(self, Kv, I=None):
         """``M_0(K) - 1`` (exact Taylor series where ``kappa`` is small)."""

@@ -29,7 +29,7 @@ import numpy as np
 from ..core.errors import SymsphError
 
 __all__ = ["library", "lattice_correction", "continuum_polynomial", "series_in_kappa", "direct_sum_polynomial",
-           "lattice_sum_eform", "lattice_correction_integer", "derivative_polynomials", "POLY_ORDERS", "NMAX",
+           "lattice_sum_eform", "lattice_correction_integer", "small_lattice", "derivative_polynomials", "POLY_ORDERS", "NMAX",
            "COMPILE_FLAGS"]
 
 POLY_ORDERS = 25
@@ -59,6 +59,8 @@ _SIGNATURES = {
                                  _dbl, _dbl, _i64, _i64, _D, _i64, _D, _D],
     "symsph_lattice_correction_integer": [_i64, _D, _D, _I, _int, _dbl, _dbl, _dbl, _i64, _I, _I, _i64, _i64,
                                           _i64, _D, _D, _D, _I, _U, _i64, _i64, _D, _i64, _D],
+    "symsph_small_lattice": [_i64, _D, _D, _I, _i64, _i64, _i64, _D, _D, _I, _I, _I, _I, _D, _I, _I, _D, _i64, _I,
+                             _D, _I, _D, _D],
 }
 
 
@@ -222,6 +224,19 @@ def lattice_correction_integer(Ks, phis, rho, kind, nu, pre_a, pre_s, bp_p, bp_s
         Ks.size, _ptr(Ks), _ptr(phis), _ptr(rho), int(kind), float(nu), float(pre_a), float(pre_s), bp_p.size,
         _ptr(bp_p), _ptr(bp_s), int(angle_den), C0.shape[2], Cc.shape[3], _ptr(C0), _ptr(Cc), _ptr(Cs),
         _ptr(col_top), _ptr(col_nonzero), zf_rows, zf_cols, _ptr(zf), int(M_all), _ptr(out))
+
+
+def small_lattice(Ks, phis, table, tables, direct_max_table, M_out, B_out):
+    """``M`` and ``B`` on small integer lattices from :class:`~symsph.numeric.small.SmallLattices`
+    (``phis`` and ``table`` of length 1: one lattice for all points).  NaN where the point is a
+    short wave on a lattice above ``direct_max_table``."""
+    Ks, phis, table = _f(Ks), _f(phis), _i(table)
+    t = tables
+    library().symsph_small_lattice(
+        Ks.size, _ptr(Ks), _ptr(phis), _ptr(table), int(phis.size == 1), int(direct_max_table),
+        t.series.shape[1], _ptr(t.series), _ptr(t.theta_switch), _ptr(t.term_first), _ptr(t.term_lam),
+        _ptr(t.term_kind), _ptr(t.term_nu), _ptr(t.term_w), _ptr(t.term_roff), _ptr(t.term_count),
+        _ptr(t.rvals), t.nlam, _ptr(t.mono_first), _ptr(t.mono_c), _ptr(t.mono_exp), _ptr(M_out), _ptr(B_out))
 
 
 def derivative_polynomials(order):

@@ -432,6 +432,16 @@ class LatticePolynomial:
     """``theta^2 M(theta)`` at fixed ``phi`` for one concrete multiplier (from
     :func:`symsph.derivation.asymptotics.concretise`)."""
 
+    @staticmethod
+    def supports(cm):
+        """Whether ``theta^2 M`` of this multiplier is a trigonometric polynomial (every lattice
+        sum has one power of ``K``, and the combination balances them)."""
+        try:
+            LatticePolynomial(cm)
+        except SchemeError:
+            return False
+        return True
+
     def __init__(self, cm):
         self.cm = cm
         self.sum_powers = []
