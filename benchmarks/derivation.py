@@ -1,13 +1,15 @@
-"""Benchmark the symbolic derivation: cold full table, warm full table, single request.
+"""Benchmark the main job and the first answers: cold and warm ``derive-orders``, the import,
+and the first float evaluation in a fresh process, with ratios measured in the same run.
 
-Each measurement runs ``derive-orders`` in a fresh process (so the in-memory
-cache cannot help) against a disk cache directory created for this run:
+* import    -- ``import symsph`` against ``import sympy, numpy`` (median of fresh processes)
+* first     -- first ``dispersion(s, k).multiplier(...)`` in a fresh process, warm cache
+               (the time after the import)
+* cold      -- ``derive-orders`` with an empty cache and the default ``--jobs`` (all pairs,
+               orders and stability), and what dominates it: the orders and stability
+               blocks timed one by one in one process (CPU seconds)
+* warm      -- the same command again
 
-* cold   -- empty cache, all schemes x kernels (serial and with --jobs 2)
-* warm   -- same cache, everything already derived
-* single -- one (scheme, kernel) with an empty cache
-
-Prints the times and their ratios and writes ``benchmarks/results/derivation.json``.
+Prints the times and ratios and writes ``benchmarks/results/derivation.json``.
 
     python benchmarks/derivation.py [--quick]
 """
@@ -16,6 +18,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -25,12 +28,49 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def run(args, cache_dir):
-    env = dict(os.environ, SYMSPH_CACHE_DIR=str(cache_dir))
+def fresh(code, env=None, repeat=5):
+    """Median wall time of ``python -c code`` in fresh processes."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True, env=env, stdout=subprocess.DEVNULL)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def first_evaluation(env, repeat=5):
+    code = ("import time, symsph; d = symsph.dispersion('difference', 'wendland_c4'); t = time.perf_counter(); "
+            "d.multiplier(20.0, 0.25); print(time.perf_counter() - t)")
+    out = []
+    for _ in range(repeat):
+        proc = subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True, text=True)
+        out.append(float(proc.stdout.strip()))
+    return statistics.median(out)
+
+
+def derive_orders(args, env):
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "symsph.studies.cli", "--quiet", "--json"] + args,
-                   check=True, env=env, stdout=subprocess.DEVNULL)
+    subprocess.run([sys.executable, "-m", "symsph.studies.cli", "--quiet", *args], check=True, env=env,
+                   stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
+
+
+def breakdown(env, quick):
+    """CPU seconds of every orders and stability block, one process, empty cache."""
+    code = f"""
+import json, time, symsph
+from symsph.analysis.dispersion import orders
+from symsph.analysis.stability import analyse_stability
+schemes = ["difference"] if {quick} else list(symsph.SCHEMES)
+rows = []
+for s in schemes:
+    for k in symsph.KERNELS:
+        t = time.process_time(); orders(s, k); t1 = time.process_time(); analyse_stability(s, k)
+        rows.append([s, k, t1 - t, time.process_time() - t1])
+print(json.dumps(rows))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True, text=True)
+    return json.loads(proc.stdout)
 
 
 def main():
@@ -42,23 +82,31 @@ def main():
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        results["import_only_s"] = run(["--scheme", "difference", "--kernel", "wendland_c2"], tmp / "warmup")
-        results["import_only_s"] = run(["--scheme", "difference", "--kernel", "wendland_c2"], tmp / "warmup")
-        results["single_cold_s"] = run(["--scheme", "brookshaw", "--kernel", "wendland_c4", "--jobs", "1"],
-                                       tmp / "single")
-        results["cold_serial_s"] = run(subset + ["--jobs", "1"], tmp / "serial")
-        results["cold_parallel_s"] = run(subset + ["--jobs", "2"], tmp / "parallel")
-        results["warm_s"] = run(subset, tmp / "parallel")
-    results["ratio_cold_serial_over_warm"] = results["cold_serial_s"] / results["warm_s"]
-    results["ratio_cold_serial_over_parallel"] = results["cold_serial_s"] / results["cold_parallel_s"]
-    results["ratio_cold_serial_over_single"] = results["cold_serial_s"] / results["single_cold_s"]
+        env = dict(os.environ, SYMSPH_CACHE_DIR=str(tmp / "cold"))
+        env.pop("SYMSPH_NO_CACHE", None)
+        results["import_sympy_numpy_s"] = fresh("import sympy, numpy")
+        results["import_symsph_s"] = fresh("import symsph")
+        results["ratio_import_symsph_over_sympy_numpy"] = results["import_symsph_s"] / results["import_sympy_numpy_s"]
+        results["cold_s"] = derive_orders(subset, env)
+        results["warm_s"] = derive_orders(subset, env)
+        results["ratio_cold_over_warm"] = results["cold_s"] / results["warm_s"]
+        results["first_multiplier_warm_cache_s"] = first_evaluation(env)
+        rows = breakdown(dict(os.environ, SYMSPH_NO_CACHE="1"), args.quick)
+        results["cpu_orders_s"] = sum(r[2] for r in rows)
+        results["cpu_stability_s"] = sum(r[3] for r in rows)
+        results["slowest_blocks"] = sorted(
+            [{"block": f"orders {r[0]} x {r[1]}", "cpu_s": r[2]} for r in rows]
+            + [{"block": f"stability {r[0]} x {r[1]}", "cpu_s": r[3]} for r in rows],
+            key=lambda b: -b["cpu_s"])[:8]
+    results["jobs"] = os.cpu_count()
     results["pairs"] = "difference only" if args.quick else "all schemes x all kernels"
     results["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(),
                           "platform": platform.platform()}
     for key, value in results.items():
         if isinstance(value, float):
-            print(f"{key:34s} {value:10.2f}")
-    print("(warm and import_only are whole-process times: most of it is importing SymPy)")
+            print(f"{key:40s} {value:10.3f}")
+    for b in results["slowest_blocks"]:
+        print(f"  {b['block']:45s} {b['cpu_s']:8.2f} s CPU")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")

@@ -33,7 +33,7 @@ from ..numeric.reference import ReferenceEvaluator
 from ..definitions.schemes import scheme as get_scheme
 from ..core.symbols import K, N, j, phi, q
 
-__all__ = ["Dispersion", "dispersion", "orders", "ORDERS_DEPEND", "EVALUATOR_DEPEND"]
+__all__ = ["Dispersion", "dispersion", "orders", "orders_lookup", "ORDERS_DEPEND", "EVALUATOR_DEPEND"]
 
 #: the modules whose code the float evaluator's tables depend on (their cache key)
 EVALUATOR_DEPEND = ("symsph.numeric.evaluator", "symsph.numeric.native", "numeric/_kernels.c", "symsph.derivation.asymptotics",
@@ -183,6 +183,19 @@ def dispersion(scheme, kernel):
     return _memo[key]
 
 
+def _orders_parts(sch, kern):
+    return (sch.name, sch.content_key, kern.name, kern.content_key)
+
+
+def orders_lookup(scheme, kernel):
+    """``(found, Orders)`` from the cache only (nothing is computed)."""
+    sch, kern = get_scheme(scheme), get_kernel(kernel)
+    found, value = cache.lookup("orders", _orders_parts(sch, kern), ORDERS_DEPEND)
+    if found:
+        cache.note(f"expansion:{sch.name}/{kern.name}", False)
+    return found, value
+
+
 def orders(scheme, kernel, progress=None):
     """:class:`~symsph.asymptotics.Orders` of one (scheme, kernel), from cache when possible."""
     sch, kern = get_scheme(scheme), get_kernel(kernel)
@@ -191,5 +204,5 @@ def orders(scheme, kernel, progress=None):
         cm = asymptotics.concretise(lattice.derive(sch), kern)
         return asymptotics.analyse(cm, kern, progress=progress)
 
-    return cache.cached("orders", (sch.name, sch.content_key, kern.name, kern.content_key), compute,
+    return cache.cached("orders", _orders_parts(sch, kern), compute,
                         depends=ORDERS_DEPEND, label=f"expansion:{sch.name}/{kern.name}")

@@ -55,7 +55,8 @@ from .dispersion import dispersion
 __all__ = [
     "TOLERANCE", "REFERENCE_PHI", "N_SCAN", "Margin", "PhiVerdict", "stability_margin", "verdict_at",
     "max_eigen_coefficient", "dt_coefficient", "continuum_condition", "continuum_margin",
-    "nonnegative_by_structure", "Stability", "analyse_stability", "describe_pattern", "STABILITY_DEPEND",
+    "nonnegative_by_structure", "Stability", "analyse_stability", "stability_lookup", "describe_pattern",
+    "STABILITY_DEPEND",
 ]
 
 #: ``M >= -TOLERANCE`` counts as ``M >= 0``: a mode with ``M = -1e-13`` grows by
@@ -343,12 +344,24 @@ class Stability:
         return rec
 
 
+def _parts(sch, kern, reference_phi):
+    return (sch.name, sch.content_key, kern.name, kern.content_key, reference_phi, N_SCAN)
+
+
+def stability_lookup(scheme, kernel, reference_phi=REFERENCE_PHI):
+    """``(found, Stability)`` from the cache only (nothing is computed)."""
+    sch, kern = get_scheme(scheme), get_kernel(kernel)
+    found, value = cache.lookup("stability", _parts(sch, kern, float(reference_phi)), STABILITY_DEPEND)
+    if found:
+        cache.note(f"stability:{sch.name}/{kern.name}", False)
+    return found, value
+
+
 def analyse_stability(scheme, kernel, reference_phi=REFERENCE_PHI, progress=None):
     """:class:`Stability` of one (scheme, kernel), cached on disk by content."""
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     reference_phi = float(validate.spacing(reference_phi))
-    return cache.cached("stability", (sch.name, sch.content_key, kern.name, kern.content_key, reference_phi,
-                                      N_SCAN),
+    return cache.cached("stability", _parts(sch, kern, reference_phi),
                         lambda: _analyse(sch, kern, reference_phi, progress), depends=STABILITY_DEPEND,
                         label=f"stability:{sch.name}/{kern.name}")
 

@@ -37,7 +37,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from ..core import validate
+from ..core import cache, validate
 from ..core.errors import KernelError, UnknownNameError
 from ._integrals import integrate_q
 from ..core.symbols import q
@@ -352,6 +352,11 @@ class Kernel:
     def __call__(self, x, derivative=0):
         return self.value(x, derivative)
 
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_numeric_cache", None)          # lambdified functions are rebuilt on use
+        return state
+
     def __repr__(self):
         return f"<Kernel {self.name}: {len(self.pieces)} piece(s), C^{self.smoothness}>"
 
@@ -436,6 +441,9 @@ KERNELS = _BASE_NAMES + _HO4_NAMES
 
 _registry: dict[str, Kernel] = {}
 
+#: the code a built-in kernel's construction depends on (its cache key)
+KERNEL_DEPEND = ("symsph.definitions.kernels", "symsph.definitions._integrals")
+
 
 def kernel(name):
     """The built-in kernel called ``name`` (a :class:`Kernel` passes through).
@@ -450,15 +458,18 @@ def kernel(name):
         return name
     if name in _registry:
         return _registry[name]
-    if name in _BASE_NAMES:
-        # built-ins skip run-time validation (tests/test_kernels.py checks them); user
-        # kernels are always validated
-        _registry[name] = Kernel(name, check=False, **_builtin_definition(name))
-    elif name in _HO4_NAMES:
-        _registry[name] = high_order(kernel(name[:-4]), name, check=False)
-    else:
+    if not isinstance(name, str) or name not in KERNELS:
         raise UnknownNameError("kernel", name, KERNELS)
+    # built-ins skip run-time validation (tests/test_kernels.py checks them; user kernels are
+    # always validated); their exact construction is cached like any other derived result
+    _registry[name] = cache.cached("kernel", (name,), lambda: _build(name), depends=KERNEL_DEPEND)
     return _registry[name]
+
+
+def _build(name):
+    if name in _HO4_NAMES:
+        return high_order(kernel(name[:-4]), name, check=False)
+    return Kernel(name, check=False, **_builtin_definition(name))
 
 
 # ---- PySPH conventions -----------------------------------------------------------------

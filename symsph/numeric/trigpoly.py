@@ -40,7 +40,7 @@ _EPS = float(np.finfo(float).eps)
 #: Taylor models stop at this derivative order (the remainder is then below rounding)
 P_MAX = 16
 #: grid points per degree (at least): the Taylor models cover radius pi/(2 G) <= pi/(2 GRID_FACTOR n)
-GRID_FACTOR = 8
+GRID_FACTOR = 2
 
 
 class RatioMinimum(NamedTuple):
@@ -59,18 +59,7 @@ class RatioMinimum(NamedTuple):
     M_nyquist: float       # M at theta = pi
 
 
-_POWER_TABLES = {}
 _TABLE_ORDER = 21
-
-
-def _powers(n):
-    """``m^p`` for ``m = 0..n``, ``p < _TABLE_ORDER`` (cached per degree)."""
-    if n not in _POWER_TABLES:
-        if len(_POWER_TABLES) > 64:
-            _POWER_TABLES.clear()
-        m = np.arange(n + 1, dtype=float)
-        _POWER_TABLES[n] = m[None, :] ** np.arange(_TABLE_ORDER, dtype=float)[:, None]
-    return _POWER_TABLES[n]
 
 
 class CosinePolynomial:
@@ -80,10 +69,15 @@ class CosinePolynomial:
         self.a = np.asarray(a, dtype=float)
         self.n = self.a.size - 1
         self.m = np.arange(self.a.size, dtype=float)
-        powers = _powers(self.n)
-        self._norms = powers @ np.abs(self.a)                      # sum m^p |a_m|
-        self._moments = powers @ self.a                            # sum m^p a_m
-        self._alternating = powers @ (np.where(np.arange(self.n + 1) % 2, -1.0, 1.0) * self.a)
+        # sum m^p |a_m|, sum m^p a_m, sum (-1)^m m^p a_m for p < _TABLE_ORDER (one pass per p)
+        absa, alt = np.abs(self.a), np.where(np.arange(self.n + 1) % 2, -1.0, 1.0) * self.a
+        norms, moments, alternating = np.empty(_TABLE_ORDER), np.empty(_TABLE_ORDER), np.empty(_TABLE_ORDER)
+        power = np.ones(self.n + 1)
+        for p in range(_TABLE_ORDER):
+            norms[p], moments[p], alternating[p] = power @ absa, power @ self.a, power @ alt
+            power = power * self.m
+        self._norms, self._moments, self._alternating = norms, moments, alternating
+        self._rounding = {}
 
     def norm(self, p=0):
         """``sum_m m^p |a_m|``: a bound of ``|f^(p)|`` everywhere."""
@@ -91,8 +85,12 @@ class CosinePolynomial:
 
     def rounding(self, p=0, size=None):
         """A bound of the rounding error of ``f^(p)`` computed by summation or FFT."""
-        size = size or 2 * max(self.n, 1)
-        return 8 * _EPS * (math.log2(size) + 4) * self.norm(p)
+        key = (p, size)
+        value = self._rounding.get(key)
+        if value is None:
+            size = size or 2 * max(self.n, 1)
+            value = self._rounding[key] = 8 * _EPS * (math.log2(size) + 4) * self.norm(p)
+        return value
 
     def __call__(self, theta):
         theta = np.asarray(theta, dtype=float)
@@ -486,7 +484,8 @@ class LatticePolynomial:
                 fns.append((sp.Rational(a), sp.Rational(b), ("poly", coeffs, exact)))
             else:
                 fns.append((sp.Rational(a), sp.Rational(b), ("func", sp.lambdify(q, r, "numpy"), None)))
-        return {"kind": t.kind, "nu": t.nu, "coeff": c, "power": s_, "pieces": fns}
+        return {"kind": t.kind, "nu": t.nu, "coeff": c, "power": s_, "pieces": fns,
+                "scale": float(sp.N(c * (2 * sp.pi) ** s_, 20))}
 
     @property
     def exact_capable(self):
@@ -523,7 +522,7 @@ class LatticePolynomial:
             width = nu_max * N
             arr = np.zeros(2 * width + 1, dtype=complex)
             for td in ts:
-                scale = float(sp.N(td["coeff"] * (2 * sp.pi) ** td["power"], 20)) * ph ** (td["power"] + 1)
+                scale = td["scale"] * ph ** (td["power"] + 1)
                 r = scale * self._values(td, qs, lat.on_integer, N)
                 idx = td["nu"] * np.arange(1, N + 1)
                 kind = td["kind"]

@@ -38,6 +38,13 @@ def _stability_block(scheme_name, kernel_name):
     return analyse_stability(scheme_name, kernel_name)
 
 
+def _cached_block(what, scheme_name, kernel_name):
+    """``(found, value)`` of one block from the cache, without computing it."""
+    from ..analysis.dispersion import orders_lookup
+    from ..analysis.stability import stability_lookup
+    return (orders_lookup if what == "orders" else stability_lookup)(scheme_name, kernel_name)
+
+
 def _block(what, scheme_name, kernel_name):
     return (_orders_block if what == "orders" else _stability_block)(scheme_name, kernel_name)
 
@@ -68,9 +75,12 @@ def orders_table(schemes=None, kernels=None, jobs=1, progress=None, stability=Fa
     blocks = [("orders", s, k) for s, k in pairs]
     if stability:
         blocks += [("stability", s, k) for s, k in pairs]
-    results = run_blocks(_block, blocks, jobs=jobs, progress=progress, cost=_cost,
+    # what the cache already holds is read here; only the rest goes to worker processes
+    by = {b: hit for b in blocks for found, hit in [_cached_block(*b)] if found}
+    todo = [b for b in blocks if b not in by]
+    results = run_blocks(_block, todo, jobs=jobs, progress=progress, cost=_cost,
                          label=lambda b: f"{b[0]}: {b[1]} x {b[2]}")
-    by = dict(zip(blocks, results))
+    by.update(zip(todo, results))
     if stability:
         return [(by[("orders", s, k)], by[("stability", s, k)]) for s, k in pairs]
     return [by[("orders", s, k)] for s, k in pairs]
