@@ -14,7 +14,7 @@ LAYERS = [
     ("core", ["errors", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache"]),
     ("definitions", ["_integrals", "kernels", "schemes"]),
     ("derivation", ["lattice", "asymptotics"]),
-    ("numeric", ["native", "trigpoly", "evaluator", "reference"]),
+    ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
     ("analysis", ["dispersion", "stability"]),
     ("simulate", ["particles", "diffusion"]),
     ("studies", ["console", "records", "parallel", "figures", "practical", "scenes", "cli", "report"]),

@@ -19,6 +19,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 import sysconfig
 import tempfile
 from fractions import Fraction
@@ -65,10 +66,19 @@ _SIGNATURES = {
 
 
 def _prebuilt():
-    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
-        path = _HERE / f"_kernels{suffix}"
-        if path.exists():
-            return path
+    """The library built by ``pip install``: next to this file, or -- when this is a source
+    checkout imported from its own folder -- in an installed copy built from the same source."""
+    source = _SOURCE.read_bytes()
+    folders = [_HERE] + [Path(p) / "symsph" / "numeric" for p in sys.path if p and Path(p).is_dir()]
+    for folder in folders:
+        for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+            path = folder / f"_kernels{suffix}"
+            try:
+                same = folder == _HERE or (folder / "_kernels.c").read_bytes() == source
+            except OSError:
+                same = False
+            if path.exists() and same:
+                return path
     return None
 
 

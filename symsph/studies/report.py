@@ -256,7 +256,9 @@ def _orders_table(records):
            r"$1/\phi$ (the values over the residues of $N$ where it depends on them); $p_g$: for generic $1/\phi$; "
            r"$p_K$: order in $1/K$ of the continuum error; conv.: unconditional, or the condition; stable: $M\ge0$ "
            r"at every resolvable $K$ for every $\phi\in(0,1]$ (failing intervals in Table~\ref{tab:stability}); "
-           r"$C$: RK4 time-step coefficient $\Delta t_\mathrm{max}=C h^2/A^2$ at $\phi=1/4$."]
+           r"$C$: RK4 time-step coefficient $\Delta t_\mathrm{max}=C h^2/A^2$ at "
+           + rf"$\phi={_num(records[0]['dt_coefficient_phi']) if records and 'dt_coefficient_phi' in records[0] else '--'}$"
+           + r" (-- where the operator is unstable there: no time step is stable)."]
     by_scheme = {}
     for r in records:
         by_scheme.setdefault(r["scheme"], []).append(r)
@@ -327,7 +329,8 @@ def _section_error_maps(figs, data):
         Ks = res["params"]["K"]
         out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Cheapest resolution (scene "
                    r"\texttt{05\_cheapest}): smallest $N=h/\Delta x$ (about $2N$ neighbours per support) with "
-                   rf"$|B|\le{_num(target)}$ for it and every finer lattice; -- : not reached by $N=400$ (for "
+                   rf"$|B|\le{_num(target)}$ for it and every finer lattice; -- : not reached by "
+                   + rf"$N={res['params'].get('N_max', 400)}$ (for "
                    r"direct the error grows with $K$; for the classical kernels the continuum error alone exceeds "
                    r"the target at small $K$).}\label{tab:cheapest}")
         out.append(r"\begin{tabular}{ll" + "r" * len(Ks) + r"}\hline scheme & kernel & "
@@ -372,21 +375,28 @@ def _section_stability(figs, data, records, schemes):
             out.append(r"\caption{Sign of $M(K,\phi)$ for \texttt{" + _tex_escape(kern) + r"} (scene "
                        r"\texttt{06\_stability\_maps}): blue $M\ge0$, red $M<0$ (tensile-unstable), white: "
                        r"unresolvable ($K<2\phi$, left of the black line).}\end{figure}")
-    out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Where $\min_K M<0$: failing intervals of "
-               r"$\phi$ (from a scan of integer $1/\phi\le32$ and 60 generic values in $[10^{-3},1]$, ends "
-               r"refined by bisection; lower end 0 when the continuum condition fails), and how many scanned "
-               r"$\phi$ the Bernstein bound certified.}\label{tab:stability}")
-    out.append(r"\begin{tabular}{llllr}\hline scheme & kernel & continuum & failing $\phi$ & certified \\ \hline")
-    for r in records:
-        if "stable" not in r or r["stable"]:
-            continue
-        iv = r["failing_phi_intervals"]
-        text = ", ".join(f"[{_num(a)}, {_num(b)}]" for a, b in iv[:3]) + (f" and {len(iv) - 3} more"
-                                                                             if len(iv) > 3 else "")
-        out.append(f"{_tex_escape(r['scheme'])} & \\texttt{{{_tex_escape(r['kernel'])}}} & "
-                   f"{'stable' if r['continuum_stable'] else 'fails'} & ${text}$ & "
-                   f"{r['phi_certified']}/{r['phi_scanned']} \\\\")
-    out.append(r"\hline\end{tabular}\end{table}")
+    scanned = [r for r in records if "stable" in r]
+    if scanned:
+        r0 = scanned[0]
+        out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Where $\min_K M<0$ (" +
+                   rf"every integer $1/\phi=N\le{r0['N_scanned']}$ and {r0['phi_scanned'] - r0['N_scanned']} "
+                   r"non-integer $\phi$ down to " + f"${_num(r0['phi_scan_min'])}$" + r"; the sign of each is "
+                   r"certified by Taylor models of $\theta^2M$ with bounded remainders, or left undecided): the "
+                   r"unstable integer lattices and the failing $\phi$ intervals that contain non-integer spacings "
+                   r"(ends bracketed to $10^{-3}$; lower end 0 when the continuum condition fails).}"
+                   r"\label{tab:stability}")
+        out.append(r"\begin{tabular}{llp{0.36\textwidth}p{0.3\textwidth}r}\hline scheme & kernel & unstable "
+                   r"$N$ & failing $\phi$ intervals & certified \\ \hline")
+        for r in scanned:
+            if r["stable"]:
+                continue
+            iv = [v for v in r["failing_phi_intervals"] if v[0] != v[1]]
+            text = ", ".join(f"$[{_num(a)}, {_num(b)}]$" for a, b in iv[:3]) + \
+                (f" and {len(iv) - 3} more" if len(iv) > 3 else "")
+            out.append(f"{_tex_escape(r['scheme'])} & \\texttt{{{_tex_escape(r['kernel'])}}} & "
+                       f"{_tex_escape(r['unstable_pattern'])} & {text or '--'} & "
+                       f"{r['phi_certified']}/{r['phi_scanned']} \\\\")
+        out.append(r"\hline\end{tabular}\end{table}")
     analysed = {r["scheme"] for r in records if "stable" in r}
     failing = {r["scheme"] for r in records if r.get("stable") is False}
     ho4_unstable = sorted({r["scheme"] for r in records if r["kernel"].endswith("_ho4") and r.get("stable") is False})
@@ -402,8 +412,10 @@ def _section_verification(figs, data, root, progress):
     out = [r"\section{Verification}", r"\subsection{ADR against direct particle simulation}"]
     if "07_simulation" in data:
         results = data["07_simulation"]["simulation.json"]["results"]
+        from ..simulate.particles import SAFETY
         out.append(r"\texttt{symsph.simulate} shares no code with the derivation: pairwise sums over neighbours "
-                   r"found by a sorted sweep over periodic images, RK4 at half the Gershgorin stability limit, the "
+                   r"found by a sorted sweep over periodic images, RK4 at "
+                   + f"{_num(SAFETY)}" + r" times the Gershgorin bound of its stability limit, the "
                    r"rate of a seeded mode $\epsilon\sin kx$ measured by projection and corrected for the "
                    r"integrator's amplification polynomial. $M_\mathrm{ADR}$ is the 40-digit lattice sum (scene "
                    r"\texttt{07\_simulation}).")
@@ -450,7 +462,8 @@ def _practical_orders_text(figs, root, progress):
     flow = data["flow"]
     out.append(rf"$u_t+uu_x=\nu u_{{xx}}$ with moving particles, $u(x,0)={flow['U']}\sin 2\pi x$, "
                rf"$\nu={flow['nu']}$, to $t={flow['t_end']}$, against Cole--Hopf ({source}). Order in $1/K$ at "
-               r"$\phi=1/32$; order in $\phi$ at $K=16$ from differences of successive resolutions at the same "
+               + rf"$\phi={_num(data['rows'][0]['order_in_K']['phi'])}$; order in $\phi$ at "
+               + rf"$K={_num(data['rows'][0]['order_in_phi']['K'])}$" + r" from differences of successive resolutions at the same "
                r"material particles; error with random initial displacements of $0.1$ and $0.3\,\Delta x$.")
     out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Measured (last local) orders against "
                r"derived ones, and the effect of disorder (max error).}")
@@ -477,7 +490,8 @@ def _practical_orders_text(figs, root, progress):
     axes[1].legend(fontsize=5, ncol=2)
     fname = figs.save(fig, "practical_orders")
     out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + fname + r"}"
-               r"\caption{Practical convergence in $1/K$ (left, $\phi=1/32$) and in $\phi$ (right, $K=16$).}"
+               + rf"\caption{{Practical convergence in $1/K$ (left, $\phi={_num(data['rows'][0]['order_in_K']['phi'])}$) "
+               + rf"and in $\phi$ (right, $K={_num(data['rows'][0]['order_in_phi']['K'])}$).}}"
                r"\end{figure}")
     return "\n".join(out)
 
@@ -491,19 +505,21 @@ def _work_precision_text(root):
     data = json.loads(path.read_text())
     out.append(rf"From \texttt{{benchmarks/results/work\_precision.json}} ({_tex_escape(data['scheme'])}, "
                rf"\texttt{{{_tex_escape(data['kernel'])}}}, {data['K_points']} values of $K$ from $2\phi$ to "
-               r"$10^8$ per $N$; errors against 50-digit lattice sums).")
-    out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Points per second and largest relative "
-               r"errors.}\begin{tabular}{rrrrrrrr}\hline $N$ & symsph pts/s & err $M$ & err $B$ & naive pts/s & "
-               r"err $M$ & err $B$ & speed ratio \\ \hline")
+               r"$10^8$ per $N$; errors against 50-digit lattice sums; all timings in one run).  The anchor is the "
+               r"direct lattice sum compiled with numba; next to it the same sum as one broadcast NumPy expression.")
+    out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Points per second, largest relative errors of "
+               r"$M$ and $B$, and the speed ratio of symsph to the compiled direct sum.}"
+               r"\begin{tabular}{rrrrrrrrr}\hline $N$ & symsph pts/s & err $M$ & err $B$ & compiled pts/s & "
+               r"err $M$ & err $B$ & NumPy pts/s & ratio \\ \hline")
     for r in data["rows"]:
-        a, b = r["symsph"], r["naive"]
+        a, c, n = r["symsph"], r["compiled"], r["numpy"]
         out.append(f"{r['N']} & ${_num(a['points_per_s'])}$ & ${_num(a['max_rel_err_M'], 2)}$ & "
-                   f"${_num(a['max_rel_err_B'], 2)}$ & ${_num(b['points_per_s'])}$ & "
-                   f"${_num(b['max_rel_err_M'], 2)}$ & ${_num(b['max_rel_err_B'], 2)}$ & "
-                   f"{r['speed_ratio_symsph_over_naive']:.1f} \\\\")
+                   f"${_num(a['max_rel_err_B'], 2)}$ & ${_num(c['points_per_s'])}$ & "
+                   f"${_num(c['max_rel_err_M'], 2)}$ & ${_num(c['max_rel_err_B'], 2)}$ & "
+                   f"${_num(n['points_per_s'])}$ & {r['ratio_symsph_over_compiled']:.2f} \\\\")
     out.append(r"\hline\end{tabular}\end{table}")
-    worst_large = max(r["symsph"].get("max_rel_err_M_where_M_ge_1e-8", float("nan")) for r in data["rows"])
-    worst_abs = max(r["symsph"].get("max_abs_err_M", float("nan")) for r in data["rows"])
+    worst_large = max(r["symsph"]["max_rel_err_M_where_M_ge_1e-8"] for r in data["rows"])
+    worst_abs = max(r["symsph"]["max_abs_err_M"] for r in data["rows"])
     out.append(r"The relative error of $M$ above $10^{-12}$ at large $N$ occurs only at the Nyquist wave, where "
                r"$M$ itself is tiny (a near-total cancellation): where $|M|\ge10^{-8}$ the largest relative error "
                rf"is ${_num(worst_large, 2)}$, and the largest absolute error anywhere is ${_num(worst_abs, 2)}$.")
@@ -626,7 +642,8 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
                 r"\date{}" "\n" r"\begin{document}\maketitle" "\n"
                 r"\noindent Every number, table and figure below was computed by symsph when this document was "
                 r"built, from the scenes in \texttt{derivations/report/} and the output files of the benchmarks; "
-                r"nothing is typed in by hand. Conventions: support radius $h$, $q=|x|/h$, $\int W\,dx=1$, "
+                r"the parameters quoted in the prose are the code's own, inserted when the document is built. "
+                r"Conventions: support radius $h$, $q=|x|/h$, $\int W\,dx=1$, "
                 r"$\phi=\Delta x/h$, $K=\lambda/h$, $B=M-1$." "\n")
         tex = head + "\n\n".join(parts) + "\n\\end{document}\n"
         (build / f"{REPORT_NAME}.tex").write_text(tex)
