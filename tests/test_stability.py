@@ -155,3 +155,32 @@ def test_verdicts_confirmed_by_particle_simulation():
     assert stability.stability_margin(scheme, "wendland_c4", phi).M_min >= 0
     calm = simulate.growth_run(scheme, "wendland_c4", phi, n_particles=n, t_end=40.0 / fastest)
     assert calm.amplitudes[-1] <= calm.amplitudes[0]
+
+
+@pytest.mark.slow
+def test_every_builtin_pair_is_decided_at_every_scanned_spacing(capsys):
+    """All 44 built-in pairs: no spacing of the scan is left undecided by rounding, and a
+    sample of the per-N verdicts is confirmed by the float evaluator (a separate code path:
+    lattice sums in C, not the cosine polynomial): an unstable N has a wave with
+    ``M < -TOLERANCE`` where the scan says, a stable N has none on a dense grid of waves."""
+    from symsph.studies.cli import derive_orders_main
+    assert derive_orders_main(["--json", "--quiet", "--jobs", "2"]) == 0
+    import json
+    records = json.loads(capsys.readouterr().out)
+    assert len(records) == len(symsph.SCHEMES) * len(symsph.KERNELS)
+    theta = np.linspace(1e-3, math.pi, 20_001)
+    for r in records:
+        assert r["undecided_N"] == [] and r["phi_certified"] == r["phi_scanned"], (r["scheme"], r["kernel"])
+        d = symsph.dispersion(r["scheme"], r["kernel"])
+        unstable = r["unstable_N"]
+        stable = [N for N in range(1, r["N_scanned"] + 1) if N not in set(unstable)]
+        for N in unstable[:: max(1, len(unstable) // 3)][:4]:
+            v = stability.verdict_at(r["scheme"], r["kernel"], 1.0 / N)
+            K_at = v.K_at_min if math.isfinite(v.K_at_min) else K_MAX
+            assert d.multiplier(K_at, 1.0 / N) < -stability.TOLERANCE, (r["scheme"], r["kernel"], N)
+        for N in stable[:: max(1, len(stable) // 3)][:4]:
+            K = 2 * math.pi / (N * theta)
+            dense = d.multiplier(K, np.full_like(K, 1.0 / N)).min()
+            # the evaluator's own error is absolute, about 1e-16 (README, Accuracy)
+            assert dense >= -stability.TOLERANCE - 1e-15, (r["scheme"], r["kernel"], N)
+            assert r["M_min_by_N"][N - 1] <= dense + 1e-13

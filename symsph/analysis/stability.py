@@ -49,7 +49,7 @@ from ..core.geometry import lattice_of
 from ..core.integrators import REAL_AXIS_LIMIT, method as check_method
 from ..definitions.kernels import kernel as get_kernel
 from ..definitions.schemes import scheme as get_scheme
-from ..numeric.trigpoly import LatticePolynomial
+from ..numeric.trigpoly import LatticePolynomial, exact_sign
 from .dispersion import dispersion
 
 __all__ = [
@@ -141,7 +141,6 @@ def verdict_at(scheme, kernel, phi, refine=8):
 
 def _verdict(sch, kern, ph, refine=1):
     lp = _lattice_polynomial(sch, kern)
-    lat = lattice_of(ph)
     if _structural(sch):
         # M = L_0^2 >= 0 by structure: only the Nyquist value and the long-wave limit are needed
         f_pi, M_long = lp.endpoint_values(ph)
@@ -149,12 +148,12 @@ def _verdict(sch, kern, ph, refine=1):
         return PhiVerdict(ph, min(max(M_nyq, 0.0), M_long), 2 * ph, 1, M_long, M_nyq)
     f = lp.cosine(ph)
     zero_origin, origin_sign = lp.zero_at_origin, None
-    if not zero_origin and lat.on_integer and lp.exact_capable:
-        exact = lp.exact_value(lat.N, "zero")            # f(0): a lattice moment, often exactly 0
-        if exact == 0:
+    if not zero_origin and lp.exact_capable:
+        sign0 = exact_sign(lp.exact_value(ph, "zero"))   # f(0): a lattice moment, often exactly 0
+        if sign0 == 0:
             f, zero_origin = f.with_zero_at_origin(), True
         else:
-            origin_sign = 1 if exact > 0 else -1
+            origin_sign = sign0
     res = f.minimum_of_ratio(zero_origin, TOLERANCE, 2 * math.pi * ph / validate.K_MAX, refine=refine,
                              origin_sign=origin_sign)
     K_at = math.inf if res.theta == 0 else 2 * math.pi * ph / res.theta

@@ -19,6 +19,7 @@ polynomial kernels).
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 from typing import NamedTuple
@@ -28,10 +29,10 @@ import sympy as sp
 
 from ..core import bernoulli
 from ..core.errors import SchemeError
-from ..core.geometry import lattice_of, snap_to_points
+from ..core.geometry import exact_phi, lattice_of, snap_to_points
 from ..core.symbols import K, phi, q
 
-__all__ = ["LatticePolynomial", "CosinePolynomial", "RatioMinimum", "P_MAX"]
+__all__ = ["LatticePolynomial", "CosinePolynomial", "RatioMinimum", "P_MAX", "exact_sign"]
 
 _theta = sp.Symbol("theta", positive=True)
 
@@ -39,6 +40,13 @@ _theta = sp.Symbol("theta", positive=True)
 _EPS = float(np.finfo(float).eps)
 #: Taylor models stop at this derivative order (the remainder is then below rounding)
 P_MAX = 16
+#: degree of the local Taylor polynomials of the refinement (remainder (pi/4)^20/20! ~ 3e-21 of norm(0))
+LOCAL_ORDER = 19
+_q = np.arange(LOCAL_ORDER + 1)
+#: Taylor shift ``p(s + t) = sum_p t^p sum_q binom(q, p) c_q s^(q-p)``: binom(q, p) (0 for q < p)
+_BINOMIAL = np.array([[math.comb(int(b), int(a)) for b in _q] for a in _q], dtype=float)   # [p, q]
+_SHIFT_EXPONENT = np.maximum(_q[None, :] - _q[:, None], 0)                                   # [p, q]
+del _q
 #: grid points per degree (at least): the Taylor models cover radius pi/(2 G) <= pi/(2 GRID_FACTOR n)
 GRID_FACTOR = 2
 
@@ -298,7 +306,7 @@ class CosinePolynomial:
                 target = -tol * tmin ** 2
                 lower = self._taylor_bounds(G, f0, need, target)
                 open_ = need & (lower < target)
-                ok = not open_.any() or self._subdivide(theta[open_], r, tol)
+                ok = not open_.any() or self._subdivide(G, np.flatnonzero(open_), tol, covered, top)
             sign = 1 if ok else 0
         M_nyq = float(f0[G]) / math.pi ** 2
         return RatioMinimum(best_M, best_theta, sign, err_at, M_long, M_nyq)
@@ -328,7 +336,8 @@ class CosinePolynomial:
         nonnegative ``t^2`` bracket (``f''/2`` minus bounds of the higher terms) suffice."""
         e0 = self.rounding(0, 2 * G)
         nyq = self.series_at_nyquist(9) if point else self.series_at_zero(9)
-        base = nyq[0] if exact_nonnegative else nyq[0] - e0
+        # the exact sign of f(point) replaces its float value, whose rounding may flip it
+        base = 0.0 if exact_nonnegative else nyq[0] - e0
         if base < target:
             return False
         # the t^2 bracket: f''(pi)/2 minus bounds of the higher terms over t <= rho
@@ -341,67 +350,80 @@ class CosinePolynomial:
         bracket -= self.norm(20) * rho ** 18 / fact
         return bracket >= 0
 
-    def _subdivide(self, centres, r, tol, depth=10, max_points=8192):
-        """Certify ``f >= -tol theta^2`` on the intervals ``[c - r, c + r]`` by splitting each
-        into four and re-bounding with Taylor models (``depth`` times).
+    def _local_polynomials(self, G, idx):
+        """``c[i, q] = f^(q)(theta_k)/q!`` for ``q <= LOCAL_ORDER`` at the grid points
+        ``theta_k = k pi/G``, ``k = idx[i]``, and a bound of ``|f(theta_k + s) - sum_q c_q s^q|``
+        over ``|s| <= pi/(2G)``: the rounding of every ``c_q`` plus the Taylor remainder
+        ``D_{Q+1} r^{Q+1}/(Q+1)!``, negligible because ``n r <= pi/4`` (``G >= 2n``)."""
+        r = math.pi / (2 * G)
+        orders = range(LOCAL_ORDER + 1)
+        if idx.size * (self.n + 1) < 2 * G * math.log2(2 * G):
+            # few points: one matrix of cos/sin, every derivative from it
+            phase = np.multiply.outer(idx * (math.pi / G), self.m)
+            weights = np.stack([self.m ** p * self.a for p in orders], axis=1)
+            C, S = np.cos(phase) @ weights, np.sin(phase) @ weights
+            derivs = np.stack([(C[:, p], -S[:, p], -C[:, p], S[:, p])[p % 4] for p in orders], axis=1)
+        else:
+            derivs = np.stack([self.grid_derivative(G, p)[idx] for p in orders], axis=1)
+        factorials = np.array([float(math.factorial(p)) for p in orders])
+        error = sum(self.rounding(p, 2 * G) * r ** p / factorials[p] for p in orders)
+        Q1 = LOCAL_ORDER + 1
+        error += self.norm(Q1) * r ** Q1 / math.factorial(Q1)
+        return derivs / factorials, error
 
-        The children of grid points are points of the grid eight times finer: when many
-        intervals are open their values and derivatives come from FFTs on that grid; when few
-        are, by direct summation, with ``cos(m theta)``, ``sin(m theta)`` of the children from
-        the parents' by angle addition."""
-        G = int(round(math.pi / (2 * r)))
-        C = S = None
-        weights = [self.m ** P * self.a for P in range(P_MAX + 1)]
+    def _subdivide(self, G, idx, tol, covered, top, depth=12, max_points=8192):
+        """Certify ``f >= -tol theta^2`` on the cells ``[theta_k - r, theta_k + r]``,
+        ``r = pi/2G``, ``k`` in ``idx`` (clipped to ``[covered, top]``, which the caller has
+        certified from the series at the ends).
+
+        Each cell's ``f`` is replaced by its Taylor polynomial of degree ``LOCAL_ORDER``
+        at ``theta_k`` with a rigorous error bound (:meth:`_local_polynomials`), so the
+        refinement costs ``O(LOCAL_ORDER^2)`` per sub-interval, not ``O(n)``: on
+        ``g(s) = p(s) + tol (theta_k + s)^2`` each open sub-interval is split into four and
+        bounded by the exact minimum of the quadratic part of ``g`` at its centre minus the
+        absolute values of the higher coefficients (exact: ``g`` is a polynomial).  The
+        Taylor shifts are rounded by at most ``gamma sum_q |c_q| r^q`` because every
+        sub-interval lies in ``|s| <= r``."""
+        if idx.size == 0:
+            return True
+        r = math.pi / (2 * G)
+        c, error = self._local_polynomials(G, idx)
+        theta_k = idx * (math.pi / G)
+        c[:, 0] += tol * theta_k ** 2
+        c[:, 1] += 2 * tol * theta_k
+        c[:, 2] += tol
+        Q = LOCAL_ORDER
+        powers_r = r ** np.arange(Q + 1)
+        gamma = 4 * (Q + 2) * _EPS
+        slack = error + gamma * (np.abs(c) @ powers_r)
+        cell = np.arange(idx.size)
+        s = np.zeros(idx.size)
+        rho = r
         for _ in range(depth):
-            if centres.size == 0:
-                return True
-            if centres.size * 4 > max_points:
+            if cell.size * 4 > max_points:
                 return False
-            r /= 4
-            offsets = np.array([-3.0, -1.0, 1.0, 3.0]) * r
-            children = (centres[:, None] + offsets[None, :]).ravel()
-            keep = (children + r > 0) & (children - r < math.pi)
-            target = -tol * np.maximum(children - r, 0.0) ** 2
-            G *= 8
-            if C is None and children.size * (self.n + 1) > G * math.log2(2 * G) / 4:
-                # FFT on the finer grid (spacing r): the children are its points
-                k = np.clip(np.rint(children / (math.pi / G)).astype(np.int64), 0, G)
-                need = np.zeros(G + 1, dtype=bool)
-                need[k[keep]] = True
-                full_target = np.full(G + 1, -np.inf)
-                full_target[k[keep]] = target[keep]
-                bound = self._taylor_bounds(G, self.grid_derivative(G, 0), need, full_target, radius=r)[k]
-                G //= 2          # the next level splits radius r, i.e. grid spacing 2r
-                still = keep & (bound < target)
-                centres = children[still]
-                continue
-            G //= 2
-            if C is None:
-                phase = np.multiply.outer(centres, self.m)
-                C, S = np.cos(phase), np.sin(phase)
-            co = np.cos(np.multiply.outer(offsets, self.m))[None, :, :]
-            so = np.sin(np.multiply.outer(offsets, self.m))[None, :, :]
-            Cp, Sp = C[:, None, :], S[:, None, :]
-            C = (Cp * co - Sp * so).reshape(-1, self.m.size)[keep]
-            S = (Sp * co + Cp * so).reshape(-1, self.m.size)[keep]
-            children, target = children[keep], target[keep]
-
-            def deriv(P):
-                w = weights[P]
-                return (C @ w, -(S @ w), -(C @ w), S @ w)[P % 4]
-            values, d1, d2 = deriv(0), deriv(1), deriv(2)
-            acc = np.zeros_like(values)
-            fact = 2.0
-            for P in range(3, P_MAX + 1):
-                fact *= P
-                remainder = self.norm(P) * r ** P / fact
-                bound = self._taylor_model(values, d1, d2, acc + remainder, r)
-                if not (bound < target).any() or remainder <= self.rounding(0):
-                    break
-                acc = acc + (np.abs(deriv(P)) + self.rounding(P)) * r ** P / fact
-            still = bound < target
-            centres, C, S = children[still], C[still], S[still]
-        return centres.size == 0
+            rho /= 4
+            offsets = np.array([-3.0, -1.0, 1.0, 3.0]) * rho
+            s = (s[:, None] + offsets[None, :]).ravel()
+            cell = np.repeat(cell, 4)
+            theta = theta_k[cell] + s
+            keep = (theta + rho > covered) & (theta - rho < top)
+            s, cell = s[keep], cell[keep]
+            if cell.size == 0:
+                return True
+            # b[j, p] = g^(p)(s_j)/p! = sum_q binom(q, p) c_q s_j^(q - p)
+            powers = np.cumprod(np.concatenate([np.ones((s.size, 1)), np.repeat(s[:, None], Q, axis=1)], axis=1),
+                                axis=1)
+            b = np.einsum("jpq,jq->jp", _BINOMIAL[None] * powers[:, _SHIFT_EXPONENT], c[cell])
+            tail = np.abs(b[:, 3:]) @ (rho ** np.arange(3, Q + 1))
+            lower = self._quadratic_extreme(b[:, 0], b[:, 1], 2 * b[:, 2], rho, False) - tail - slack[cell]
+            if (b[:, 0] < -slack[cell]).any():
+                return False        # g < 0 at a point: f < -tol theta^2 there, nothing to certify
+            still = lower < 0
+            s, cell = s[still], cell[still]
+            if cell.size == 0:
+                return True
+        return False
 
     def maximum(self, rtol=1e-12):
         """``(max f, theta at max, certified upper bound)`` on ``[0, pi]``."""
@@ -591,19 +613,62 @@ class LatticePolynomial:
             a[0] = -np.sum(a[1:])                      # f(0) = 0 exactly, not to rounding
         return CosinePolynomial(a)
 
-    # -- exact coefficients (integer 1/phi, polynomial kernels) --------------------------
-    def exact_value(self, N, theta_kind):
+    # -- exact values (integer 1/phi, polynomial kernels) ---------------------------------
+    @functools.cached_property
+    def _exact_tables(self):
+        """The exact data of :meth:`exact_value` in plain rationals: per term its prefactor
+        ``c (2 pi)^s`` and per monomial of ``E~`` its coefficient, as polynomials in
+        ``(phi, pi)`` with ``Fraction`` coefficients (``None`` when one is not of that form)."""
+        def rational_poly(expr, *gens):
+            try:
+                poly = sp.Poly(sp.expand(expr), *gens, domain="QQ")
+            except (sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsNeeded):
+                return None
+            return {m: Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
+        prefactors = []
+        for ts in self._pieces:
+            row = []
+            for td in ts:
+                pre = rational_poly(td["coeff"] * (2 * sp.pi) ** td["power"], sp.pi)
+                if pre is None:
+                    return None
+                row.append({k[0]: v for k, v in pre.items()})
+            prefactors.append(row)
+        monomials = []
+        for exps, coeff in self.poly.terms():
+            c = rational_poly(coeff, phi, sp.pi)
+            if c is None:
+                return None
+            monomials.append((exps, c))
+        return prefactors, monomials
+
+    def exact_value(self, phi_value, theta_kind):
         """``f = theta^2 M`` at ``theta = 0`` (``theta_kind="zero"``) or ``pi`` (``"nyquist"``),
-        exactly, on the integer lattice ``1/phi = N`` (polynomial kernels; ``None`` otherwise).
+        exactly, as ``{k: c_k}`` with ``f = sum_k c_k pi^k`` and rational ``c_k`` (polynomial
+        kernels; ``None`` otherwise).  ``phi_value`` is the spacing as the one geometry rule
+        reads it (:func:`symsph.core.geometry.exact_phi`): ``1/N`` on integer lattices, else the
+        float's own binary value, a rational too.
 
         The lattice sums of a polynomial piece are power sums ``sum_j j^i`` (alternating at the
-        Nyquist wave), which Bernoulli polynomials give exactly: no term-by-term summation."""
-        if not self.exact_capable:
+        Nyquist wave), which Bernoulli polynomials give exactly: no term-by-term summation.
+        Everything stays in ``Fraction`` arithmetic with ``pi`` kept as a formal variable.
+
+        >>> import symsph
+        >>> from symsph.analysis.stability import _lattice_polynomial
+        >>> from symsph.definitions.schemes import scheme
+        >>> from symsph.definitions.kernels import kernel
+        >>> lp = _lattice_polynomial(scheme("direct"), kernel("wendland_c4"))
+        >>> exact_sign(lp.exact_value(0.1, "zero"))
+        1
+        """
+        if not self.exact_capable or self._exact_tables is None:
             return None
+        prefactors, monomials = self._exact_tables
+        ph, _ = exact_phi(phi_value)
         values = []
-        for ts in self._pieces:
-            total = sp.Integer(0)
-            for td in ts:
+        for ts, pres in zip(self._pieces, prefactors):
+            total = {}
+            for td, pre in zip(ts, pres):
                 kind = td["kind"]
                 if kind == "sin":
                     continue                               # sin(0) = sin(j pi) = 0
@@ -612,36 +677,99 @@ class LatticePolynomial:
                 alternating = theta_kind == "nyquist" and td["nu"] % 2 == 1 and kind in ("cos", "sin2")
                 acc = Fraction(0)
                 for a, b, (_, _, exact) in td["pieces"]:
-                    lo = max(1, math.ceil(Fraction(a.p, a.q) * N))
-                    hi = min(N - 1, math.ceil(Fraction(b.p, b.q) * N) - 1)    # j = N sits on the edge
+                    # the j >= 1 with a <= j phi < b (q = 1, the edge, is outside)
+                    lo = max(1, math.ceil(Fraction(a.p, a.q) / ph))
+                    hi = math.ceil(Fraction(b.p, b.q) / ph) - 1
                     if hi < lo:
                         continue
                     coeffs = [Fraction(int(c.p), int(c.q)) for c in exact][::-1]      # ascending powers
-                    plain = sum(c * _power_sum(i, lo, hi) / Fraction(N) ** i for i, c in enumerate(coeffs) if c)
+                    plain = sum(c * _power_sum(i, lo, hi) * ph ** i for i, c in enumerate(coeffs) if c)
                     if kind == "one" or (kind == "cos" and not alternating):
                         acc += plain
                     elif kind == "cos":
-                        acc += sum(c * _alternating_power_sum(i, lo, hi) / Fraction(N) ** i
+                        acc += sum(c * _alternating_power_sum(i, lo, hi) * ph ** i
                                    for i, c in enumerate(coeffs) if c)
                     elif alternating:                      # sin^2(j pi / 2): 1 for odd j, 0 for even j
-                        alt = sum(c * _alternating_power_sum(i, lo, hi) / Fraction(N) ** i
+                        alt = sum(c * _alternating_power_sum(i, lo, hi) * ph ** i
                                   for i, c in enumerate(coeffs) if c)
                         acc += (plain - alt) / 2
-                total += td["coeff"] * (2 * sp.pi) ** td["power"] * sp.Rational(1, N) ** (td["power"] + 1) * \
-                    sp.Rational(acc.numerator, acc.denominator)
+                scale = acc * ph ** (td["power"] + 1)
+                for k, v in pre.items():
+                    total[k] = total.get(k, Fraction(0)) + v * scale
             values.append(total)
-        expr = self.poly.as_expr().subs(phi, sp.Rational(1, N)).xreplace(dict(zip(self.lambdas, values)))
-        return sp.expand(expr)
+        result = {}
+        for exps, coeff in monomials:
+            term = {}
+            for (i_phi, i_pi), v in coeff.items():
+                term[i_pi] = term.get(i_pi, Fraction(0)) + v * ph ** i_phi
+            for lam, e in zip(values, exps):
+                for _ in range(e):
+                    term = _multiply(term, lam)
+            for k, v in term.items():
+                result[k] = result.get(k, Fraction(0)) + v
+        return {k: v for k, v in result.items() if v}
+
+
+def _multiply(a, b):
+    """Product of two polynomials in ``pi`` stored as ``{power: Fraction}``."""
+    out = {}
+    for i, x in a.items():
+        for j, y in b.items():
+            out[i + j] = out.get(i + j, Fraction(0)) + x * y
+    return out
+
+
+def exact_sign(value):
+    """Sign (-1, 0, +1) of ``sum_k c_k pi^k`` from :meth:`LatticePolynomial.exact_value`:
+    0 only when every ``c_k`` is 0 (``pi`` is transcendental); otherwise evaluated with
+    mpmath at rising precision until the value clears its rounding bound.
+
+    >>> from fractions import Fraction
+    >>> exact_sign({0: Fraction(-314159, 100000), 1: Fraction(1)})
+    1
+    """
+    if not value:
+        return 0
+    import mpmath
+    for dps in (30, 60, 120, 240, 480, 960):
+        with mpmath.workdps(dps):
+            pi = mpmath.pi
+            terms = [mpmath.mpf(c.numerator) / c.denominator * pi ** k for k, c in value.items()]
+            total = mpmath.fsum(terms)
+            bound = mpmath.fsum(abs(t) for t in terms) * mpmath.mpf(10) ** (5 - dps)
+            if abs(total) > bound:
+                return 1 if total > 0 else -1
+    raise ArithmeticError("the sign of a nonzero polynomial in pi was not resolved at 960 digits")
+
+
+@functools.lru_cache(maxsize=None)
+def _faulhaber(i):
+    """``(D, [A_0..A_{i+1}])`` with integers such that ``sum_{j<n} j^i = sum_k A_k n^k / D``
+    (``S_i(n) = (B_{i+1}(n) - B_{i+1}) / (i + 1)``; integer Horner then costs microseconds)."""
+    B = bernoulli.numbers(i + 1)
+    # B_{i+1}(n) = sum_k C(i+1, k) B_k n^(i+1-k); the k = i+1 term cancels against B_{i+1}
+    coeffs = [Fraction(0)] * (i + 2)
+    for k in range(i + 1):
+        coeffs[i + 1 - k] = Fraction(math.comb(i + 1, k)) * B[k] / (i + 1)
+    D = math.lcm(*[c.denominator for c in coeffs])
+    return D, [int(c * D) for c in coeffs]
 
 
 def _power_sum(i, lo, hi):
-    """``sum_{j=lo}^{hi} j^i`` exactly (``S_i(n) = (B_{i+1}(n) - B_{i+1}(0)) / (i + 1)``)."""
-    def S(n):
-        return (bernoulli.polynomial(i + 1, n) - bernoulli.polynomial(i + 1, 0)) / (i + 1)
-    return S(hi + 1) - S(lo)
+    """``sum_{j=lo}^{hi} j^i`` exactly, as an ``int`` (Faulhaber's formula)."""
+    D, A = _faulhaber(i)
+
+    def S(n):                       # sum_{j<n} j^i
+        total = 0
+        for a in reversed(A):
+            total = total * n + a
+        return total
+    value, rem = divmod(S(hi + 1) - S(lo), D)
+    assert rem == 0
+    return value
 
 
 def _alternating_power_sum(i, lo, hi):
     """``sum_{j=lo}^{hi} (-1)^j j^i``: twice the even terms minus all of them."""
-    evens = 2 ** i * _power_sum(i, (lo + 1) // 2, hi // 2) if hi // 2 >= (lo + 1) // 2 else Fraction(0)
+    evens = 2 ** i * _power_sum(i, (lo + 1) // 2, hi // 2) if hi // 2 >= (lo + 1) // 2 else 0
     return 2 * evens - _power_sum(i, lo, hi)
