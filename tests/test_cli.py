@@ -1,6 +1,6 @@
 import json
+import shutil
 import subprocess
-import sys
 
 import pytest
 
@@ -55,7 +55,14 @@ def test_bad_names_one_line_and_nonzero(args, word, capsys):
 
 
 def test_console_script_runs():
-    """The installed entry point exits 2 with one line on a bad name and no traceback."""
-    proc = subprocess.run([sys.executable, "-m", "symsph.studies.cli", "--scheme", "nope"], capture_output=True, text=True)
-    assert proc.returncode == 2
+    """The installed entry point (not ``python -m``) prints a table, and exits 2 with one
+    line on a bad name and no traceback."""
+    exe = shutil.which("derive-orders")
+    assert exe, "console script derive-orders is not installed (pip install .)"
+    proc = subprocess.run([exe, "--scheme", "nope"], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
     assert "Traceback" not in proc.stderr and "valid schemes" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    proc = subprocess.run([exe, "--scheme", "difference", "--kernel", "wendland_c2", "--no-stability", "--quiet",
+                           "--jobs", "1"], capture_output=True, text=True)
+    assert proc.returncode == 0 and "difference" in proc.stdout and proc.stderr == ""

@@ -84,7 +84,9 @@ def test_broadcasting_and_scalars():
     M = d.multiplier(Ks, phis)
     assert M.shape == (2, 3)
     assert M[1, 2] == d.multiplier(50.0, 1 / 30)
-    assert isinstance(d.multiplier(50.0, 0.1), np.ndarray) or np.isscalar(d.multiplier(50.0, 0.1))
+    scalar = d.multiplier(50.0, 0.1)           # scalar in, a 0-d float64 array out (NumPy's convention)
+    assert np.shape(scalar) == () and scalar.dtype == np.float64
+    assert float(scalar) == d.multiplier([50.0], [0.1])[0]
     assert d.multiplier([50.0], [0.1]).shape == (1,)
     assert d.multiplier(np.float32(50.0), np.float32(0.1)).dtype == np.float64
 

@@ -44,14 +44,18 @@ def test_mode_multiplier_matches_adr(scheme, kern, K, phi):
     r = simulate.mode_multiplier(scheme, kern, K, phi)
     assert r.K_realised == pytest.approx(K, rel=1e-12)
     predicted = float(symsph.dispersion(scheme, kern).multiplier(r.K_realised, phi, precision=30))
-    assert abs(r.M_sim - predicted) <= 1e-8 * abs(predicted), (r.M_sim, predicted)
+    # the run is exact up to rounding: r.accuracy bounds the rounding of the operator's
+    # weights and sums (its eigenvalue moves by at most that) and the state's; achieved
+    # errors are 1e-16 .. 4e-14, the bounds 1e-14 .. 2e-9
+    assert r.accuracy <= simulate.REQUIRED_ACCURACY
+    assert abs(r.M_sim - predicted) <= r.accuracy * abs(predicted), (r.M_sim, predicted, r.accuracy)
 
 
 @pytest.mark.parametrize("method", ["euler", "rk2", "rk4"])
 def test_every_integrator_measures_the_same_operator(method):
     r = simulate.mode_multiplier("difference", "wendland_c4", 5.0, 0.2, method=method)
     predicted = float(symsph.dispersion("difference", "wendland_c4").multiplier(5.0, 0.2, precision=30))
-    assert r.M_sim == pytest.approx(predicted, rel=1e-8)
+    assert r.M_sim == pytest.approx(predicted, rel=r.accuracy)     # the rounding bound, see above
     # the uncorrected rate carries the integrator's error and is visibly different
     assert abs(r.M_sim_raw - predicted) > 1e-10 * predicted
 
@@ -67,11 +71,12 @@ def test_tensile_unstable_mode_grows_at_the_predicted_rate():
     assert run.amplitudes[-1] > 10 * run.amplitudes[0]
     assert run.rate == pytest.approx(predicted_rate, rel=1e-3)
     r = simulate.mode_multiplier(scheme, kern, K, phi)
-    assert r.M_sim == pytest.approx(M, rel=1e-8)
+    assert r.M_sim == pytest.approx(M, rel=r.accuracy)
     # a slower unstable long wave (K = 50) is still measured exactly by the projection
     M50 = float(symsph.dispersion(scheme, kern).multiplier(50.0, phi, precision=30))
     assert M50 < 0
-    assert simulate.mode_multiplier(scheme, kern, 50.0, phi).M_sim == pytest.approx(M50, rel=1e-8)
+    r50 = simulate.mode_multiplier(scheme, kern, 50.0, phi)
+    assert r50.M_sim == pytest.approx(M50, rel=r50.accuracy)
 
 
 def test_noise_grows_only_where_the_adr_is_negative():

@@ -349,6 +349,28 @@ class Kernel:
             out = out * np.sign(x)
         return out if out.ndim else float(out)
 
+    def value_rounding(self, x, derivative=0):
+        """A bound of ``|value(x, derivative) - w^(n)(x)|`` from float64 evaluation, for the
+        particle code's own accuracy estimate.  Polynomial pieces: Horner's bound
+        ``2 d eps sum |c_i| t^i`` in ``t = b - |x|`` plus the rounding of ``t`` itself times
+        ``sum i |c_i| t^(i-1)``; other pieces (``exp`` and the like): ``8 eps |value|``."""
+        eps = float(np.finfo(float).eps)
+        x = np.asarray(x, dtype=float)
+        s = np.abs(x)
+        out = np.zeros_like(s)
+        for a, b, kind, f in self._numeric_pieces(derivative):
+            mask = (s >= a) & (s < b)
+            if not mask.any():
+                continue
+            if kind == "poly":
+                t = b - s[mask]
+                absf = np.abs(f)
+                slope = np.polyval(np.polyder(absf), t) if absf.size > 1 else 0.0
+                out[mask] = 2 * absf.size * eps * np.polyval(absf, t) + eps * b * slope
+            else:
+                out[mask] = 8 * eps * np.abs(np.broadcast_to(f(s[mask]), s[mask].shape))
+        return out if out.ndim else float(out)
+
     def __call__(self, x, derivative=0):
         return self.value(x, derivative)
 

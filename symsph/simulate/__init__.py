@@ -11,10 +11,11 @@ suite checks this import graph.
 (100, 1)
 """
 
-from .diffusion import (SCHEMES, BurgersResult, GrowthResult, Laplacian, ModeResult, burgers, cole_hopf,
-                        growth_run, mode_multiplier, order_in_K, order_in_phi, stiffness_bound)
+from .diffusion import (REQUIRED_ACCURACY, SCHEMES, BurgersResult, GrowthResult, Laplacian, ModeResult,
+                        SimulationWarning, burgers, cole_hopf, growth_run, mode_multiplier, order_in_K, order_in_phi,
+                        stiffness_bound)
 from .particles import SAFETY, Neighbours, neighbours, realise_lattice, stable_dt, step
 
 __all__ = ["SCHEMES", "SAFETY", "Neighbours", "neighbours", "Laplacian", "stiffness_bound", "stable_dt", "step",
            "ModeResult", "mode_multiplier", "realise_lattice", "GrowthResult", "growth_run", "cole_hopf",
-           "BurgersResult", "burgers", "order_in_K", "order_in_phi"]
+           "BurgersResult", "burgers", "order_in_K", "order_in_phi", "REQUIRED_ACCURACY", "SimulationWarning"]

@@ -31,13 +31,12 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ..core import validate
-import warnings
-
 from ..core.errors import DomainError, SymsphError, UnknownNameError
 from ..core.integrators import invert_real_amplification, method as check_method
 from .particles import (SAFETY, as_kernel, check_resources, kernel_distances, neighbours, realise_lattice,
@@ -51,6 +50,7 @@ __all__ = [
 
 #: ``mode_multiplier`` warns when its run cannot measure ``M`` to better than this
 REQUIRED_ACCURACY = 1e-8
+_EPS = float(np.finfo(float).eps)
 
 
 class SimulationWarning(UserWarning):
@@ -105,17 +105,28 @@ class Laplacian:
             volume = m / rho
         self.volume = np.broadcast_to(np.asarray(volume, dtype=float), (nb.n,)).copy()
         Vb = self.volume[nb.b]
+        # |x_ab| / h carries the rounding of positions of size box (and of the division)
+        ds = 2 * _EPS * (box / self.h + 1.0)
+        kv = self.kernel.value
         if scheme in ("direct", "difference"):
-            self.w = Vb * self.kernel.value(s, 2) / h ** 3
+            self.w = Vb * kv(s, 2) / h ** 3
+            err = np.abs(Vb) * (self.kernel.value_rounding(s, 2) + np.abs(kv(s, 3)) * ds) / h ** 3
             if scheme == "difference":
                 self.w = np.where(nb.self_pair, 0.0, self.w)
+                err = np.where(nb.self_pair, 0.0, err)
         else:
-            d1 = self.kernel.value(s, 1) / h ** 2
+            d1 = kv(s, 1) / h ** 2
+            d1_err = (self.kernel.value_rounding(s, 1) + np.abs(kv(s, 2)) * ds) / h ** 2
             if scheme == "nested":
                 self.w = np.where(nb.self_pair, 0.0, Vb * d1)
+                err = np.where(nb.self_pair, 0.0, np.abs(Vb) * d1_err)
             else:
+                r = np.where(nb.self_pair, 1.0, np.abs(nb.xab))
                 with np.errstate(invalid="ignore", divide="ignore"):
                     self.w = np.where(nb.self_pair, 0.0, 2.0 * Vb * d1 / np.where(nb.self_pair, 1.0, nb.xab))
+                err = np.where(nb.self_pair, 0.0, 2.0 * np.abs(Vb) * d1_err / r + np.abs(self.w) * ds * self.h / r)
+        #: per pair, a bound of the rounding of ``w`` (kernel evaluation and distances)
+        self.w_error = err + 4 * _EPS * np.abs(self.w)
 
     def _pair_sum(self, values):
         return np.bincount(self.nb.a, weights=values, minlength=self.nb.n)
@@ -131,16 +142,28 @@ class Laplacian:
         g = self._pair_sum(w * (u[nb.b] - u[nb.a]))
         return self._pair_sum(w * (g[nb.b] - g[nb.a]))
 
+    def _row_bound(self, weights):
+        """``max_a`` of the row sum of ``|weights|`` scaled to the operator's form: the
+        infinity norm of the pair operator built from those weights."""
+        row = float(self._pair_sum(np.abs(weights)).max())
+        return row if self.scheme == "direct" else 2.0 * row
+
     def stiffness_bound(self):
         """Gershgorin bound of ``max |eigenvalue|`` of the operator (rigorous)."""
-        nb, w = self.nb, np.abs(self.w)
-        row = self._pair_sum(w)
-        if self.scheme == "direct":
-            return float(row.max())
-        if self.scheme in ("difference", "brookshaw"):
-            return float(2.0 * row.max())
-        # nested = G G with ||G||_inf <= 2 max row sum
-        return float((2.0 * row.max()) ** 2)
+        if self.scheme == "nested":          # G G with ||G||_inf <= 2 max row sum
+            return self._row_bound(self.w) ** 2
+        return self._row_bound(self.w)
+
+    def rounding_bound(self):
+        """A bound of ``||L~ - L||_inf``, the float operator's departure from the exact one:
+        the rounding of every pair weight (:attr:`w_error`) and of the sums over the
+        neighbours (``terms eps S``).  It bounds the error of any eigenvalue of a normal
+        operator, here the measured rate of a lattice mode."""
+        terms = self.nb.count / self.nb.n + 1
+        if self.scheme == "nested":
+            G, dG = self._row_bound(self.w), self._row_bound(self.w_error) + 2 * terms * _EPS * self._row_bound(self.w)
+            return 2 * G * dG + dG * dG
+        return self._row_bound(self.w_error) + 2 * terms * _EPS * self._row_bound(self.w)
 
 
 def stiffness_bound(scheme, kern, x, box, h, volume=None):
@@ -168,7 +191,7 @@ class ModeResult:
     rate_raw: float      # -log(g)/dt without removing the integrator's error
     M_sim: float
     M_sim_raw: float
-    accuracy: float      # estimated relative accuracy of the measured rate (rounding)
+    accuracy: float      # relative rounding of the measured rate: operator bound + state estimate
     seconds: float
 
     def as_dict(self):
@@ -235,15 +258,23 @@ def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", sa
         raise SymsphError("the mode amplitude overflowed: the time step is unstable for this mode")
     if not g_total > 0:
         raise SymsphError("mode amplitude changed sign: the time step is unstable for this mode")
-    # rounding of the state accumulates like sqrt(steps) eps relative; log(g_total) carries it
-    accuracy = (1 + math.sqrt(steps)) * 2.2e-16 / max(abs(math.log(g_total)), 1e-300)
-    if accuracy > REQUIRED_ACCURACY:
-        warnings.warn(f"the mode changed by a factor {g_total:.6g} over {steps} steps: the measured rate "
-                      f"is only accurate to about {accuracy:.1e} (use a larger safety or dt)",
-                      SimulationWarning, stacklevel=2)
     log_g = math.log(g_total) / steps
     z = invert_real_amplification(log_g, method)
     rate, rate_raw = -z / dt, -log_g / dt
+    # two roundings limit the measured rate: the state's, accumulating like sqrt(steps) eps
+    # relative and carried by log(g_total); and the operator's (Laplacian.rounding_bound),
+    # which moves the eigenvalue by as much -- relative to the rate, large where M is small
+    state_rounding = (1 + math.sqrt(steps)) * _EPS / max(abs(math.log(g_total)), 1e-300)
+    operator_rounding = A2 * lap.rounding_bound() / max(abs(rate), 1e-300)
+    accuracy = state_rounding + operator_rounding
+    if state_rounding > REQUIRED_ACCURACY:
+        warnings.warn(f"the mode changed by a factor {g_total:.6g} over {steps} steps: the measured rate "
+                      f"is only accurate to about {accuracy:.1e} (use a larger safety or dt)",
+                      SimulationWarning, stacklevel=2)
+    elif accuracy > REQUIRED_ACCURACY:
+        warnings.warn(f"the mode's rate is {abs(rate) / (A2 * lap.stiffness_bound()):.1e} of the operator's "
+                      f"largest: rounding in the sums limits the measured rate to about {accuracy:.1e}",
+                      SimulationWarning, stacklevel=2)
     k2 = A2 * k * k
     return ModeResult(scheme, kern.name, K, phi, K_real, n, m, lap.nb.count / n, method, dt, steps,
                       rate, rate_raw, rate / k2, rate_raw / k2, accuracy, time.perf_counter() - start)
