@@ -60,6 +60,8 @@ API_CASES = [
      "nonzero up to q = 3"),
     (lambda: symsph.Kernel("neg", -(1 - q ** 2) ** 2, normalise=True), "< 0"),
     (lambda: symsph.Kernel("irr", [(0, 1 / sp.sqrt(2), 1), (1 / sp.sqrt(2), 1, 1)], normalise=True), "rational"),
+    (lambda: symsph.Kernel("irr2", sp.Piecewise(((1 - q ** 2) ** 2, q < 1 / sp.sqrt(2)), (0, True)), normalise=True),
+     "rational"),
     (lambda: simulate.mode_multiplier("difference", "wendland_c2", 10.0, 1.0), "operator is zero"),
     (lambda: simulate.mode_multiplier("difference", "wendland_c2", 10.0, 0.1, A=1e200), "A must be"),
     (lambda: simulate.mode_multiplier("difference", "wendland_c2", 10.0, 0.1, safety=0), "safety"),

@@ -108,6 +108,9 @@ def _pieces_from_piecewise(expr, name):
             if sp.expand(e) != 0:
                 raise KernelError(f"kernel {name!r}: the kernel must vanish beyond its support radius "
                                   f"(the Piecewise ends with ({e}, True)); support radius 1 means q < 1")
+            if start < 1:                   # zero from the last condition on (compact support < 1)
+                pieces.append((start, sp.Integer(1), sp.Integer(0)))
+                start = sp.Integer(1)
             break
         if not isinstance(cond, (sp.StrictLessThan, sp.LessThan)) or cond.lhs.free_symbols != {cond.lhs} \
                 or not cond.rhs.is_number:

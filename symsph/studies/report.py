@@ -67,8 +67,10 @@ def project_root(start=None):
 
 # ---- small helpers ---------------------------------------------------------------------
 def _tex_escape(text):
+    # < and > are not text glyphs in LaTeX's default font encoding (they print as inverted marks)
     return (str(text).replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("%", r"\%")
-            .replace("&", r"\&").replace("#", r"\#").replace("^", r"\^{}"))
+            .replace("&", r"\&").replace("#", r"\#").replace("^", r"\^{}").replace(">=", r"$\geq$")
+            .replace("<=", r"$\leq$").replace(">", r"$>$").replace("<", r"$<$"))
 
 
 def _num(x, digits=3):
