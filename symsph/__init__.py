@@ -13,7 +13,7 @@ The package is layered; each layer imports only the ones above it in this list
 * :mod:`symsph.definitions` -- kernels and operators declared as neighbour sums
 * :mod:`symsph.derivation` -- Fourier substitution on the lattice and the expansions
 * :mod:`symsph.numeric` -- compiled float evaluators and the mpmath reference
-* :mod:`symsph.analysis` -- dispersion relations, orders, stability and time steps
+* :mod:`symsph.analysis` -- dispersion relations, orders, stability, time steps, sound waves
 * :mod:`symsph.studies` -- scenes, the report and the command line
 * :mod:`symsph.simulate` -- independent particle codes (kernel values only)
 
@@ -44,6 +44,7 @@ _LAZY = {
     "dt_coefficient": ("symsph.analysis.stability", "dt_coefficient"),
     "clear_cache": ("symsph.core.cache", "clear_cache"),
     "stability": ("symsph.analysis.stability", None),
+    "sound": ("symsph.analysis.sound", None),
     "simulate": ("symsph.simulate", None),
     "scenes": ("symsph.studies.scenes", None),
     "cache": ("symsph.core.cache", None),
@@ -53,7 +54,7 @@ __all__ = [
     "dispersion", "Dispersion", "orders",
     "kernel", "Kernel", "KERNELS", "pysph_to_symsph", "symsph_to_pysph",
     "scheme", "Scheme", "NeighbourSum", "SCHEMES",
-    "stability_margin", "dt_coefficient", "stability", "simulate", "scenes",
+    "stability_margin", "dt_coefficient", "stability", "sound", "simulate", "scenes",
     "clear_cache",
     "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError", "ResourceError",
 ]

@@ -12,11 +12,11 @@ ROOT = Path(symsph.__file__).resolve().parent
 #: in its own layer
 LAYERS = [
     ("core", ["errors", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache"]),
-    ("definitions", ["_integrals", "kernels", "schemes"]),
-    ("derivation", ["lattice", "asymptotics"]),
+    ("definitions", ["_integrals", "kernels", "schemes", "systems"]),
+    ("derivation", ["lattice", "asymptotics", "linearise"]),
     ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
-    ("analysis", ["dispersion", "stability"]),
-    ("simulate", ["particles", "diffusion"]),
+    ("analysis", ["dispersion", "stability", "sound"]),
+    ("simulate", ["particles", "diffusion", "sound"]),
     ("studies", ["console", "records", "parallel", "figures", "practical", "scenes", "cli", "report"]),
 ]
 #: the particle code may use only these (kernel values, the geometry rule, integrators, validator)

@@ -23,7 +23,7 @@ import numpy as np
 from .errors import UnknownNameError
 
 __all__ = ["AMPLIFICATION", "METHODS", "REAL_AXIS_LIMIT", "IMAGINARY_AXIS_LIMIT", "amplification",
-           "max_stable_step", "invert_amplification", "invert_real_amplification", "method"]
+           "max_stable_step", "invert_amplification", "invert_real_amplification", "invert_increment", "method"]
 
 #: ``R(z)`` coefficients from the constant term up.
 AMPLIFICATION = {"euler": (1.0, 1.0), "rk2": (1.0, 1.0, 1 / 2), "rk4": (1.0, 1.0, 1 / 2, 1 / 6, 1 / 24)}
@@ -93,6 +93,18 @@ def max_stable_step(eigenvalues, name):
     return best
 
 
+def _newton(coeffs, target, z):
+    """Newton on ``R(z) - 1 = target`` from ``z`` (``R - 1`` has no constant: no cancellation)."""
+    for _ in range(80):
+        f = sum(c * z ** k for k, c in enumerate(coeffs) if k) - target
+        df = sum(k * c * z ** (k - 1) for k, c in enumerate(coeffs) if k)
+        dz = f / df
+        z -= dz
+        if abs(dz) <= 1e-17 * abs(z):
+            break
+    return z
+
+
 def invert_amplification(g, name):
     """The ``z`` near 0 with ``R(z) = g``: the exact ``lambda dt`` behind a measured factor.
 
@@ -104,14 +116,7 @@ def invert_amplification(g, name):
     g = complex(g)
     target = g - 1.0
     z = cmath.log(g)
-    for _ in range(80):
-        f = sum(c * z ** k for k, c in enumerate(coeffs) if k) - target
-        df = sum(k * c * z ** (k - 1) for k, c in enumerate(coeffs) if k)
-        dz = f / df
-        z -= dz
-        if abs(dz) <= 1e-17 * abs(z):
-            break
-    return z
+    return _newton(coeffs, target, z)
 
 
 def invert_real_amplification(log_g, name):
@@ -119,11 +124,19 @@ def invert_real_amplification(log_g, name):
     coeffs = AMPLIFICATION[method(name)]
     target = math.expm1(log_g)
     z = log_g
-    for _ in range(80):
-        f = sum(c * z ** k for k, c in enumerate(coeffs) if k) - target
-        df = sum(k * c * z ** (k - 1) for k, c in enumerate(coeffs) if k)
-        dz = f / df
-        z -= dz
-        if abs(dz) <= 1e-17 * abs(z):
-            break
-    return z
+    return _newton(coeffs, target, z)
+
+
+def invert_increment(mu, name):
+    """The ``z`` near 0 with ``R(z) - 1 = mu``, from a measured per-step *increment*
+    ``mu = g - 1`` (complex): no cancellation between ``g`` and 1 when ``dt`` is small.
+
+    >>> z = 0.01 + 0.2j
+    >>> abs(invert_increment(complex(amplification("rk4", z)) - 1, "rk4") - z) < 1e-16
+    True
+    """
+    coeffs = AMPLIFICATION[method(name)]
+    mu = complex(mu)
+    # start: log(1 + mu), by its series where 1 + mu would cancel
+    z = sum((-1) ** (n + 1) * mu ** n / n for n in range(1, 12)) if abs(mu) < 1e-3 else cmath.log(1 + mu)
+    return _newton(coeffs, mu, z)

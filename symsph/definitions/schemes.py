@@ -47,6 +47,19 @@ def dW(order=0):
 _ALLOWED = {u_a, u_b, x_ab, dx, h}
 
 
+def check_summand(summand, allowed, what, hint):
+    """``summand`` as a SymPy expression in the ``allowed`` symbols and the kernel as
+    ``W(x_ab)`` and its derivatives (one-line errors naming ``what``)."""
+    summand = sp.sympify(summand)
+    extra = summand.free_symbols - allowed
+    if extra:
+        raise SchemeError(f"{what} uses unknown symbols {sorted(map(str, extra))}; use {hint}")
+    for f in summand.atoms(sp.core.function.AppliedUndef):
+        if f.func != W or f.args != (x_ab,):
+            raise SchemeError(f"{what} may use the kernel only as W(x_ab) and its derivatives, found {f}")
+    return summand
+
+
 @dataclass(frozen=True)
 class NeighbourSum:
     """``L_a = sum_b summand``; ``operand`` is the neighbour sum whose output plays ``u``.
@@ -60,16 +73,8 @@ class NeighbourSum:
     self_term: bool = False
 
     def __post_init__(self):
-        summand = sp.sympify(self.summand)
+        summand = check_summand(self.summand, _ALLOWED, "neighbour sum", "u_a, u_b, x_ab, dx, h and dW(n)")
         object.__setattr__(self, "summand", summand)
-        extra = summand.free_symbols - _ALLOWED
-        if extra:
-            raise SchemeError(f"neighbour sum uses unknown symbols {sorted(map(str, extra))}; "
-                              "use u_a, u_b, x_ab, dx, h and dW(n)")
-        for f in summand.atoms(sp.core.function.AppliedUndef):
-            if f.func != W or f.args != (x_ab,):
-                raise SchemeError(f"neighbour sum may use the kernel only as W(x_ab) and its "
-                                  f"derivatives, found {f}")
         # Linear and homogeneous in the field: every term is u_a or u_b times a factor free of both.
         for term in sp.Add.make_args(sp.expand(summand)):
             powers = term.as_powers_dict()

@@ -1,4 +1,4 @@
-"""Independent 1D periodic particle codes: the check of the dispersion analysis.
+"""Independent 1D periodic particle codes: the check of the dispersion and sound analyses.
 
 They share no derivation code with the rest of symsph (no schemes, lattice sums,
 expansions or evaluators): the operators are written out as pairwise sums in physical
@@ -15,7 +15,9 @@ from .diffusion import (REQUIRED_ACCURACY, SCHEMES, BurgersResult, GrowthResult,
                         SimulationWarning, burgers, cole_hopf, growth_run, mode_multiplier, order_in_K, order_in_phi,
                         stiffness_bound)
 from .particles import SAFETY, Neighbours, neighbours, realise_lattice, stable_dt, step
+from .sound import SoundModeResult, sound_mode
 
 __all__ = ["SCHEMES", "SAFETY", "Neighbours", "neighbours", "Laplacian", "stiffness_bound", "stable_dt", "step",
            "ModeResult", "mode_multiplier", "realise_lattice", "GrowthResult", "growth_run", "cole_hopf",
-           "BurgersResult", "burgers", "order_in_K", "order_in_phi", "REQUIRED_ACCURACY", "SimulationWarning"]
+           "BurgersResult", "burgers", "order_in_K", "order_in_phi", "REQUIRED_ACCURACY", "SimulationWarning",
+           "SoundModeResult", "sound_mode"]

@@ -20,7 +20,7 @@ from ..core.geometry import snap_to_points
 from ..core.integrators import AMPLIFICATION, REAL_AXIS_LIMIT, method as check_method
 from ..definitions.kernels import Kernel, kernel as _kernel
 
-__all__ = ["SAFETY", "Neighbours", "neighbours", "realise_lattice", "stable_dt", "step", "as_kernel",
+__all__ = ["SAFETY", "Neighbours", "neighbours", "realise_lattice", "stable_dt", "step", "increment", "as_kernel",
            "check_resources", "kernel_distances", "MAX_PARTICLES"]
 
 #: Default safety factor on the time step: dt = SAFETY * limit / (A^2 * bound), where
@@ -148,23 +148,27 @@ def stable_dt(bound, A=1.0, method="rk4", safety=SAFETY):
     return safety * REAL_AXIS_LIMIT[method] / (A * A * bound)
 
 
-def step(rhs, y, dt, method="rk4"):
-    """One explicit step of ``y' = rhs(y)``: forward Euler, RK2 (Heun) or classical RK4.
-
-    The stages are those whose amplification polynomial is
-    :data:`symsph.core.integrators.AMPLIFICATION` (checked in the tests).
-    """
+def increment(rhs, y, dt, method="rk4"):
+    """``y_new - y`` of one explicit step of ``y' = rhs(y)`` (forward Euler, RK2 (Heun) or
+    classical RK4), formed without adding ``y``: a measured per-step change carries no
+    cancellation against the state.  The stages are those whose amplification polynomial is
+    :data:`symsph.core.integrators.AMPLIFICATION` (checked in the tests)."""
     check_method(method)
     if method == "euler":
-        return y + dt * rhs(y)
+        return dt * rhs(y)
     if method == "rk2":
         k1 = rhs(y)
-        return y + 0.5 * dt * (k1 + rhs(y + dt * k1))
+        return 0.5 * dt * (k1 + rhs(y + dt * k1))
     k1 = rhs(y)
     k2 = rhs(y + 0.5 * dt * k1)
     k3 = rhs(y + 0.5 * dt * k2)
     k4 = rhs(y + dt * k3)
-    return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def step(rhs, y, dt, method="rk4"):
+    """One explicit step of ``y' = rhs(y)`` (see :func:`increment`)."""
+    return y + increment(rhs, y, dt, method)
 
 
 STAGES = {name: len(c) - 1 for name, c in AMPLIFICATION.items()}

@@ -2,6 +2,7 @@
 
     derive-orders                               # the full table
     derive-orders --scheme brookshaw --kernel wendland_c4 --json
+    derive-orders --sound [--formulation NAME] [--kernel NAME] [--json]
     symsph run SCENE.toml --out DIR
     symsph cache --info | --prune [--max-mb MB] | --clear
 
@@ -23,9 +24,10 @@ from ..definitions.kernels import KERNELS, kernel
 from ..definitions.schemes import SCHEMES, scheme
 from .console import Parser, guarded
 from .parallel import run_blocks
-from .records import format_table, record
+from .records import format_sound_table, format_table, record, sound_record
 
-__all__ = ["derive_orders_main", "orders_table", "simulate_main", "symsph_main", "guarded", "Parser"]
+__all__ = ["derive_orders_main", "orders_table", "sound_orders_table", "simulate_main", "symsph_main", "guarded",
+           "Parser"]
 
 
 def _orders_block(scheme_name, kernel_name):
@@ -47,6 +49,28 @@ def _cached_block(what, scheme_name, kernel_name):
 
 def _block(what, scheme_name, kernel_name):
     return (_orders_block if what == "orders" else _stability_block)(scheme_name, kernel_name)
+
+
+def _sound_block(name, kernel_name):
+    from ..analysis.sound import catalogue_orders
+    return catalogue_orders(name, kernel_name)
+
+
+def sound_orders_table(formulations=None, kernels=None, jobs=1, progress=None):
+    """``[(formulation, kernel, SoundOrders or reason refused)]`` for the requested
+    formulations of :data:`symsph.sound.CATALOGUE` and kernels (worker processes)."""
+    from ..analysis.sound import CATALOGUE
+    from ..core.errors import UnknownNameError
+    formulations = list(dict.fromkeys(formulations or CATALOGUE))
+    for f in formulations:
+        if f not in CATALOGUE:
+            raise UnknownNameError("sound formulation", f, tuple(CATALOGUE))
+    kernels = list(dict.fromkeys(kernels or KERNELS))
+    for k in kernels:
+        kernel(k)
+    blocks = [(f, k) for f in formulations for k in kernels]
+    return run_blocks(_sound_block, blocks, jobs=jobs, progress=progress,
+                      cost=lambda b: 5.0 if "monaghan" in b[0] else 1.0, label=lambda b: f"sound: {b[0]} x {b[1]}")
 
 
 def _cost(block):
@@ -122,7 +146,15 @@ def derive_orders_main(argv=None):
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     parser.add_argument("--no-stability", action="store_true",
                         help="skip the stability scan and the time-step coefficients")
+    parser.add_argument("--sound", action="store_true",
+                        help="the sound-wave table instead: orders of the phase-speed and damping errors")
+    parser.add_argument("--formulation", action="append", metavar="NAME",
+                        help="with --sound: formulation to analyse (repeatable; default all)")
     args = parser.parse_args(argv)
+    if args.formulation and not args.sound:
+        parser.error("--formulation needs --sound")
+    if args.sound and args.scheme:
+        parser.error("--scheme is for the Laplacian table; with --sound use --formulation")
 
     def work():
         for s in args.scheme or ():
@@ -131,11 +163,16 @@ def derive_orders_main(argv=None):
             kernel(k)
         _apply_cache_options(args)
         progress = None if args.quiet else (lambda msg: print(f"derive-orders: {msg}", file=sys.stderr, flush=True))
+        if args.sound:
+            return sound_orders_table(args.formulation, args.kernel, jobs=args.jobs, progress=progress)
         return orders_table(args.scheme, args.kernel, jobs=args.jobs, progress=progress,
                             stability=not args.no_stability)
     status, rows = guarded("derive-orders", work)
     if status is not None:
         return status
+    if args.sound:
+        print(json.dumps([sound_record(r) for r in rows], indent=1) if args.json else format_sound_table(rows))
+        return 0
     if args.json:
         print(json.dumps([record(*(row if isinstance(row, tuple) else (row,))) for row in rows], indent=1))
     else:

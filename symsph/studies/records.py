@@ -109,3 +109,54 @@ def format_table(rows, width=TABLE_WIDTH):
             lines.extend(textwrap.wrap(f"{st.scheme} x {st.kernel}: {st.unstable_pattern}", width=width,
                                        subsequent_indent="    "))
     return "\n".join(lines)
+
+
+def _order_text(p, by_residue=None):
+    if p is None:
+        return "-"
+    if by_residue and len(set(v for v in by_residue.values())) > 1:
+        return "/".join(str(by_residue[r]) if by_residue[r] is not None else "?" for r in sorted(by_residue))
+    return str(p)
+
+
+def format_sound_table(rows, width=TABLE_WIDTH):
+    """The ``derive-orders --sound`` table: per (formulation, kernel) the orders of the
+    phase-speed and damping errors in ``1/K`` (continuum) and ``phi`` (lattice, integer
+    ``1/phi``; ``generic`` for non-integer), then the notes, wrapped to ``width``."""
+    header = ["formulation", "kernel", "K:phase", "K:damp", "phi:phase", "phi:damp", "generic", "convergence"]
+    body, notes = [], []
+    for name, kern, o in rows:
+        if isinstance(o, str):
+            body.append([name, kern] + ["-"] * 5 + ["refused"])
+            notes.append(f"{name} x {kern}: {o}")
+            continue
+        conv = "-" if o.unconditional is None else ("unconditional" if o.unconditional else "conditional")
+        if 0 in (o.order_K_phase, o.order_K_damping):
+            conv = "no: continuum differs"
+        body.append([name, kern, _order_text(o.order_K_phase), _order_text(o.order_K_damping),
+                     _order_text(o.order_phi_phase, o.order_phi_phase_by_residue),
+                     _order_text(o.order_phi_damping, o.order_phi_damping_by_residue),
+                     _order_text(o.order_phi_generic), conv])
+        lead = f"phase {short_expression(o.leading_K_phase)}"
+        if o.leading_K_damping is not None:
+            lead += f"; damping {short_expression(o.leading_K_damping)}"
+        notes.append(f"{name} x {kern}: {lead}" + "".join(f"; {n}" for n in o.notes))
+    widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in [header] + body]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    lines.append("")
+    lines.extend(textwrap.wrap(
+        "Sound: Omega = omega/(c k) of the forward wave; errors Re(Omega)/Re(Omega_exact) - 1 (phase) and "
+        "Im/Im - 1 (damping); K:* = p for a continuum error c (2 pi/K)^p, phi:* per residue of N where it "
+        "differs. Leading continuum terms:", width=width))
+    for text in notes:
+        lines.extend(textwrap.wrap(text, width=width, subsequent_indent="    ", break_on_hyphens=False))
+    return "\n".join(lines)
+
+
+def sound_record(row):
+    """One JSON record of ``derive-orders --sound --json``."""
+    name, kern, o = row
+    if isinstance(o, str):
+        return {"formulation": name, "kernel": kern, "refused": o}
+    return {"formulation": name, **o.as_record()}

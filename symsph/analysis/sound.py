@@ -1,0 +1,894 @@
+r"""Sound waves on the SPH lattice: phase speed and damping of every formulation.
+
+:func:`wave` builds, for one kernel and one declared compressible SPH system
+(:mod:`symsph.definitions.systems`), the exact dispersion relation derived by
+:mod:`symsph.derivation.linearise`: a monic polynomial ``P(Omega)`` in
+``Omega = omega/(c k)`` whose coefficients are polynomials in *blocks*, real lattice
+sums ``Z_i(K, phi)``.  Each block is normalised by its continuum long-wave limit,
+``Z_i = c_i k^{n_i} Y_i`` with ``Y_i -> 1`` (``c_i``, ``n_i`` exact, from the kernel's
+moments), and ``Y_i`` and ``b_i = Y_i - 1`` come from the float evaluators of
+:mod:`symsph.numeric.evaluator` without cancellation.  The exact relation ``P_0`` is the
+continuum PDE's (linear acoustics with viscosity ``nu`` and density diffusion ``D``;
+the artificial viscosity's ``nu`` is its own long-wave limit, derived).
+
+Roots: ``P = P_0 + dP`` with ``dP`` expanded symbolically in the ``b_i`` (no constant
+left to cancel), so the forward root is ``Omega_0 (1 + e)`` with ``e`` from Newton's
+method on ``sum_n a0_n Omega_0^n ((1 + e)^n - 1) + sum_n da_n Omega_0^n (1 + e)^n = 0``:
+the phase-speed and damping errors carry no cancellation beyond the rounding of
+``Omega_0`` itself (exact for inviscid systems, ``Omega_0 = 1``).
+
+Backgrounds: summation systems are linearised about the lattice's own summation density
+``rho_hat = phi sum_j w(j phi)`` (``m = dx``), continuity systems about ``rho_0 = 1``;
+``P_bg = background * rho_bg c^2``.  Units ``c = 1``, support radius ``h = 1``.
+
+>>> from symsph import sound
+>>> w = sound.wave("wendland_c4", density="summation", pressure="difference")
+>>> abs(complex(w.omega(40.0, 0.1)) - 1) < 1e-2
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from ..core import cache, validate
+from ..core.errors import DomainError, SchemeError, UnknownNameError
+from ..core.symbols import K, kappa, q
+from ..core.symbols import phi as phi_sym
+from ..definitions import systems as sy
+from ..definitions.kernels import kernel as get_kernel
+from ..derivation import asymptotics
+from ..derivation.linearise import Omega, k, linearise, pde_polynomial
+from ..numeric.evaluator import Evaluator
+from ..numeric.reference import ReferenceEvaluator
+from .dispersion import EVALUATOR_DEPEND
+
+__all__ = ["Wave", "wave", "NormalisedBlock", "SoundOrders", "SOUND_DEPEND", "CATALOGUE", "catalogue_orders"]
+
+#: the modules whose code a block's evaluator depends on (its cache key)
+SOUND_DEPEND = EVALUATOR_DEPEND + ("symsph.derivation.linearise", "symsph.definitions.systems",
+                                   "symsph.analysis.sound")
+_SERIES_ORDER = 8
+_NEWTON_STEPS = 30
+#: |Omega/Omega_0 - 1| up to which the root is refined in the e-form (see Wave._solve)
+_E_FORM_LIMIT = 0.25
+
+
+# ---- blocks ------------------------------------------------------------------------------
+
+class NormalisedBlock:
+    """A block with a kernel: ``Z = c k^n Y``, ``Y`` a lattice multiplier with ``Y -> 1``
+    (``phi -> 0``, then ``K -> oo``).  ``c`` and ``n`` come from the exact continuum
+    series of the block in ``kappa = k h``."""
+
+    def __init__(self, block, kern):
+        self.symbol = block.symbol
+        self.origin = block.origin
+        raw = asymptotics.concretise(block.multiplier, kern)
+        _check_closed_form(raw, block.origin, kern)
+        self.order, self.coefficient = _leading_term(raw.sums[0], block.origin)
+        # the normalisation goes into the prefactors, never into the radial functions: an
+        # exact transcendental constant (atan, log from a regularised term's moments) inside
+        # r(q) would swell every exact Taylor coefficient the evaluator builds
+        scale = (K / (2 * sp.pi)) ** self.order / self.coefficient
+        L0 = block.multiplier.symbols[0]
+        S = sp.expand((raw.combination - L0) * scale)
+        terms = tuple(dataclasses.replace(t, prefactor=sp.expand(t.prefactor * scale)) for t in raw.sums[0].terms)
+        self.concrete = dataclasses.replace(raw, combination=S + L0,
+                                            sums=(dataclasses.replace(raw.sums[0], terms=terms),))
+        F = block.multiplier.sums[0].integrand
+        self.key = (sp.srepr(self.concrete.combination), sp.srepr(F), sp.srepr(scale), kern.name, kern.content_key)
+
+    @property
+    def evaluator(self):
+        return cache.cached("sound-block", self.key, lambda: Evaluator(self.concrete), depends=SOUND_DEPEND,
+                            label=f"evaluator:{self.origin}")
+
+    @functools.cached_property
+    def reference(self):
+        return ReferenceEvaluator(self.concrete)
+
+
+def _check_closed_form(concrete, origin, kern):
+    """Refuse, before any integration is tried, a block whose moments have no closed form:
+    a rational function of ``q`` (a regularised term such as ``x/(x^2 + eps hs^2)``) times
+    a Gaussian kernel.  SymPy would search for an antiderivative for minutes and fail."""
+    for s in concrete.sums:
+        for t in s.terms:
+            for _, _, r in t.pieces:
+                plain = r.xreplace({e: sp.Integer(1) for e in r.atoms(sp.exp)})
+                if r.has(sp.exp) and sp.denom(sp.together(plain)).has(q):
+                    raise SchemeError(f"block {origin} with kernel {kern.name}: the moments of a rational "
+                                      "function times a Gaussian have no closed form; the sound analysis "
+                                      "supports regularised terms (artificial viscosity) with polynomial "
+                                      "kernels only")
+
+
+def _leading_term(concrete_sum, origin):
+    """``(n, c)``: the lowest nonzero term ``c kappa^n`` of the block's continuum limit."""
+    series = sp.expand(concrete_sum.kappa_series(_SERIES_ORDER))
+    by_power = {}
+    for term in sp.Add.make_args(series):
+        coeff, power = term.as_coeff_exponent(kappa)
+        by_power[int(power)] = by_power.get(int(power), 0) + coeff
+    for power in sorted(by_power):
+        value = sp.expand(by_power[power])
+        # exact (moments of rational integrands bring atan and log); zero is decided at 50 digits
+        if value != 0 and abs(sp.N(value, 50)) > sp.Float(10) ** -45:
+            return power, value
+    raise SchemeError(f"block {origin} has no continuum limit up to kappa^{_SERIES_ORDER}: "
+                      "the term is a pure lattice artefact, which the sound analysis does not normalise")
+
+
+# ---- the wave --------------------------------------------------------------------------
+
+_PARAMETER_NAMES = {sy.beta: "background", sy.nu: "nu", sy.alpha: "alpha", sy.D: "diffusion"}
+
+
+class Wave:
+    """The sound wave of one (system, kernel, parameter values); see the module docstring."""
+
+    def __init__(self, system, kern, values):
+        self.system = system
+        self.kernel = kern
+        self.values = dict(values)
+        self.linear = linearise(system)
+        self.states = self.linear.states
+        self.blocks = [NormalisedBlock(b, kern) for b in self.linear.blocks]
+        Y = sp.symbols(f"Y_0:{len(self.blocks)}", real=True)
+        bs = sp.symbols(f"b_0:{len(self.blocks)}", real=True)
+        self._Y, self._b = Y, bs
+        to_Y = {blk.symbol: blk.coefficient * k ** blk.order * y for blk, y in zip(self.blocks, Y)}
+        subs_values = {sym: sp.nsimplify(v, rational=True) for sym, v in self.values.items()}
+        P = sp.expand(self.linear.polynomial.as_expr().xreplace(to_Y).xreplace(subs_values))
+        self.polynomial = sp.Poly(P, Omega)
+        self.degree = self.polynomial.degree()
+        coeffs = [sp.cancel(self.polynomial.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
+        # the continuum limit of the SPH relation (every Y = 1) and the PDE's
+        continuum = [sp.expand(sp.cancel(c.subs({y: 1 for y in Y}))) for c in coeffs]
+        nu_pde = self._pde_viscosity(continuum, subs_values)
+        D_pde = sp.nsimplify(system.pde.D.xreplace(subs_values), rational=True)
+        self.nu_pde, self.D_pde = nu_pde, D_pde
+        P0 = pde_polynomial(self.states, nu_pde, D_pde)
+        exact = [sp.expand(P0.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
+        self.exact_polynomial = P0
+        self.continuum_polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(continuum)), Omega)
+        # dP = P - P_0 in the b_i (Y_i = 1 + b_i): numerators expanded, so no constant cancels
+        deltas = []
+        for c, c0 in zip(coeffs, exact):
+            num, den = sp.fraction(sp.together(c))
+            num_b = sp.expand(num.xreplace({y: 1 + b for y, b in zip(Y, bs)}))
+            den_b = sp.expand(den.xreplace({y: 1 + b for y, b in zip(Y, bs)}))
+            deltas.append((sp.expand(num_b - c0 * den_b), den_b))
+        self._zero_low = 0
+        while self._zero_low < self.degree and coeffs[self._zero_low] == 0 and exact[self._zero_low] == 0:
+            self._zero_low += 1                     # an exact root Omega = 0 of both relations
+        args = (k,) + tuple(Y) + tuple(bs)
+        self._a = [sp.lambdify(args, c, "numpy") for c in coeffs]
+        self._a0 = [sp.lambdify((k,), c, "numpy") for c in exact]
+        self._da = [(sp.lambdify(args, n, "numpy"), sp.lambdify(args, d, "numpy")) for n, d in deltas]
+        self._a_mp = [sp.lambdify(args, c, "mpmath") for c in coeffs]
+        self._a0_mp = [sp.lambdify((k,), c, "mpmath") for c in exact]
+        self._da_mp = [(sp.lambdify(args, n, "mpmath"), sp.lambdify(args, d, "mpmath")) for n, d in deltas]
+        self.dissipative = any(sp.expand(c).has(sp.I) for c in exact)
+        self._coefficient_exprs, self._exact_exprs = coeffs, exact
+
+    def __repr__(self):
+        return f"<Wave {self.system.name} x {self.kernel.name} {self.values}>"
+
+    def _pde_viscosity(self, continuum, subs_values):
+        nu = self.system.pde.nu
+        if nu != sy.EFFECTIVE:
+            return sp.nsimplify(nu.xreplace(subs_values), rational=True)
+        # the artificial viscosity's own long-wave limit: the Omega^(n-1) coefficient of the
+        # continuum relation is i (nu + D) k
+        n = len(continuum) - 1
+        D_value = self.system.pde.D.xreplace(subs_values)
+        total = sp.expand(continuum[n - 1] / (sp.I * k))
+        if total.has(k):
+            raise SchemeError(f"the effective viscosity of {self.system.pde.effective_term} depends on k")
+        return sp.expand(total - D_value)
+
+    # -- numbers ----------------------------------------------------------------------
+    def _blocks_at(self, Kv, ph):
+        Y = [blk.evaluator.multiplier(Kv, ph) for blk in self.blocks]
+        b = [blk.evaluator.error(Kv, ph) for blk in self.blocks]
+        return Y, b
+
+    def _coefficients(self, Kv, ph):
+        kk = 2 * np.pi / Kv
+        Y, b = self._blocks_at(Kv, ph)
+        args = (kk, *Y, *b)
+        shape = Kv.shape
+        a = [np.broadcast_to(np.asarray(f(*args), dtype=complex), shape) for f in self._a]
+        a0 = [np.broadcast_to(np.asarray(f(kk), dtype=complex), shape) for f in self._a0]
+        da = [np.broadcast_to(np.asarray(n(*args), dtype=complex) / np.asarray(d(*args), dtype=complex), shape)
+              for n, d in self._da]
+        return a, a0, da
+
+    def _roots(self, a):
+        """All roots of ``sum a_n Omega^n`` (monic), vectorised: an exact ``Omega = 0`` of
+        multiplicity ``_zero_low``, the rest by the quadratic formula or companion eigenvalues,
+        polished by Newton."""
+        r = self._zero_low
+        coeffs = a[r:]
+        deg = len(coeffs) - 1
+        shape = coeffs[0].shape
+        zeros = [np.zeros(shape, dtype=complex)] * r
+        if deg == 0:
+            return np.stack(zeros, axis=-1)
+        if deg == 1:
+            rest = [-coeffs[0] / coeffs[1]]
+        elif deg == 2:
+            p, q_ = coeffs[1] / coeffs[2], coeffs[0] / coeffs[2]
+            disc = np.sqrt(p * p / 4 - q_)
+            big = np.where(np.real(np.conj(p) * disc) >= 0, -p / 2 - disc, -p / 2 + disc)
+            small = np.where(big != 0, q_ / np.where(big != 0, big, 1), 0)     # Vieta: no cancellation
+            rest = [big, small]
+        else:
+            comp = np.zeros(shape + (deg, deg), dtype=complex)
+            comp[..., 0, :] = -np.stack([coeffs[deg - 1 - i] / coeffs[deg] for i in range(deg)], axis=-1)
+            comp[..., np.arange(1, deg), np.arange(deg - 1)] = 1
+            rest = list(np.moveaxis(np.linalg.eigvals(comp), -1, 0))
+            rest = [self._polish(coeffs, x) for x in rest]
+        return np.stack(zeros + rest, axis=-1)
+
+    @staticmethod
+    def _polish(coeffs, x):
+        for _ in range(3):
+            f = sum(c * x ** n for n, c in enumerate(coeffs))
+            df = sum(n * c * x ** (n - 1) for n, c in enumerate(coeffs) if n)
+            step = np.where(df != 0, f / np.where(df != 0, df, 1), 0)
+            x = x - step
+        return x
+
+    def _forward_exact(self, a0):
+        """The continuum forward wave: the largest real part among the roots that are not an
+        exact ``Omega = 0`` of both relations (the displacement mode of continuity systems);
+        an overdamped relation: the least damped root."""
+        roots = self._roots(a0)[..., self._zero_low:]
+        # rounded so that a root whose real part is rounding (an overdamped pair) does not
+        # win on its sign alone; ties go to the larger imaginary part (less damped)
+        key = np.round(roots.real, 12) * 4 + roots.imag * 1e-3
+        idx = np.argmax(key, axis=-1)
+        return np.take_along_axis(roots, idx[..., None], axis=-1)[..., 0]
+
+    def _solve(self, K_value, phi_value):
+        Kv, ph = validate.resolution(K_value, phi_value)
+        a, a0, da = self._coefficients(Kv, ph)
+        Om0 = self._forward_exact(a0)
+        roots = self._roots(a)
+        nontrivial = roots[..., self._zero_low:]
+        idx = np.argmin(np.abs(nontrivial - Om0[..., None]), axis=-1)
+        Om = np.take_along_axis(nontrivial, idx[..., None], axis=-1)[..., 0]
+        e = Om / Om0 - 1
+        # near Omega_0 the e-form (no cancelling P_0(Omega_0)) is the accurate one; far from
+        # it (short waves) the blocks' own form is, since the b_i ~ -1 there and
+        # P - P_0 cancels against P_0 instead
+        near = np.abs(e) <= _E_FORM_LIMIT
+        if near.any():
+            e = np.where(near, self._refine(np.where(near, e, 0), Om0, a0, da), e)
+        return Kv, ph, Om0, e, roots
+    def _refine(self, e, Om0, a0, da):
+        """Newton on ``F(e) = P(Omega_0 (1 + e))`` written without the cancelling ``P_0(Omega_0)``."""
+        powers = [Om0 ** n for n in range(len(a0))]
+        for _ in range(_NEWTON_STEPS):
+            F = np.zeros_like(e)
+            dF = np.zeros_like(e)
+            for n in range(1, len(a0)):
+                grow = sum(math.comb(n, m) * e ** m for m in range(1, n + 1))    # (1+e)^n - 1
+                F = F + a0[n] * powers[n] * grow
+                dF = dF + n * (a0[n] + da[n]) * powers[n] * (1 + e) ** (n - 1)
+            for n in range(len(da)):
+                F = F + da[n] * powers[n] * (1 + e) ** n
+            step = np.where(dF != 0, F / np.where(dF != 0, dF, 1), 0)
+            e = e - step
+            if np.all(np.abs(step) <= 1e-17 * np.maximum(np.abs(e), 1e-300)):
+                break
+        return e
+
+    def omega(self, K_value, phi_value, precision=None):
+        """``omega/(c k)`` of the forward wave: complex float64 (broadcasting), or mpmath at
+        ``precision`` digits from the exact lattice sums."""
+        if precision is not None:
+            return self._omega_mp(K_value, phi_value, validate.precision(precision))
+        _, _, Om0, e, _ = self._solve(K_value, phi_value)
+        out = Om0 * (1 + e)
+        return out if out.ndim else out[()]
+
+    def modes(self, K_value, phi_value):
+        """Every root ``omega/(c k)``, sorted by real part, descending (last axis)."""
+        Kv, ph = validate.resolution(K_value, phi_value)
+        a, _, _ = self._coefficients(Kv, ph)
+        roots = self._roots(a)
+        order = np.argsort(-roots.real - 1e-9 * roots.imag, axis=-1, kind="stable")
+        return np.take_along_axis(roots, order, axis=-1)
+
+    def exact(self, K_value):
+        """The continuum PDE's forward root ``omega/(c k)`` at ``K`` (complex)."""
+        Kv = validate.wavelength(K_value)
+        a0 = [np.broadcast_to(np.asarray(f(2 * np.pi / Kv), dtype=complex), Kv.shape) for f in self._a0]
+        out = self._forward_exact(a0)
+        return out if out.ndim else out[()]
+
+    def phase_speed_error(self, K_value, phi_value):
+        """``Re(omega)/Re(omega_exact) - 1`` (no cancellation but the rounding of ``omega_exact``)."""
+        Kv, _, Om0, e, _ = self._solve(K_value, phi_value)
+        if np.any(np.abs(Om0.real) == 0):
+            bad = float(Kv[np.abs(Om0.real) == 0].flat[0])
+            raise DomainError(f"the exact wave does not propagate at K = {bad!r} (overdamped): "
+                              "its phase speed is 0, the relative error undefined")
+        out = (Om0 * e).real / Om0.real
+        return out if out.ndim else float(out)
+
+    def damping_error(self, K_value, phi_value):
+        """``Im(omega)/Im(omega_exact) - 1`` (dissipative systems)."""
+        if not self.dissipative:
+            raise DomainError(f"{self.system.name} has no dissipation: the exact wave is undamped, "
+                              "so a relative damping error is undefined (see max_growth for growth)")
+        _, _, Om0, e, _ = self._solve(K_value, phi_value)
+        out = (Om0 * e).imag / Om0.imag
+        return out if out.ndim else float(out)
+
+    def max_growth(self, phi_value, samples=2000):
+        """``(max Im(omega) h/c, K at the max)`` over resolvable ``K`` and every mode at this
+        spacing: a dense scan in ``k dx`` (log-spaced long waves, uniform short ones), refined
+        by golden sections around the largest values."""
+        ph = float(validate.spacing(phi_value))
+        theta_min = 2 * math.pi * ph / validate.K_MAX
+        theta = np.unique(np.concatenate([np.geomspace(theta_min, 0.1, samples // 4),
+                                          np.linspace(0.1, math.pi, samples)]))
+
+        def growth(th):
+            Kv = 2 * math.pi * ph / th
+            modes = self.modes(Kv, np.full_like(Kv, ph))
+            return np.max((2 * math.pi / Kv)[..., None] * modes.imag, axis=-1)
+
+        g = growth(theta)
+        best = int(np.argmax(g))
+        lo, hi = theta[max(best - 1, 0)], theta[min(best + 1, theta.size - 1)]
+        invphi = (math.sqrt(5) - 1) / 2
+        for _ in range(60):
+            a1, a2 = hi - invphi * (hi - lo), lo + invphi * (hi - lo)
+            g1, g2 = growth(np.array([a1, a2]))
+            if g1 >= g2:
+                hi = a2
+            else:
+                lo = a1
+            if hi - lo <= 1e-12 * hi:
+                break
+        th = 0.5 * (lo + hi)
+        g_ref = float(growth(np.array([th]))[0])
+        if g_ref < g[best]:
+            th, g_ref = float(theta[best]), float(g[best])
+        return g_ref, 2 * math.pi * ph / th
+
+    # -- stability and time steps -----------------------------------------------------------
+    def continuum_stability(self):
+        """Routh--Hurwitz on the long-wave limit of the SPH relation (every block at its
+        continuum limit), exact in ``k``: ``(verdict, conditions)`` with ``conditions`` the
+        Hurwitz determinants (polynomials in ``k``) and ``verdict`` one of ``"damped"`` (every
+        determinant ``> 0`` for every ``k > 0``: every mode decays), ``"neutral"`` (a
+        conservative relation, even in ``s``, whose roots are all on the imaginary axis) or
+        ``"unstable"`` (a mode grows at some ``k``).  The displacement mode ``Omega = 0`` of
+        continuity systems is neutral and factored out first."""
+        s_ = sp.Symbol("s")
+        # P(Omega) with Omega = i s / k (s = -i omega), times k^n: a polynomial in s
+        P = sp.expand(self.continuum_polynomial.as_expr().subs(Omega, sp.I * s_ / k) * k ** self.degree)
+        poly = sp.Poly(P, s_)
+        while poly.degree() > 0 and poly.coeff_monomial(1) == 0:
+            poly = sp.Poly(sp.expand(poly.as_expr() / s_), s_)
+        coeffs = [sp.expand(c) for c in poly.all_coeffs()]
+        lead = coeffs[0]
+        coeffs = [sp.expand(c / lead) for c in coeffs]
+        if any(sp.expand(sp.im(sp.expand_complex(c))) != 0 for c in coeffs):
+            raise SchemeError("the continuum relation has complex coefficients in s: Routh-Hurwitz needs real ones")
+        n = len(coeffs) - 1
+        a = [sp.re(c) for c in coeffs]                 # a_0 s^n + a_1 s^(n-1) + ... + a_n
+
+        def entry(i, j):
+            idx = 2 * (j + 1) - (i + 1)
+            return a[idx] if 0 <= idx <= n else 0
+        H = sp.Matrix(n, n, lambda i, j: entry(i, j))
+        conditions = [sp.factor(sp.expand(H[:m, :m].det())) for m in range(1, n + 1)]
+        kk = sp.Symbol("kk", positive=True)
+        if all(sp.expand(a[i]) == 0 for i in range(1, n + 1, 2)):
+            # even in s: s^2 = u with a real polynomial in u; neutral iff every root u <= 0
+            # (the coefficients are homogeneous in k: k = 1 decides every k)
+            u = sp.Symbol("u")
+            even = sp.Poly(sum(a[i].subs(k, 1) * u ** ((n - i) // 2) for i in range(0, n + 1, 2)), u)
+            ok = len(even.real_roots()) == even.degree() and all(r <= 0 for r in even.real_roots())
+            return ("neutral" if ok else "unstable"), conditions
+        stable = True
+        for c in conditions:
+            c_k = c.subs(k, kk)
+            if c_k.is_positive:
+                continue
+            # a polynomial in k: positive for all k > 0 iff no positive root with a sign change
+            # and positive at some k (checked at k = 1 and in between the real roots)
+            poly_k = sp.Poly(sp.expand(sp.numer(sp.together(c_k))), kk)
+            roots = sorted(r for r in poly_k.real_roots() if r > 0)
+            probes = [sp.Rational(1, 2) * (roots[0] if roots else 1)] + [
+                (roots[i] + roots[i + 1]) / 2 for i in range(len(roots) - 1)] + ([roots[-1] + 1] if roots else [])
+            den = sp.denom(sp.together(c_k))
+            if any(sp.N((poly_k.as_expr() / den).subs(kk, p_), 30) <= 0 for p_ in probes):
+                stable = False
+        return ("damped" if stable else "unstable"), conditions
+
+    def dt_max(self, phi_value, method="rk4", samples=2000):
+        """The largest explicit step ``dt c/h`` for which every mode of every resolvable
+        wave at this spacing is inside the integrator's stability region (a dense scan in
+        ``k dx``; ``0`` when a mode grows, ``inf`` for a zero spectrum)."""
+        from ..core.integrators import max_stable_step
+        ph = float(validate.spacing(phi_value))
+        theta = np.unique(np.concatenate([np.geomspace(2 * math.pi * ph / validate.K_MAX, 0.1, samples // 4),
+                                          np.linspace(0.1, math.pi, samples)]))
+        Kv = 2 * math.pi * ph / theta
+        modes = self.modes(Kv, np.full_like(Kv, ph))
+        s_values = (-1j * (2 * math.pi / Kv)[:, None] * modes).ravel()     # s = -i omega, c = h = 1
+        # rounding of a neutral mode (|Re s| ~ 1e-16 |s|) is not growth
+        s_values = np.where(np.abs(s_values.real) <= 1e-12 * np.abs(s_values), 1j * s_values.imag, s_values)
+        return max_stable_step(s_values, method)
+
+    # -- orders ----------------------------------------------------------------------------
+    @functools.cached_property
+    def orders(self):
+        """The :class:`SoundOrders` of this wave (derived; see :func:`_derive_orders`)."""
+        key = (self.system.content_key, self.kernel.name, self.kernel.content_key,
+               tuple(sorted((s.name, repr(v)) for s, v in self.values.items())))
+        return cache.cached("sound-orders", key, lambda: _derive_orders(self), depends=SOUND_DEPEND,
+                            label=f"sound orders:{self.system.name}/{self.kernel.name}")
+
+    # -- high precision ------------------------------------------------------------------
+    def _omega_mp(self, K_value, phi_value, dps):
+        Kv, ph = validate.resolution(K_value, phi_value)
+        # the cost before any work: two lattice sums per block and point, ~6 us per term at 50 digits
+        terms = float(np.sum(np.floor(1.0 / ph))) * 2 * len(self.blocks)
+        validate.check_time(terms * 6e-6 * ((dps + 15) / 50) ** 1.6, f"the {dps}-digit sound relation",
+                            "use fewer points, fewer digits or a larger phi")
+        out = np.empty(Kv.shape, dtype=object)
+        e_float = self._solve(Kv, ph)[3]
+        for idx in np.ndindex(Kv.shape):
+            out[idx] = self._omega_point_mp(float(Kv[idx]), float(ph[idx]), dps, complex(e_float[idx]))
+        return out if out.ndim else out[()]
+
+    def _omega_point_mp(self, Kv, ph, dps, e_guess):
+        with mpmath.workdps(dps + 15):
+            Y = [blk.reference.multiplier(Kv, ph, dps + 15) for blk in self.blocks]
+            b = [blk.reference.error(Kv, ph, dps + 15) for blk in self.blocks]
+            kk = 2 * mpmath.pi / mpmath.mpf(Kv)
+            args = (kk, *Y, *b)
+            a0 = [mpmath.mpc(f(kk)) for f in self._a0_mp]
+            da = [mpmath.mpc(n(*args)) / mpmath.mpc(d(*args)) for n, d in self._da_mp]
+            roots = mpmath.polyroots(list(reversed(a0[self._zero_low:])), maxsteps=200, extraprec=2 * dps) \
+                if len(a0) - self._zero_low > 1 else []
+            roots = [mpmath.mpc(r) for r in roots]
+            Om0 = max(roots, key=lambda r: (mpmath.nint(r.real * 10 ** 15), r.imag))
+            e = mpmath.mpc(e_guess)
+            tol = mpmath.mpf(10) ** (-dps - 10)
+            if abs(e) > _E_FORM_LIMIT:
+                # far from Omega_0: Newton on the blocks' own form (see Wave._solve)
+                a = [mpmath.mpc(f(*args)) for f in self._a_mp]
+                x = Om0 * (1 + e)
+                for _ in range(200):
+                    step = mpmath.polyval(list(reversed(a)), x) / mpmath.polyval(
+                        [n * c for n, c in reversed(list(enumerate(a)))][:-1], x)
+                    x -= step
+                    if abs(step) <= tol * abs(x):
+                        break
+                e = x / Om0 - 1
+            else:
+                for _ in range(200):
+                    F = mpmath.mpc(0)
+                    dF = mpmath.mpc(0)
+                    for n in range(1, len(a0)):
+                        F += a0[n] * Om0 ** n * sum(math.comb(n, m) * e ** m for m in range(1, n + 1))
+                        dF += n * (a0[n] + da[n]) * Om0 ** n * (1 + e) ** (n - 1)
+                    for n in range(len(da)):
+                        F += da[n] * Om0 ** n * (1 + e) ** n
+                    step = F / dF
+                    e -= step
+                    if abs(step) <= tol * max(abs(e), mpmath.mpf(10) ** (-dps - 30)):
+                        break
+            value = Om0 * (1 + e)
+        with mpmath.workdps(dps):
+            return +value
+
+
+# ---- orders ------------------------------------------------------------------------------
+
+#: terms of the continuum series in kappa (orders in 1/K up to this are found)
+_CONTINUUM_TERMS = 8
+#: wavelengths at which a leading lattice coefficient is tested for cancellation
+_TEST_K = (5.3, 17.1, 61.7)
+
+
+@dataclass(frozen=True)
+class SoundOrders:
+    """Orders of the phase-speed and damping errors of one wave (plain data).
+
+    ``order_K_*``: the continuum error (``phi -> 0``) is ``c (2 pi/K)^p`` (``leading_K_*``);
+    ``p = 0`` means it does not vanish as ``K -> oo``.  ``order_phi_*``: the lattice part
+    at fixed ``K`` is ``O(phi^p)`` for integer ``1/phi`` (``*_by_residue``: per ``N mod
+    L``) and ``order_phi_generic`` for non-integer ``1/phi``.  ``None``: no error of that
+    kind (an inviscid wave has no damping error) or not found up to the orders searched.
+    ``unconditional``: the lattice part's leading coefficients stay bounded as ``K`` grows.
+    """
+
+    system: str
+    kernel: str
+    background: str
+    order_K_phase: int | None
+    leading_K_phase: sp.Expr
+    order_K_damping: int | None
+    leading_K_damping: sp.Expr
+    order_phi_phase: int | None
+    order_phi_phase_by_residue: dict
+    order_phi_damping: int | None
+    order_phi_damping_by_residue: dict
+    order_phi_generic: int | None
+    unconditional: bool | None
+    notes: tuple
+
+    def as_record(self):
+        def s_(e):
+            return sp.sstr(e) if e is not None else None
+        return {"system": self.system, "kernel": self.kernel, "background": self.background,
+                "order_K_phase": self.order_K_phase, "leading_K_phase": s_(self.leading_K_phase),
+                "order_K_damping": self.order_K_damping, "leading_K_damping": s_(self.leading_K_damping),
+                "order_phi_phase": self.order_phi_phase,
+                "order_phi_phase_by_residue": {str(r): v for r, v in self.order_phi_phase_by_residue.items()},
+                "order_phi_damping": self.order_phi_damping,
+                "order_phi_damping_by_residue": {str(r): v for r, v in self.order_phi_damping_by_residue.items()},
+                "order_phi_generic": self.order_phi_generic, "unconditional": self.unconditional,
+                "notes": list(self.notes)}
+
+
+def _truncate(expr, n):
+    """Coefficients ``[c_0 .. c_n]`` of a polynomial in ``kappa`` (higher powers dropped)."""
+    # term by term, not sp.Poly: building a polynomial domain over atan, log, erf constants
+    # expands them together and takes minutes
+    out = [sp.Integer(0)] * (n + 1)
+    for term in sp.Add.make_args(sp.expand(expr)):
+        c, p = term.as_coeff_exponent(kappa)
+        if c.has(kappa) or not p.is_Integer:
+            raise SchemeError(f"a continuum coefficient is not a power series in k: {term}")
+        if p < 0:
+            raise SchemeError("a continuum coefficient has a negative power of k")
+        if p <= n:
+            out[int(p)] += c
+    return out
+
+
+def _compose(expr, block_series, Y, n, numeric):
+    """The series in ``kappa`` of a rational function of ``k`` and the blocks ``Y_i`` (the
+    background density of summation systems divides) with each ``Y_i`` replaced by its
+    series: numerator and denominator monomial by monomial with truncated products
+    (expanding the substituted polynomial in full would carry every power up to the total
+    degree), then one series division."""
+    num, den = sp.fraction(sp.together(sp.sympify(expr)))
+    top = _compose_polynomial(num, block_series, Y, n, numeric)
+    if not sp.sympify(den).has(*Y, k):
+        return [sp.expand(c / den) for c in top]
+    return _ps_mul(top, _ps_inv(_compose_polynomial(den, block_series, Y, n, numeric), n), n)
+
+
+def _compose_polynomial(expr, block_series, Y, n, numeric):
+    poly = sp.Poly(sp.expand(expr), *Y, k)
+    powers = {}
+
+    def power(y, e):
+        if (y, e) not in powers:
+            powers[(y, e)] = [sp.Integer(1)] + [sp.Integer(0)] * n if e == 0 else _ps_mul(power(y, e - 1),
+                                                                                        block_series[y], n)
+        return powers[(y, e)]
+    out = [sp.Integer(0)] * (n + 1)
+    for monom, c in poly.terms():
+        term = [sp.N(c, 60) if numeric else c] + [sp.Integer(0)] * n
+        for y, e in zip(Y, monom[:-1]):
+            if e:
+                term = _ps_mul(term, power(y, e), n)
+        shift = monom[-1]
+        for i in range(n, -1, -1):
+            out[i] += term[i - shift] if i >= shift else 0
+    return [sp.expand(c) for c in out]
+
+
+def _ps_mul(a, b, n):
+    out = [sp.Integer(0)] * (n + 1)
+    for i, ai in enumerate(a):
+        if ai != 0:
+            for j in range(n + 1 - i):
+                if b[j] != 0:
+                    out[i + j] += ai * b[j]
+    return [sp.expand(c) for c in out]
+
+
+def _ps_inv(a, n):
+    if a[0] == 0:
+        raise SchemeError("series inverse of a series without constant term")
+    out = [1 / a[0]]
+    for m in range(1, n + 1):
+        out.append(sp.expand(-sum(a[i] * out[m - i] for i in range(1, m + 1)) / a[0]))
+    return out
+
+
+def _forward_series(coeff_series, n):
+    """The root ``Omega(kappa) = 1 + ...`` of ``sum_m c_m(kappa) Omega^m`` as a power
+    series (Newton on truncated series: the root at ``kappa = 0`` is simple)."""
+    om = [sp.Integer(1)] + [sp.Integer(0)] * n
+    deg = len(coeff_series) - 1
+    for _ in range(int(math.ceil(math.log2(n + 1))) + 2):
+        P = list(coeff_series[deg])
+        dP = [deg * c for c in coeff_series[deg]]
+        for m in range(deg - 1, -1, -1):
+            P = [x + y for x, y in zip(_ps_mul(P, om, n), coeff_series[m])]
+            if m:
+                dP = [x + m * y for x, y in zip(_ps_mul(dP, om, n), coeff_series[m])]
+        step = _ps_mul(P, _ps_inv(dP, n), n)
+        om = [sp.expand(x - y) for x, y in zip(om, step)]
+    return om
+
+
+def _first_nonzero(series, start=0):
+    """``(p, c)``: the first coefficient that is not zero at 50 digits (exact constants
+    from moments may carry atan, log: zero is decided numerically), or ``(None, 0)``."""
+    for p in range(start, len(series)):
+        c = sp.expand(series[p])
+        if c != 0 and abs(sp.N(c, 50)) > sp.Float(10) ** -40:
+            return p, c
+    return None, sp.Integer(0)
+
+
+def _relative_error_series(sph, exact, n):
+    """``sph/exact - 1`` as a series (``exact`` may start at a power of kappa)."""
+    shift, _ = _first_nonzero(exact)
+    if shift is None:
+        return None
+    a, b = sph[shift:] + [0] * shift, exact[shift:] + [0] * shift
+    if any(abs(sp.N(c, 50)) > sp.Float(10) ** -40 for c in sph[:shift]):
+        return [sp.oo]          # the SPH wave has a lower-order term the exact one lacks
+    ratio = _ps_mul(a, _ps_inv(b, n), n)
+    ratio[0] -= 1
+    return [sp.expand(c) for c in ratio[:n + 1 - shift]]
+
+
+def _continuum_orders(w):
+    n = _CONTINUUM_TERMS
+    series = {y: sp.expand(blk.concrete.sums[0].kappa_series(n)) for y, blk in zip(w._Y, w.blocks)}
+    # exact series arithmetic swells even for rational constants (the summation systems'
+    # density divides); the orders are decided on 60-digit floats of the exact moments
+    if True:
+        # transcendental constants: the series arithmetic runs on 60-digit floats (the
+        # leading coefficients are then numbers, not closed forms; zero is decided at 40)
+        series = {y: sp.expand(sp.N(e, 60)) for y, e in series.items()}
+        numeric = True
+    else:
+        numeric = False
+    block_series = {y: _truncate(e, n) for y, e in series.items()}
+    if numeric:
+        block_series = {y: [sp.N(c, 60) for c in row] for y, row in block_series.items()}
+    coeffs = [_compose(c, block_series, w._Y, n, numeric) for c in w._coefficient_exprs]
+    exact = [_truncate(sp.sympify(c).subs(k, kappa), n) for c in w._exact_exprs]
+    if numeric:
+        exact = [[sp.N(c, 60) for c in row] for row in exact]
+    om = _forward_series(coeffs, n)
+    om0 = _forward_series(exact, n)
+    out = {}
+    for part, take in (("phase", sp.re), ("damping", sp.im)):
+        sph = [sp.expand(take(sp.expand_complex(c))) for c in om]
+        ex = [sp.expand(take(sp.expand_complex(c))) for c in om0]
+        err = _relative_error_series(sph, ex, n)
+        if err is None:
+            out[part] = (None, None)
+            continue
+        if err == [sp.oo]:
+            out[part] = (0, sp.oo)
+            continue
+        p, c = _first_nonzero(err)
+        out[part] = (p, sp.expand(c * (2 * sp.pi / K) ** p) if p is not None else None)
+    return out
+
+
+def _block_orders(blk, kern):
+    return cache.cached("sound-block-orders", blk.key, lambda: asymptotics.analyse(blk.concrete, kern),
+                        depends=SOUND_DEPEND, label=f"orders:{blk.origin}")
+
+
+def _sensitivities(w, Kv):
+    """``(Omega_c, [dOmega/dY_i])`` at the continuum SPH point (every ``Y_i`` at its
+    ``phi -> 0`` value) for the forward wave at ``K``: first-order perturbation theory."""
+    Yc = [1.0 + float(blk.evaluator.continuum_minus_one(np.array([Kv]))[0]) for blk in w.blocks]
+    kk = 2 * math.pi / Kv
+    subs = {k: kk, **{y: v for y, v in zip(w._Y, Yc)}}
+    a = [complex(sp.N(c.subs(subs))) for c in w._coefficient_exprs]
+    a0 = [complex(sp.N(sp.sympify(c).subs(k, kk))) for c in w._exact_exprs]
+    roots0 = np.roots(list(reversed(a0[w._zero_low:])))
+    om0 = max(roots0, key=lambda r: (round(r.real, 12), r.imag))
+    roots = np.roots(list(reversed(a[w._zero_low:])))
+    om = roots[np.argmin(np.abs(roots - om0))]
+    dP = sum(m * c * om ** (m - 1) for m, c in enumerate(a) if m)
+    sens = []
+    for y in w._Y:
+        dY = sum(complex(sp.N(sp.diff(c, y).subs(subs))) * om ** m for m, c in enumerate(w._coefficient_exprs))
+        sens.append(-dY / dP)
+    return om0, sens
+
+
+def _lattice_orders(w):
+    orders = [_block_orders(blk, w.kernel) for blk in w.blocks]
+    modulus = w.blocks[0].concrete.residue_modulus if w.blocks else 1
+    points = [(Kv, *_sensitivities(w, Kv)) for Kv in _TEST_K]
+    notes = []
+    result = {}
+    for part in ("phase", "damping"):
+        if part == "damping" and not w.dissipative:
+            result[part] = (None, {})
+            continue
+        by_residue = {}
+        for rho in range(modulus):
+            ords = [o.order_phi_by_residue.get(rho) for o in orders]
+            finite = [p for p in ords if p is not None]
+            if not finite:
+                by_residue[rho] = None
+                continue
+            p = min(finite)
+            # the leading coefficient of the wave's lattice error: sum of the blocks' leading
+            # lattice terms weighted by the root's sensitivity; zero at every test K = cancelled
+            nonzero = False
+            for Kv, om0, sens in points:
+                total, scale = 0j, 0.0
+                for o, ordi, s_i in zip(orders, ords, sens):
+                    if ordi != p:
+                        continue
+                    lead = complex(sp.N(o.leading_term_by_residue[rho].subs({K: Kv, phi_sym: 1})))
+                    total += s_i * lead
+                    scale += abs(s_i * lead)
+                value = total.real / om0.real if part == "phase" else total.imag / om0.imag
+                ref = scale / abs(om0.real if part == "phase" else om0.imag)
+                if abs(value) > 1e-9 * max(ref, 1e-300):
+                    nonzero = True
+                    break
+            if not nonzero:
+                notes.append(f"{part}: the blocks' phi^{p} terms cancel for N = {rho} (mod {modulus}); "
+                             "the order there is higher (not derived)")
+                by_residue[rho] = None
+            else:
+                by_residue[rho] = p
+        finite = [p for p in by_residue.values() if p is not None]
+        result[part] = (min(finite) if finite else None, by_residue)
+    gen = [o.order_phi_generic for o in orders if o.order_phi_generic is not None]
+    return result, (min(gen) if gen else None), _unconditional(w, orders, result), notes
+
+
+def _unconditional(w, orders, result):
+    """Whether the wave's leading lattice coefficient stays bounded as ``K`` grows: the
+    blocks' exact leading terms, weighted by the root's sensitivity to each (a block whose
+    own coefficient grows may not move the root), at ``K = 1e4 ... 1e8``; bounded means it
+    grows by less than a factor 10 over those four decades (a power ``K^a``, ``a > 0``,
+    grows by ``1e4a``)."""
+    p_phase, by_residue = result["phase"]
+    if p_phase is None:
+        return None
+    verdict = True
+    for rho, p in by_residue.items():
+        if p is None:
+            continue
+        sizes = []
+        for Kv in (1e4, 1e8):
+            om0, sens = _sensitivities(w, Kv)
+            total = 0j
+            for o, s_i in zip(orders, sens):
+                if o.order_phi_by_residue.get(rho) == p:
+                    total += s_i * complex(sp.N(o.leading_term_by_residue[rho].subs({K: Kv, phi_sym: 1})))
+            sizes.append(abs(total))
+        if sizes[1] > 10 * max(sizes[0], 1e-300):
+            verdict = False
+    return verdict
+
+
+def _derive_orders(w):
+    if not w.kernel.is_polynomial:
+        raise SchemeError(f"sound orders with the kernel {w.kernel.name}: only polynomial kernels are supported "
+                          "yet (the exact lattice analysis of the Gaussians' blocks is too slow)")
+    if any(not blk.concrete.polynomial for blk in w.blocks) and len(w.kernel.breakpoints) > 2:
+        # exact moments of a rational integrand (artificial viscosity) on every piece of a
+        # spline kernel: SymPy takes over ten minutes for the quintic spline
+        raise SchemeError(f"orders of {w.system.name} with the piecewise kernel {w.kernel.name}: the exact "
+                          "moments of its regularised term are not supported yet (single-piece kernels only)")
+    cont = _continuum_orders(w)
+    lat, generic, unconditional, notes = _lattice_orders(w)
+    notes = list(notes)
+    if any(not blk.concrete.polynomial for blk in w.blocks):
+        notes.append("phi orders of the regularised term not yet confirmed by 50-digit slopes: its length "
+                     "sqrt(eps) hs puts the asymptotic regime at 1/phi > 128")
+    if cont["damping"][0] == 0:
+        notes.append("damping: the continuum limit damps at a different rate from the PDE's "
+                     "(the error does not vanish as K -> oo)")
+    if cont["phase"][0] == 0:
+        notes.append("phase: the continuum limit has a different sound speed")
+    background = ("summation density rho_hat = phi sum_j w(j phi)" if w.system.density == "summation"
+                  else "rho_0 = 1")
+    return SoundOrders(w.system.name, w.kernel.name, background,
+                       cont["phase"][0], cont["phase"][1], cont["damping"][0], cont["damping"][1],
+                       lat["phase"][0], lat["phase"][1], lat["damping"][0], lat["damping"][1],
+                       generic, unconditional, tuple(notes))
+
+
+# ---- construction and validation ---------------------------------------------------------
+
+_memo: dict = {}
+
+
+def wave(kernel, density="summation", pressure="symmetric", background=0.0, viscosity=None, nu=0.0,
+         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0):
+    """The :class:`Wave` of a built-in formulation (memoised).
+
+    ``background = P_bg/(rho_bg c^2)`` (0: weakly compressible without background pressure,
+    ``1/gamma``: adiabatic ideal gas, 1: isothermal); ``viscosity``: ``None``, a Laplacian
+    scheme (with ``nu = nu/(c h)``) or ``"monaghan"`` (``alpha``, smoothing length ``hs``
+    in support radii, ``eps``); ``diffusion = D/(c h)``: delta-SPH (continuity only)."""
+    kern = get_kernel(kernel)
+    density = validate.choice(density, "density", sy.DENSITIES)
+    pressure = validate.choice(pressure, "pressure gradient", sy.PRESSURES)
+    background = validate.real(background, "background", lo=0, hi=100)
+    nu = validate.real(nu, "nu", lo=0, hi=1e6)
+    alpha = validate.real(alpha, "alpha", lo=0, hi=1e6)
+    diffusion = validate.real(diffusion, "diffusion", lo=0, hi=1e6)
+    if viscosity is not None:
+        validate.choice(viscosity, "viscosity", tuple(v for v in sy.VISCOSITIES if v))
+    if nu > 0 and (viscosity is None or viscosity == "monaghan"):
+        raise DomainError("nu is the coefficient of a physical viscosity nu L(v): give viscosity= one of "
+                          f"{', '.join(v for v in sy.VISCOSITIES if v and v != 'monaghan')}")
+    if diffusion > 0 and density != "continuity":
+        raise DomainError("diffusion (delta-SPH) acts in the continuity equation: use density='continuity'")
+    system = sy.formulation(density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps)
+    values = {sy.beta: background}
+    if viscosity == "monaghan":
+        values[sy.alpha] = alpha
+    elif viscosity is not None:
+        values[sy.nu] = nu
+    if diffusion > 0:
+        values[sy.D] = diffusion
+    key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in values.items())))
+    if key not in _memo:
+        _memo[key] = Wave(system, kern, values)
+    return _memo[key]
+
+
+# ---- the catalogue of formulations that derive-orders --sound tabulates ---------------------
+
+#: name -> keywords of :func:`wave` (coefficients: nu = 0.05, D = 0.1, alpha = 1 in c h units)
+CATALOGUE = {
+    "summation/symmetric": dict(density="summation", pressure="symmetric"),
+    "summation/difference": dict(density="summation", pressure="difference"),
+    "summation/symmetric/P_bg=1": dict(density="summation", pressure="symmetric", background=1.0),
+    "continuity/symmetric": dict(density="continuity", pressure="symmetric"),
+    "continuity/difference": dict(density="continuity", pressure="difference"),
+    "continuity/symmetric/P_bg=1": dict(density="continuity", pressure="symmetric", background=1.0),
+    "continuity/difference/brookshaw": dict(density="continuity", pressure="difference", viscosity="brookshaw",
+                                            nu=0.05),
+    "continuity/difference/nested": dict(density="continuity", pressure="difference", viscosity="nested", nu=0.05),
+    "continuity/difference/monaghan": dict(density="continuity", pressure="difference", viscosity="monaghan",
+                                           alpha=1.0),
+    "continuity/difference/delta-sph": dict(density="continuity", pressure="difference", diffusion=0.1),
+    "continuity/symmetric/P_bg=1/delta-sph": dict(density="continuity", pressure="symmetric", background=1.0,
+                                                  diffusion=0.1),
+}
+
+
+def catalogue_orders(name, kernel):
+    """``(name, kernel, SoundOrders or the one-line reason it is refused)``."""
+    if name not in CATALOGUE:
+        raise UnknownNameError("sound formulation", name, tuple(CATALOGUE))
+    try:
+        return name, kernel, wave(kernel, **CATALOGUE[name]).orders
+    except SchemeError as err:
+        return name, kernel, str(err)

@@ -1,0 +1,267 @@
+r"""A 1D periodic compressible SPH code: the independent check of the sound-wave analysis.
+
+Nothing here comes from the derivation (no declared systems, no linearisation, no lattice
+sums): the equations are written out as pairwise sums in physical space, with the
+kernel's values (:meth:`symsph.Kernel.value`) and the integrators' amplification
+polynomials from :mod:`symsph.core`.  Support radius ``h = 1``, sound speed ``c = 1``,
+particle mass ``m = dx`` (``rho_0 = 1``), ``W'_ab = dW(x_a - x_b)/dx_a``, ``V_b = m/rho_b``:
+
+* positions ``dx_a/dt = v_a``;
+* density by summation ``rho_a = sum_b m W_ab`` (self term included; the background is
+  the lattice's own ``rho_hat``), or by the continuity equation
+  ``drho_a/dt = sum_b m (v_a - v_b) W'_ab [+ D L_brookshaw(rho)_a]`` (background 1);
+* pressure ``P = P_bg + (rho - rho_bg)``, ``P_bg = background * rho_bg``;
+* momentum ``dv_a/dt = -sum_b m (P_a/rho_a^2 + P_b/rho_b^2) W'_ab`` (symmetric) or
+  ``-sum_b m (P_b - P_a)/(rho_a rho_b) W'_ab`` (difference), plus ``nu L(v)`` with one of
+  the four Laplacians (volumes ``V_b``) or Monaghan's ``-sum_b m Pi_ab W'_ab``,
+  ``Pi_ab = -alpha mu_ab / rho_ab``, ``mu_ab = hs v_ab x_ab / (x_ab^2 + eps hs^2)``.
+
+:func:`sound_mode` measures the complex frequency of the lattice wave of length ``K``: it
+starts a small wave ``a cos(k x)`` in each field in turn, takes one explicit step, and
+projects the step's change on ``exp(i k x)``.  That is a column of the step's
+amplification matrix on the Fourier mode, minus the identity; its eigenvalues ``mu`` are
+``R(s dt) - 1`` for the integrator's polynomial ``R``, inverted exactly
+(:func:`symsph.core.integrators.invert_increment`), so the measured
+``Omega = i s/(c k)`` carries no time-integration error.  The nonlinear terms are removed
+by central differences in the amplitude (``+a``, ``-a``: even orders cancel, and with them
+the rounding residue of the state at rest) and Richardson extrapolation over ``a, 2a, 4a``.
+
+>>> r = sound_mode("wendland_c4", 2.0, 0.125, density="continuity", pressure="difference")
+>>> r.n_particles, r.n_wavelengths, r.modes.shape
+(16, 1, (3,))
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..core import validate
+from ..core.errors import DomainError, UnknownNameError
+from ..core.integrators import invert_increment, method as check_method
+from .particles import as_kernel, check_resources, increment, neighbours, realise_lattice
+
+__all__ = ["SoundModeResult", "sound_mode", "ParticleSystem", "DENSITIES", "PRESSURES", "VISCOSITIES"]
+
+DENSITIES = ("summation", "continuity")
+PRESSURES = ("symmetric", "difference")
+VISCOSITIES = ("direct", "difference", "nested", "brookshaw", "monaghan")
+_EPS = float(np.finfo(float).eps)
+
+
+class ParticleSystem:
+    """The nonlinear right-hand side of one formulation on a periodic uniform lattice.
+
+    State: ``y = [xi, v]`` (summation) or ``[xi, v, drho]`` (continuity), each of length
+    ``n``; positions are ``a dx + xi_a`` and pair separations ``j dx + xi_a - xi_b`` with
+    the lattice part ``j dx`` exact (so pairs ``j`` and ``-j`` cancel at rest)."""
+
+    def __init__(self, kern, n, phi, *, density, pressure, background, viscosity, nu, alpha, hs, eps,
+                 diffusion):
+        self.kernel = kern
+        self.n, self.dx = n, phi
+        self.m = phi
+        self.box = n * phi
+        x0 = np.arange(n) * phi
+        # pairs within the support at rest, with a margin for neighbours that sit exactly at
+        # q = 1 and may move inside (the kernel is evaluated at the actual separation)
+        nb = neighbours(x0, self.box, 1.0 + 1e-9)
+        keep = ~nb.self_pair
+        self.a, self.b = nb.a[keep], nb.b[keep]
+        self.offset = np.rint(nb.xab[keep] / phi) * phi           # exact j dx, +-j symmetric
+        self.density, self.pressure, self.viscosity = density, pressure, viscosity
+        self.background, self.nu, self.alpha, self.hs, self.eps, self.D = (
+            background, nu, alpha, hs, eps, diffusion)
+        self.fields = ("x", "v") if density == "summation" else ("x", "v", "rho")
+        self.w0 = float(kern.value(0.0))
+        self.w2_0 = float(kern.value(0.0, 2))
+        if density == "summation":
+            self.rho_bg = float(self.m * self.w0 + np.bincount(self.a, weights=self.m * kern.value(self.offset),
+                                                                minlength=n)[0])
+        else:
+            self.rho_bg = 1.0
+
+    @property
+    def pairs_per_particle(self):
+        return self.a.size / self.n
+
+    def _sum(self, values):
+        return np.bincount(self.a, weights=np.abs(values) if self.magnitude else values, minlength=self.n)
+
+    #: when set, every pair sum adds absolute values: the scale of the sums' rounding
+    magnitude = False
+
+    def sum_scale(self, y):
+        """Per field, the largest sum of absolute pair terms at ``y`` (rounding scale)."""
+        self.magnitude = True
+        try:
+            out = np.abs(self(y))
+        finally:
+            self.magnitude = False
+        return [float(np.max(out[i * self.n:(i + 1) * self.n])) for i in range(len(self.fields))]
+
+    def __call__(self, y):
+        n, m, a, b = self.n, self.m, self.a, self.b
+        xi, v = y[:n], y[n:2 * n]
+        r = self.offset + (xi[a] - xi[b])
+        kv = self.kernel.value
+        W1 = kv(r, 1)
+        if self.density == "summation":
+            rho = m * self.w0 + self._sum(m * kv(r))
+        else:
+            rho = self.rho_bg + y[2 * n:]
+        R = self.rho_bg
+        P = self.background * R + (rho - R)
+        if self.magnitude:
+            # the pressure's rounding scale: the background and, with summation density,
+            # the density itself (rho - R cancels its rounding)
+            P = self.background * R + np.abs(rho - R) + (rho if self.density == "summation" else 0.0)
+        if self.pressure == "symmetric":
+            acc = -self._sum(m * (P[a] / rho[a] ** 2 + P[b] / rho[b] ** 2) * W1)
+        else:
+            # (rounding scale: the two pressures' sizes add, they do not cancel)
+            dP = P[b] + P[a] if self.magnitude else P[b] - P[a]
+            acc = -self._sum(m * dP / (rho[a] * rho[b]) * W1)
+        if self.viscosity == "monaghan":
+            mu = self.hs * (v[a] - v[b]) * r / (r * r + self.eps * self.hs ** 2)
+            Pi = -self.alpha * mu / (0.5 * (rho[a] + rho[b]))
+            acc = acc - self._sum(m * Pi * W1)
+        elif self.viscosity is not None:
+            acc = acc + self.nu * self._laplacian(self.viscosity, v, rho, r, W1)
+        out = [v, acc]
+        if self.density == "continuity":
+            drho = self._sum(m * (v[a] - v[b]) * W1)
+            if self.D:
+                drho = drho + self.D * self._laplacian("brookshaw", rho, rho, r, W1)
+            out.append(drho)
+        return np.concatenate(out)
+
+    def _laplacian(self, scheme, u, rho, r, W1):
+        a, b = self.a, self.b
+        Vb = self.m / rho[b]
+        if scheme == "direct":
+            return self.m / rho * u * self.w2_0 + self._sum(Vb * u[b] * self.kernel.value(r, 2))
+        if scheme == "difference":
+            return self._sum(Vb * (u[b] - u[a]) * self.kernel.value(r, 2))
+        if scheme == "brookshaw":
+            return self._sum(2.0 * Vb * (u[a] - u[b]) * W1 / r)
+        g = self._sum(Vb * (u[b] - u[a]) * W1)
+        return self._sum(Vb * (g[b] - g[a]) * W1)
+
+
+@dataclass(frozen=True)
+class SoundModeResult:
+    """One measured lattice sound wave: ``omega`` is the forward ``omega/(c k)``."""
+
+    kernel: str
+    formulation: dict
+    K: float
+    phi: float
+    K_realised: float
+    n_particles: int
+    n_wavelengths: int
+    method: str
+    dt: float
+    amplitude: float
+    omega: complex
+    modes: np.ndarray          # every measured root, sorted by real part, descending
+    accuracy: float            # estimated relative error of the forward root (rounding + nonlinear remainder)
+    seconds: float
+
+    def as_dict(self):
+        out = asdict(self)
+        out["modes"] = [complex(z) for z in self.modes]
+        return out
+
+
+def _forward(modes):
+    """The forward wave: the largest real part; when every root is (numerically) on the
+    imaginary axis (an overdamped wave), the least damped root that is not the trivial
+    displacement mode ``Omega = 0``."""
+    scale = max(float(np.max(np.abs(modes))), 1e-300)
+    moving = modes[modes.real > 1e-9 * scale]
+    if moving.size:
+        return complex(moving[np.argmax(moving.real)])
+    nontrivial = modes[np.abs(modes) > 1e-9 * scale]
+    pool = nontrivial if nontrivial.size else modes
+    return complex(pool[np.argmax(pool.imag)])
+
+
+def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", background=0.0, viscosity=None,
+               nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, amplitude=1e-4, method="rk4",
+               max_particles=200_000):
+    """Measure the lattice sound wave of length ``K`` (support radii) at spacing ``phi``
+    by direct simulation (keywords as :func:`symsph.sound.wave`); see the module docstring."""
+    start = time.perf_counter()
+    kern = as_kernel(kernel)
+    density = validate.choice(density, "density", DENSITIES)
+    pressure = validate.choice(pressure, "pressure gradient", PRESSURES)
+    if viscosity is not None and viscosity not in VISCOSITIES:
+        raise UnknownNameError("viscosity", viscosity, VISCOSITIES)
+    background = validate.real(background, "background", lo=0, hi=100)
+    nu = validate.real(nu, "nu", lo=0, hi=1e6)
+    alpha = validate.real(alpha, "alpha", lo=0, hi=1e6)
+    hs = validate.real(hs, "hs", lo=0, lo_open=True, hi=1)
+    eps = validate.real(eps, "eps", lo=0)
+    diffusion = validate.real(diffusion, "diffusion", lo=0, hi=1e6)
+    amplitude = validate.real(amplitude, "amplitude", lo=1e-12, hi=1e-2)
+    check_method(method)
+    if diffusion > 0 and density != "continuity":
+        raise DomainError("diffusion (delta-SPH) acts in the continuity equation: use density='continuity'")
+    if nu > 0 and viscosity in (None, "monaghan"):
+        raise DomainError("nu is the coefficient of a physical viscosity nu L(v): give viscosity= a Laplacian")
+    n, waves, K_real = realise_lattice(K, phi, max_particles)
+    K, phi = float(K), float(phi)
+    system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=background,
+                            viscosity=viscosity, nu=nu, alpha=alpha if viscosity == "monaghan" else 0.0, hs=hs,
+                            eps=eps, diffusion=diffusion)
+    nfield = len(system.fields)
+    stages = {"euler": 1, "rk2": 2, "rk4": 4}[method]
+    check_resources(n, system.pairs_per_particle, 4 * nfield * stages * (2 if viscosity == "nested" else 1),
+                    f"a sound-mode run with {n} particles at phi = {phi:g}")
+    k = 2.0 * math.pi * waves / system.box
+    x0 = np.arange(n) * phi
+    phase = np.exp(-1j * k * x0) / n
+    mode = np.cos(k * x0)
+    # the projection of the starting wave itself (1/2, or 1 at the Nyquist wave)
+    p0 = complex(mode @ phase)
+    # |s dt| ~ 0.2 for the measured wave from the inputs alone (sound and every dissipation)
+    dt = 0.2 / (k * (1.0 + (nu + diffusion + alpha * hs * (viscosity == "monaghan")) * k))
+    scales = (phi, 1.0, 1.0) if density == "continuity" else (phi, 1.0)
+
+    def column(j, level):
+        y = np.zeros(nfield * n)
+        y[j * n:(j + 1) * n] = level * scales[j] * mode
+        change = increment(system, y, dt, method) - increment(system, -y, dt, method)
+        return np.array([complex(change[i * n:(i + 1) * n] @ phase) / scales[i] for i in range(nfield)]) / (
+            2 * level * p0)
+
+    # central differences in the amplitude leave the odd orders: a^2 (smooth terms) and a
+    # (a neighbour on a breakpoint where the kernel's derivatives jump, homogeneous of
+    # degree 2); Richardson over a, 2a, 4a removes both, leaving O(a^3)
+    a = amplitude
+    levels = [np.stack([column(j, t * a) for j in range(nfield)], axis=1) for t in (1, 2, 4)]
+    G = (8 * levels[0] - 6 * levels[1] + levels[2]) / 3          # the step's matrix minus the identity
+    mu = np.linalg.eigvals(G)
+    z = np.array([invert_increment(x, method) for x in mu])
+    modes = 1j * (z / dt) / k
+    order = np.argsort(-modes.real - 1e-9 * modes.imag, kind="stable")
+    modes = modes[order]
+    # accuracy: rounding of the pair sums (eps times their absolute sums, through the
+    # stages, the +-a difference and the Richardson weights, whose absolute sum is 5),
+    # relative to the measured wave's own change; and the O(a^3) remainder, estimated from
+    # the spread of the levels (|level_1 - level_2| ~ a C_1 + 3 a^2 C_2)
+    forward = _forward(modes)
+    size = max(abs(forward) * k * dt, 1e-300)
+    sums = system.sum_scale(np.zeros(nfield * n))
+    rounding = 5 * 2 * stages * _EPS * dt * max(S / sc for S, sc in zip(sums, scales)) / (2 * a * abs(p0)) / size
+    spread = float(np.max(np.abs(levels[0] - levels[1])))
+    nonlinear = spread * a / max(float(np.max(np.abs(G))), 1e-300)
+    accuracy = rounding + nonlinear
+    formulation = dict(density=density, pressure=pressure, background=background, viscosity=viscosity, nu=nu,
+                       alpha=alpha, hs=hs, eps=eps, diffusion=diffusion)
+    return SoundModeResult(kern.name, formulation, K, phi, K_real, n, waves, method, dt, a, forward,
+                           modes, accuracy, time.perf_counter() - start)
