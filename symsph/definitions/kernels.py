@@ -335,15 +335,19 @@ class Kernel:
             cache[n] = evaluators
         return cache[n]
 
+    def _pieces_at(self, s, derivative):
+        """``(mask, end, kind, f)`` for each numeric piece that holds some of ``s = |x|``."""
+        for a, b, kind, f in self._numeric_pieces(derivative):
+            mask = (s >= a) & (s < b)
+            if mask.any():
+                yield mask, b, kind, f
+
     def value(self, x, derivative=0):
         """``w^(n)(x)`` of the even extension, vectorised over ``x`` (NumPy)."""
         x = np.asarray(x, dtype=float)
         s = np.abs(x)
         out = np.zeros_like(s)
-        for a, b, kind, f in self._numeric_pieces(derivative):
-            mask = (s >= a) & (s < b)
-            if not mask.any():
-                continue
+        for mask, b, kind, f in self._pieces_at(s, derivative):
             if kind == "poly":
                 out[mask] = np.polyval(f, b - s[mask])
             else:
@@ -361,10 +365,7 @@ class Kernel:
         x = np.asarray(x, dtype=float)
         s = np.abs(x)
         out = np.zeros_like(s)
-        for a, b, kind, f in self._numeric_pieces(derivative):
-            mask = (s >= a) & (s < b)
-            if not mask.any():
-                continue
+        for mask, b, kind, f in self._pieces_at(s, derivative):
             if kind == "poly":
                 t = b - s[mask]
                 absf = np.abs(f)
