@@ -117,3 +117,19 @@ def test_derive_orders_sound_bad_input(argv, capsys):
         status = stop.code
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1
+
+
+@pytest.mark.slow
+def test_residue_orders_of_the_quintic_spline_are_the_slopes():
+    """The quintic spline's blocks have a residue structure modulo 3: phi^6 when 3 divides
+    N = 1/phi, phi^5 otherwise (the wave inherits it through one block)."""
+    w = sound.wave("quintic_spline", density="continuity", pressure="difference")
+    o = w.orders
+    assert o.order_phi_phase_by_residue == {0: 6, 1: 5, 2: 5} and o.order_phi_phase == 5
+    K = 5.3
+    exact = complex(w.exact(K))
+    for Ns, p in (([24, 48, 96, 192], 6), ([16, 32, 64, 128], 5)):
+        roots = {N: w.omega(K, 1.0 / N, precision=50) for N in Ns}
+        diffs = [float((roots[N] - roots[2 * N]).real / exact.real) for N in Ns[:-1]]
+        slope = _slope([1.0 / N for N in Ns[-3:-1]], diffs[-2:])
+        assert abs(slope - p) < 0.2, (p, slope, diffs)

@@ -49,8 +49,10 @@ from ..derivation.linearise import Omega, k, linearise, pde_polynomial
 from ..numeric.evaluator import Evaluator
 from ..numeric.reference import ReferenceEvaluator
 from .dispersion import EVALUATOR_DEPEND
+from .sound_stability import lattice_stability
 
-__all__ = ["Wave", "wave", "NormalisedBlock", "SoundOrders", "SOUND_DEPEND", "CATALOGUE", "catalogue_orders"]
+__all__ = ["Wave", "wave", "NormalisedBlock", "SoundOrders", "SoundStability", "SOUND_DEPEND", "CATALOGUE",
+           "STABILITY_SPACINGS", "catalogue_orders", "catalogue_stability", "catalogue_entry"]
 
 #: the modules whose code a block's evaluator depends on (its cache key)
 SOUND_DEPEND = EVALUATOR_DEPEND + ("symsph.derivation.linearise", "symsph.definitions.systems",
@@ -371,6 +373,15 @@ class Wave:
         return g_ref, 2 * math.pi * ph / th
 
     # -- stability and time steps -----------------------------------------------------------
+    def lattice_stability(self, phi_value):
+        """The certified lattice verdict at this spacing: Routh--Hurwitz conditions as cosine
+        polynomials in ``k dx`` (:func:`symsph.analysis.sound_stability.lattice_stability`)."""
+        key = float(validate.spacing(phi_value))
+        memo = self.__dict__.setdefault("_lattice_verdicts", {})
+        if key not in memo:
+            memo[key] = lattice_stability(self, key)
+        return memo[key]
+
     def continuum_stability(self):
         """Routh--Hurwitz on the long-wave limit of the SPH relation (every block at its
         continuum limit), exact in ``k``: ``(verdict, conditions)`` with ``conditions`` the
@@ -404,7 +415,14 @@ class Wave:
             # (the coefficients are homogeneous in k: k = 1 decides every k)
             u = sp.Symbol("u")
             even = sp.Poly(sum(a[i].subs(k, 1) * u ** ((n - i) // 2) for i in range(0, n + 1, 2)), u)
-            ok = len(even.real_roots()) == even.degree() and all(r <= 0 for r in even.real_roots())
+            if all(c.is_rational for c in even.all_coeffs()):
+                ok = len(even.real_roots()) == even.degree() and all(r <= 0 for r in even.real_roots())
+            else:
+                # transcendental constants (erf(3), e for the Gaussians): roots at 50 digits;
+                # a root within 1e-40 of the real axis or of 0 is counted as on it
+                with mpmath.workdps(50):
+                    roots = mpmath.polyroots([sp.N(c, 50) for c in even.all_coeffs()], maxsteps=200, extraprec=200)
+                    ok = all(abs(mpmath.im(r)) <= 1e-40 and mpmath.re(r) <= 1e-40 for r in roots)
             return ("neutral" if ok else "unstable"), conditions
         stable = True
         for c in conditions:
@@ -475,14 +493,18 @@ class Wave:
             tol = mpmath.mpf(10) ** (-dps - 10)
             if abs(e) > _E_FORM_LIMIT:
                 # far from Omega_0: Newton on the blocks' own form (see Wave._solve)
+                # all roots (degree <= 3: cheap), the one the float solution picked; Newton from
+                # the float guess would divide by zero at a double root (Omega ~ 0 at the
+                # Nyquist wave of an inviscid relation)
                 a = [mpmath.mpc(f(*args)) for f in self._a_mp]
                 x = Om0 * (1 + e)
-                for _ in range(200):
-                    step = mpmath.polyval(list(reversed(a)), x) / mpmath.polyval(
-                        [n * c for n, c in reversed(list(enumerate(a)))][:-1], x)
-                    x -= step
-                    if abs(step) <= tol * abs(x):
-                        break
+                full = [mpmath.mpc(r) for r in mpmath.polyroots(list(reversed(a[self._zero_low:])), maxsteps=400,
+                                                                 extraprec=4 * dps)] if len(a) - self._zero_low > 1 else []
+                if full:
+                    # nearest to the float root; a tie (x ~ 0 between +-Omega) goes to the forward one
+                    near = min(abs(r - x) for r in full)
+                    x = max((r for r in full if abs(r - x) <= near * (1 + mpmath.mpf(10) ** -6) + tol * abs(Om0)),
+                            key=lambda r: (r.real, r.imag))
                 e = x / Om0 - 1
             else:
                 for _ in range(200):
@@ -724,7 +746,10 @@ def _sensitivities(w, Kv):
 
 def _lattice_orders(w):
     orders = [_block_orders(blk, w.kernel) for blk in w.blocks]
-    modulus = w.blocks[0].concrete.residue_modulus if w.blocks else 1
+    # blocks can differ in their residue structure (a modulus 2 block beside a modulus 1
+    # one): the wave's residues are modulo the lcm, each block read at its own residue
+    moduli = [o.residue_modulus for o in orders]
+    modulus = math.lcm(*moduli) if moduli else 1
     points = [(Kv, *_sensitivities(w, Kv)) for Kv in _TEST_K]
     notes = []
     result = {}
@@ -734,7 +759,7 @@ def _lattice_orders(w):
             continue
         by_residue = {}
         for rho in range(modulus):
-            ords = [o.order_phi_by_residue.get(rho) for o in orders]
+            ords = [o.order_phi_by_residue.get(rho % m) for o, m in zip(orders, moduli)]
             finite = [p for p in ords if p is not None]
             if not finite:
                 by_residue[rho] = None
@@ -743,19 +768,37 @@ def _lattice_orders(w):
             # the leading coefficient of the wave's lattice error: sum of the blocks' leading
             # lattice terms weighted by the root's sensitivity; zero at every test K = cancelled
             nonzero = False
+            leading = [i for i, ordi in enumerate(ords) if ordi == p]
+            # a block's leading term is stored for the residues of its own lowest order only
+            missing = [i for i in leading if (rho % moduli[i]) not in orders[i].leading_term_by_residue]
             for Kv, om0, sens in points:
+                if missing:
+                    if len(leading) > 1:
+                        break
+                    # one block at this order: its (real, nonzero) phi^p term moves the root
+                    # by s_i times it, so the wave's term vanishes only if s_i's part does
+                    s_i = sens[leading[0]]
+                    part_value = s_i.real / om0.real if part == "phase" else s_i.imag / om0.imag
+                    if abs(part_value) > 1e-9 * abs(s_i):
+                        nonzero = True
+                        break
+                    continue
                 total, scale = 0j, 0.0
-                for o, ordi, s_i in zip(orders, ords, sens):
-                    if ordi != p:
-                        continue
-                    lead = complex(sp.N(o.leading_term_by_residue[rho].subs({K: Kv, phi_sym: 1})))
-                    total += s_i * lead
-                    scale += abs(s_i * lead)
+                for i in leading:
+                    lead = complex(sp.N(orders[i].leading_term_by_residue[rho % moduli[i]].subs(
+                        {K: Kv, phi_sym: 1})))
+                    total += sens[i] * lead
+                    scale += abs(sens[i] * lead)
                 value = total.real / om0.real if part == "phase" else total.imag / om0.imag
                 ref = scale / abs(om0.real if part == "phase" else om0.imag)
                 if abs(value) > 1e-9 * max(ref, 1e-300):
                     nonzero = True
                     break
+            if missing and len(leading) > 1:
+                notes.append(f"{part}: for N = {rho} (mod {modulus}) several blocks share the order phi^{p}; "
+                             "whether their terms cancel was not checked")
+                by_residue[rho] = p
+                continue
             if not nonzero:
                 notes.append(f"{part}: the blocks' phi^{p} terms cancel for N = {rho} (mod {modulus}); "
                              "the order there is higher (not derived)")
@@ -786,8 +829,9 @@ def _unconditional(w, orders, result):
             om0, sens = _sensitivities(w, Kv)
             total = 0j
             for o, s_i in zip(orders, sens):
-                if o.order_phi_by_residue.get(rho) == p:
-                    total += s_i * complex(sp.N(o.leading_term_by_residue[rho].subs({K: Kv, phi_sym: 1})))
+                r = rho % o.residue_modulus
+                if o.order_phi_by_residue.get(r) == p and r in o.leading_term_by_residue:
+                    total += s_i * complex(sp.N(o.leading_term_by_residue[r].subs({K: Kv, phi_sym: 1})))
             sizes.append(abs(total))
         if sizes[1] > 10 * max(sizes[0], 1e-300):
             verdict = False
@@ -882,6 +926,79 @@ CATALOGUE = {
     "continuity/symmetric/P_bg=1/delta-sph": dict(density="continuity", pressure="symmetric", background=1.0,
                                                   diffusion=0.1),
 }
+
+
+#: spacings of the stability summary: integer 1/phi from 2 to 100 and non-integer ones
+STABILITY_SPACINGS = tuple(1 / N for N in (2, 2.5, 3, 3.5, 4, 4.5, 5, 6, 7.5, 8, 10, 12.5, 16, 20, 25, 32, 50, 64, 100))
+#: the spacing at which the summary quotes the explicit time step
+DT_SPACING = 0.1
+
+
+@dataclass(frozen=True)
+class SoundStability:
+    """Stability of one wave (plain data): the continuum verdict (Routh--Hurwitz, exact),
+    the certified lattice verdict at each of ``spacings``, the spacings where a mode grows
+    with the largest growth rate ``Im omega h/c`` there, and ``dt_rk4 = dt c/h`` at
+    ``phi = DT_SPACING`` (``None`` when a mode grows there: no step is stable)."""
+
+    system: str
+    kernel: str
+    continuum: str
+    spacings: tuple
+    lattice: tuple
+    unstable_spacings: tuple
+    max_growth: float
+    K_at_max_growth: float | None
+    dt_rk4: float | None
+    dt_phi: float
+
+    @property
+    def lattice_summary(self):
+        if "undecided" in self.lattice:
+            return "undecided"
+        return "unstable" if self.unstable_spacings else "stable"
+
+    def as_record(self):
+        return {"continuum": self.continuum, "lattice": self.lattice_summary,
+                "spacings": list(self.spacings), "lattice_by_spacing": list(self.lattice),
+                "unstable_spacings": list(self.unstable_spacings), "max_growth": self.max_growth,
+                "K_at_max_growth": self.K_at_max_growth, "dt_rk4": self.dt_rk4, "dt_phi": self.dt_phi}
+
+
+def _stability_summary(w):
+    continuum = w.continuum_stability()[0]
+    verdicts = [w.lattice_stability(ph) for ph in STABILITY_SPACINGS]
+    bad = [v for v in verdicts if v.verdict == "unstable"]
+    worst = max(bad, key=lambda v: v.growth, default=None)
+    at_dt = w.lattice_stability(DT_SPACING)
+    dt = None if at_dt.verdict != "stable" else float(w.dt_max(DT_SPACING, "rk4"))
+    return SoundStability(w.system.name, w.kernel.name, continuum, STABILITY_SPACINGS,
+                          tuple(v.verdict for v in verdicts), tuple(v.phi for v in bad),
+                          0.0 if worst is None else worst.growth, None if worst is None else worst.K_growth,
+                          dt, DT_SPACING)
+
+
+def catalogue_stability(name, kernel):
+    """The :class:`SoundStability` of a catalogue formulation with ``kernel`` (cached)."""
+    if name not in CATALOGUE:
+        raise UnknownNameError("sound formulation", name, tuple(CATALOGUE))
+    w = wave(kernel, **CATALOGUE[name])
+    key = (w.system.content_key, w.kernel.name, w.kernel.content_key,
+           tuple(sorted((s.name, repr(v)) for s, v in w.values.items())), STABILITY_SPACINGS, DT_SPACING)
+    return cache.cached("sound-stability", key, lambda: _stability_summary(w),
+                        depends=SOUND_DEPEND + ("symsph.analysis.sound_stability", "symsph.numeric.trigpoly",
+                                                "symsph.core.integrators"),
+                        label=f"sound stability:{name}/{w.kernel.name}")
+
+
+def catalogue_entry(name, kernel):
+    """``(name, kernel, SoundOrders or the reason refused, SoundStability or the reason)``."""
+    _, _, orders = catalogue_orders(name, kernel)
+    try:
+        stability = catalogue_stability(name, kernel)
+    except SchemeError as err:
+        stability = str(err)
+    return name, kernel, orders, stability
 
 
 def catalogue_orders(name, kernel):

@@ -60,15 +60,17 @@ class ParticleSystem:
     the lattice part ``j dx`` exact (so pairs ``j`` and ``-j`` cancel at rest)."""
 
     def __init__(self, kern, n, phi, *, density, pressure, background, viscosity, nu, alpha, hs, eps,
-                 diffusion):
+                 diffusion, reach=1e-9):
         self.kernel = kern
         self.n, self.dx = n, phi
         self.m = phi
         self.box = n * phi
         x0 = np.arange(n) * phi
-        # pairs within the support at rest, with a margin for neighbours that sit exactly at
-        # q = 1 and may move inside (the kernel is evaluated at the actual separation)
-        nb = neighbours(x0, self.box, 1.0 + 1e-9)
+        # pairs within the support at rest, with a margin ``reach`` (in h) for neighbours
+        # that may move inside: 1e-9 for infinitesimal waves (neighbours exactly at q = 1),
+        # more for finite amplitudes (the kernel is evaluated at the actual separation and
+        # is zero beyond q = 1)
+        nb = neighbours(x0, self.box, 1.0 + reach)
         keep = ~nb.self_pair
         self.a, self.b = nb.a[keep], nb.b[keep]
         self.offset = np.rint(nb.xab[keep] / phi) * phi           # exact j dx, +-j symmetric

@@ -52,12 +52,12 @@ def _block(what, scheme_name, kernel_name):
 
 
 def _sound_block(name, kernel_name):
-    from ..analysis.sound import catalogue_orders
-    return catalogue_orders(name, kernel_name)
+    from ..analysis.sound import catalogue_entry
+    return catalogue_entry(name, kernel_name)
 
 
 def sound_orders_table(formulations=None, kernels=None, jobs=1, progress=None):
-    """``[(formulation, kernel, SoundOrders or reason refused)]`` for the requested
+    """``[(formulation, kernel, SoundOrders or reason refused, SoundStability or reason)]`` for the requested
     formulations of :data:`symsph.sound.CATALOGUE` and kernels (worker processes)."""
     from ..analysis.sound import CATALOGUE
     from ..core.errors import UnknownNameError

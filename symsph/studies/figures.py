@@ -16,7 +16,8 @@ def pyplot():
 
 
 def scene_figure(kind, params, payload):
-    """The figure of one scene output (``adr_curve``, ``error_map`` or ``stability_map``)."""
+    """The figure of one scene output (``adr_curve``, ``error_map``, ``stability_map``,
+    ``sound_curve`` or ``sound_spurious``)."""
     plt = pyplot()
     if kind == "adr_curve":
         fig, ax = plt.subplots(figsize=(5, 3.6))
@@ -29,6 +30,10 @@ def scene_figure(kind, params, payload):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
         return fig
+    if kind == "sound_curve":
+        return _sound_curve(plt, params, payload)
+    if kind == "sound_spurious":
+        return _sound_spurious(plt, params, payload)
     n = len(payload)
     fig, axes = plt.subplots(1, n, figsize=(2.8 * n, 2.6), squeeze=False)
     if kind == "stability_map":
@@ -54,4 +59,60 @@ def scene_figure(kind, params, payload):
         ax.set_xlabel("$K$")
     axes[0][0].set_ylabel(r"$\phi$")
     fig.colorbar(im, ax=list(axes[0]), label=r"$\log_{10}|B|$")
+    return fig
+
+
+def _signed_loglog(ax, x, y, style, label):
+    """``|y|`` on log axes, filled markers where ``y > 0`` and open ones where ``y < 0``
+    (a dip of ``|y|`` is then visibly a sign change)."""
+    x, y = np.asarray(x, dtype=float), np.array([np.nan if v is None else v for v in y], dtype=float)
+    line, = ax.loglog(x, np.abs(y), style, lw=0.9, label=label)
+    neg = y < 0
+    ax.loglog(x[~neg], np.abs(y[~neg]), "o", ms=2.5, color=line.get_color(), ls="none")
+    ax.loglog(x[neg], np.abs(y[neg]), "o", ms=2.5, mfc="none", color=line.get_color(), ls="none")
+
+
+def _sound_curve(plt, params, payload):
+    """Phase-speed and damping errors against ``K`` or ``phi`` (two panels)."""
+    along = "K" if isinstance(params["K"], dict) else "phi"
+    damped = any(r.get("damping_error") is not None for r in payload.values())
+    fig, axes = plt.subplots(1, 2 if damped else 1, figsize=(9 if damped else 5, 3.4), squeeze=False)
+    for label, r in payload.items():
+        if "refused" in r:
+            continue
+        _signed_loglog(axes[0][0], r[along], r["phase_error"], "-", label)
+        if damped and r["damping_error"] is not None:
+            _signed_loglog(axes[0][1], r[along], r["damping_error"], "-", label)
+    xlabel = "$K = \\lambda/h$" if along == "K" else r"$\phi = \Delta x/h$"
+    fixed = (f"$\\phi = {params['phi']:g}$" if along == "K" else f"$K = {params['K']:g}$")
+    for ax, name in zip(axes[0], ("phase-speed error", "damping error")):
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(f"|{name}|")
+        ax.set_title(f"{name}, {fixed} (open: negative)", fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=6)           # the phase panel has every formulation
+    fig.tight_layout()
+    return fig
+
+
+def _sound_spurious(plt, params, payload):
+    """Logarithmic decrement per period of the shock-capturing terms against ``K``."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), squeeze=False)
+    for ax, idx, name in ((axes[0][0], 0, "artificial viscosity"), (axes[0][1], 1, "delta-SPH")):
+        strength = None
+        for kern, rows in payload.items():
+            r = rows[idx]
+            strength = r["strength"]
+            if "refused" in r:
+                continue
+            for ph, dec in zip(r["phi"], r["decrement"]):
+                d = np.array([np.nan if v is None else v for v in dec], dtype=float)
+                ax.loglog(r["K"], d, "-", lw=0.9, label=f"{kern}, $\\phi$ = {ph:g}")
+            ax.loglog(r["K"], r["limit"], "k--", lw=0.8, label=f"$2\\pi^2\\nu_{{eff}}/K$ ({kern})")
+        ax.set_title(f"{name} ({'alpha' if idx == 0 else 'delta'} = {strength:g})", fontsize=8)
+        ax.set_xlabel(r"$K = \lambda/h$")
+        ax.set_ylabel("amplitude lost per period (log)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=5)
+    fig.tight_layout()
     return fig

@@ -24,10 +24,25 @@ def record(orders, stability=None):
     return rec
 
 
+def readable_floats(expr, digits=10):
+    """``expr`` with each high-precision float that is a rational of denominator up to
+    ``10^6`` (to 1e-40 relative) replaced by it, the rest rounded to ``digits``: the sound
+    orders' leading terms come from 60-digit series, and ``-2 pi^2/(15 K^2)`` reads better
+    than ``-0.1333... pi^2/K^2``."""
+    def tidy(f):
+        r = sp.Rational(str(f)).limit_denominator(10 ** 6)
+        if abs(float(f)) == 0 or abs(sp.N(r - f, 60)) <= 1e-40 * abs(f):
+            return r
+        return sp.Float(f, digits)
+    return expr.xreplace({f: tidy(f) for f in expr.atoms(sp.Float)})
+
+
 def short_expression(expr):
-    """A short text form of an exact expression (transcendental constants to 4 digits);
-    a ``Piecewise`` in ``N mod L`` becomes ``N%L=r: ...`` cases."""
+    """A short text form of an exact expression (transcendental constants to 4 digits,
+    high-precision floats as rationals where they are, else to 10 digits); a
+    ``Piecewise`` in ``N mod L`` becomes ``N%L=r: ...`` cases."""
     def short(e):
+        e = readable_floats(e)
         if e.has(sp.erf) or any(isinstance(a, sp.exp) and not a.free_symbols for a in e.atoms(sp.exp)):
             e = sp.N(e, 4)
         return sp.sstr(e)
@@ -124,8 +139,11 @@ def format_sound_table(rows, width=TABLE_WIDTH):
     phase-speed and damping errors in ``1/K`` (continuum) and ``phi`` (lattice, integer
     ``1/phi``; ``generic`` for non-integer), then the notes, wrapped to ``width``."""
     header = ["formulation", "kernel", "K:phase", "K:damp", "phi:phase", "phi:damp", "generic", "convergence"]
-    body, notes = [], []
-    for name, kern, o in rows:
+    body, notes, stability = [], [], []
+    for row in rows:
+        name, kern, o = row[:3]
+        if len(row) > 3:
+            stability.append([name, kern] + _stability_cells(row[3]))
         if isinstance(o, str):
             body.append([name, kern] + ["-"] * 5 + ["refused"])
             notes.append(f"{name} x {kern}: {o}")
@@ -141,9 +159,7 @@ def format_sound_table(rows, width=TABLE_WIDTH):
         if o.leading_K_damping is not None:
             lead += f"; damping {short_expression(o.leading_K_damping)}"
         notes.append(f"{name} x {kern}: {lead}" + "".join(f"; {n}" for n in o.notes))
-    widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in [header] + body]
-    lines.insert(1, "  ".join("-" * w for w in widths))
+    lines = _columns(header, body)
     lines.append("")
     lines.extend(textwrap.wrap(
         "Sound: Omega = omega/(c k) of the forward wave; errors Re(Omega)/Re(Omega_exact) - 1 (phase) and "
@@ -151,12 +167,67 @@ def format_sound_table(rows, width=TABLE_WIDTH):
         "differs. Leading continuum terms:", width=width))
     for text in notes:
         lines.extend(textwrap.wrap(text, width=width, subsequent_indent="    ", break_on_hyphens=False))
+    if stability:
+        lines.append("")
+        lines.extend(_columns(["formulation", "kernel", "continuum", "lattice", "grows at 1/phi", "max growth",
+                               "dt_rk4"], stability))
+        lines.append("")
+        lines.extend(textwrap.wrap(
+            "Stability: continuum = Routh-Hurwitz on the long-wave limit, exact in k (damped, neutral or "
+            "unstable); lattice = certified Routh-Hurwitz conditions (cosine polynomials in k dx) at "
+            "1/phi = " + ", ".join(f"{1 / p:g}" for p in _spacings(rows)) + "; max growth = largest "
+            "Im(omega) h/c there; dt_rk4 = largest stable RK4 step dt c/h at phi = 0.1 (- when a mode grows "
+            "there).", width=width))
     return "\n".join(lines)
 
 
+def _columns(header, body):
+    widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in [header] + body]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return lines
+
+
+def _spacings(rows):
+    for row in rows:
+        if len(row) > 3 and not isinstance(row[3], str):
+            return row[3].spacings
+    return ()
+
+
+def _stability_cells(st):
+    if isinstance(st, str):
+        return ["-", "refused", "-", "-", "-"]
+    where = _ranges([round(1 / p, 6) for p in st.unstable_spacings], [round(1 / p, 6) for p in st.spacings])
+    return [st.continuum, st.lattice_summary, where or "-",
+            f"{st.max_growth:.3g}" if st.unstable_spacings else "-",
+            "-" if st.dt_rk4 is None else f"{st.dt_rk4:.4g}"]
+
+
+def _ranges(bad, every):
+    """``"7.5-100"``: runs of consecutive entries of ``every`` that are in ``bad``."""
+    out, run = [], []
+    for v in every:
+        if v in bad:
+            run.append(v)
+        elif run:
+            out.append(run)
+            run = []
+    if run:
+        out.append(run)
+    return ", ".join(f"{r[0]:g}" if len(r) == 1 else f"{r[0]:g}-{r[-1]:g}" for r in out)
+
+
 def sound_record(row):
-    """One JSON record of ``derive-orders --sound --json``."""
-    name, kern, o = row
-    if isinstance(o, str):
-        return {"formulation": name, "kernel": kern, "refused": o}
-    return {"formulation": name, **o.as_record()}
+    """One JSON record of ``derive-orders --sound --json`` (``stability``: the
+    :class:`~symsph.analysis.sound.SoundStability` record, or ``stability_refused``)."""
+    name, kern, o = row[:3]
+    out = {"formulation": name, "kernel": kern, "refused": o} if isinstance(o, str) else {
+        "formulation": name, **o.as_record()}
+    if len(row) > 3:
+        st = row[3]
+        if isinstance(st, str):
+            out["stability_refused"] = st
+        else:
+            out["stability"] = st.as_record()
+    return out

@@ -15,6 +15,24 @@ stability     lattice, stability
 simulation    lattice, evaluator, simulation     (K, phi or points = [[K, phi], ...])
 ============  ========================================================================
 
+Sound waves (:mod:`symsph.analysis.sound`) select ``formulations`` (names of
+``symsph.sound.CATALOGUE``) instead of schemes; their kinds run per formulation x kernel
+(``sound_curve``, ``sound_orders``, ``sound_stability``) or per kernel (``sound_cheapest``,
+``sound_spurious``):
+
+===============  =====================================================================
+kind             what it computes
+===============  =====================================================================
+sound_curve      phase-speed and damping errors along K (phi fixed) or phi (K fixed)
+sound_orders     the ``derive-orders --sound`` records, stability summary included
+sound_stability  certified lattice verdicts, growth and the RK4 step at each phi
+sound_cheapest   per dissipation model: the fewest neighbours for ``|B| <= target``
+sound_spurious   damping per period of artificial viscosity and delta-SPH on sound
+sound_simulation the particle code's measured omega against the derived one at [K, phi]
+sound_finite_amplitude  a standing wave of finite amplitude against a spectral solution of the
+                 nonlinear PDE, and the linear theory's prediction of that error
+===============  =====================================================================
+
 ``lattice`` derives the scheme's lattice multiplier (Fourier substitution) with the
 kernel substituted, ``evaluator`` builds the float evaluators of ``M``, ``expansion`` is
 the Euler--Maclaurin analysis (orders, leading terms), ``stability`` the certified scan,
@@ -59,11 +77,11 @@ from pathlib import Path
 import numpy as np
 
 from ..core import cache, validate
-from ..core.errors import SymsphError
+from ..core.errors import SchemeError, SymsphError
 from .parallel import run_blocks
 
 __all__ = ["SceneError", "Scene", "SceneResult", "load_scene", "run_scene", "output_folder", "OUTPUT_KINDS",
-           "STEPS", "LIMITS", "SCENE_DEPEND"]
+           "STEPS", "LIMITS", "SCENE_DEPEND", "SOUND_SCENE_DEPEND", "SOUND_KINDS", "KERNEL_KINDS"]
 
 STEPS = ("lattice", "evaluator", "expansion", "stability", "simulation")
 
@@ -77,6 +95,15 @@ LIMITS = {
 }
 
 #: modules whose code a scene block's data depends on (its cache key)
+#: modules whose code a sound block's data depends on
+SOUND_SCENE_DEPEND = ("symsph.studies.scenes", "symsph.analysis.sound", "symsph.analysis.sound_stability",
+                      "symsph.simulate.sound", "symsph.simulate.particles",
+                      "symsph.analysis.sound_dissipation", "symsph.derivation.linearise",
+                      "symsph.definitions.systems", "symsph.analysis.dispersion", "symsph.derivation.asymptotics",
+                      "symsph.derivation.lattice", "symsph.definitions.kernels", "symsph.definitions.schemes",
+                      "symsph.definitions._integrals", "symsph.numeric.evaluator", "symsph.numeric.native",
+                      "numeric/_kernels.c", "symsph.numeric.reference", "symsph.numeric.trigpoly",
+                      "symsph.core.integrators", "symsph.core.validate")
 SCENE_DEPEND = ("symsph.studies.scenes", "symsph.studies.records", "symsph.analysis.dispersion",
                 "symsph.analysis.stability", "symsph.derivation.asymptotics", "symsph.derivation.lattice",
                 "symsph.definitions.kernels", "symsph.definitions.schemes", "symsph.definitions._integrals",
@@ -100,13 +127,30 @@ _KIND_KEYS = {
     "stability": {"file": str, "phi": (list, dict)},
     "simulation": {"file": str, "K": _NUMBER, "phi": _NUMBER, "points": list},
     "stability_map": {"file": str, "K": dict, "phi": dict},
+    "sound_curve": {"file": str, "K": (int, float, dict), "phi": (int, float, dict)},
+    "sound_orders": {"file": str},
+    "sound_stability": {"file": str, "phi": (list, dict)},
+    "sound_cheapest": {"file": str, "K": (int, float, list), "target": _NUMBER, "nu": _NUMBER, "models": list,
+                       "N_max": int},
+    "sound_spurious": {"file": str, "K": dict, "phi": list, "alpha": _NUMBER, "delta": _NUMBER},
+    "sound_simulation": {"file": str, "points": list},
+    "sound_finite_amplitude": {"file": str, "K": list, "phi": _NUMBER, "amplitude": _NUMBER, "periods": _NUMBER},
 }
+#: kinds computed per formulation x kernel, and per kernel
+SOUND_KINDS = ("sound_curve", "sound_orders", "sound_stability", "sound_simulation", "sound_finite_amplitude")
+KERNEL_KINDS = ("sound_cheapest", "sound_spurious")
 _REQUIRED = {"orders": {"file"}, "adr_curve": {"file", "K", "phi"}, "error_map": {"file", "K", "phi"},
              "cheapest": {"file", "K", "target"}, "stability": {"file", "phi"},
-             "simulation": {"file"}, "stability_map": {"file", "K", "phi"}}
+             "simulation": {"file"}, "stability_map": {"file", "K", "phi"},
+             "sound_curve": {"file", "K", "phi"}, "sound_orders": {"file"}, "sound_stability": {"file", "phi"},
+             "sound_cheapest": {"file", "K", "target", "nu"}, "sound_spurious": {"file", "K", "phi"},
+             "sound_simulation": {"file", "points"}, "sound_finite_amplitude": {"file", "K", "phi"}}
 _EXTENSIONS = {"orders": (".json", ".txt"), "adr_curve": (".json", ".pdf", ".png"),
                "error_map": (".json", ".pdf", ".png"), "cheapest": (".json",), "stability": (".json",),
-               "simulation": (".json",), "stability_map": (".json", ".pdf", ".png")}
+               "simulation": (".json",), "stability_map": (".json", ".pdf", ".png"),
+               "sound_curve": (".json", ".pdf", ".png"), "sound_orders": (".json",), "sound_stability": (".json",),
+               "sound_cheapest": (".json",), "sound_spurious": (".json", ".pdf", ".png"),
+               "sound_simulation": (".json",), "sound_finite_amplitude": (".json",)}
 OUTPUT_KINDS = tuple(_KIND_KEYS)
 
 
@@ -137,6 +181,7 @@ class Scene:
     schemes: tuple
     kernels: tuple
     outputs: tuple
+    formulations: tuple = ()
 
     @property
     def stem(self):
@@ -202,6 +247,44 @@ def _check_points(path, key, n, limit_key, what):
         raise _err(path, key, f"{what} asks for {n:,} points, above the limit of {limit:,}")
 
 
+def _check_spacings(path, where, phi):
+    """``phi``: a range or a non-empty array of valid spacings (the stability kinds)."""
+    if isinstance(phi, dict):
+        _check_phi_range(path, f"{where}.phi", phi)
+        n = phi["points"]
+    else:
+        if not phi or not all(_is(v, _NUMBER) for v in phi):
+            raise _err(path, f"{where}.phi", "must be a non-empty array of numbers or a range")
+        for v in phi:
+            _check_phi(path, f"{where}.phi", v)
+        n = len(phi)
+    _check_points(path, f"{where}.phi", n, "stability_points", "the stability output")
+
+
+def _check_wavelengths(path, where, K):
+    """``K``: one valid wavelength or a non-empty array of them (the cheapest kinds)."""
+    Ks = K if isinstance(K, list) else [K]
+    if not Ks or not all(_is(v, _NUMBER) for v in Ks):
+        raise _err(path, f"{where}.K", "must be a positive number or a non-empty array of them")
+    for v in Ks:
+        _check_K(path, f"{where}.K", v)
+
+
+def _check_simulation_points(path, where, pts, rhs_evaluations, what, single=False):
+    """``[[K, phi], ...]``: resolvable, realisable lattices within the simulation budgets
+    (``single``: one point given as the keys ``K`` and ``phi`` of the output)."""
+    from ..simulate.particles import MAX_PARTICLES, check_resources, realise_lattice
+    for j, (Kv, ph) in enumerate(pts):
+        key = where if single else f"{where}.points[{j}]"
+        _check_phi(path, key, ph)
+        _check_K(path, key, Kv)
+        if Kv < 2 * ph:
+            raise _err(path, f"{where}.K" if single else key, f"K = {Kv} is below the resolvable limit 2 phi = {2 * ph}")
+        n, _, _ = _checked(path, key, lambda: realise_lattice(float(Kv), float(ph), MAX_PARTICLES))
+        _checked(path, key, lambda: check_resources(n, 2 * math.floor(1 / ph) + 1, rhs_evaluations,
+                                                    f"{what} at K = {Kv}, phi = {ph}"))
+
+
 def _check_output_size(path, key, n_values, pairs):
     estimate = n_values * pairs * 24          # bytes of JSON per number, measured
     if estimate > LIMITS["json_bytes"]:
@@ -250,22 +333,29 @@ def load_scene(path):
     sel = data.get("select")
     if not isinstance(sel, dict):
         raise _err(path, "select", "missing table [select] with schemes and kernels")
+    from ..analysis.sound import CATALOGUE
     for key in sel:
-        if key not in ("schemes", "kernels"):
-            raise _err(path, f"select.{key}", "unknown key (allowed: schemes, kernels)")
-    names = {}
-    for key, valid in (("schemes", SCHEMES), ("kernels", KERNELS)):
+        if key not in ("schemes", "kernels", "formulations"):
+            raise _err(path, f"select.{key}", "unknown key (allowed: schemes, kernels, formulations)")
+    outs = data.get("output")
+    if not isinstance(outs, list) or not outs:
+        raise _err(path, "output", "need at least one [[output]] block")
+    kinds = {b.get("kind") for b in outs if isinstance(b, dict)}
+    # schemes are needed by the Laplacian kinds, formulations by the per-formulation sound kinds
+    needed = {"kernels"} | ({"schemes"} if kinds - set(SOUND_KINDS) - set(KERNEL_KINDS) else set()) | (
+        {"formulations"} if kinds & set(SOUND_KINDS) else set())
+    names = {"schemes": (), "formulations": ()}
+    for key, valid in (("schemes", SCHEMES), ("kernels", KERNELS), ("formulations", tuple(CATALOGUE))):
         value = sel.get(key)
+        if value is None and key not in needed:
+            continue
         if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
             raise _err(path, f"select.{key}", "must be a non-empty array of names")
         for v in value:
             if v not in valid:
                 raise _err(path, f"select.{key}", f"unknown {key[:-1]} {v!r} (valid: {', '.join(valid)})")
         names[key] = tuple(dict.fromkeys(value))
-    pairs = len(names["schemes"]) * len(names["kernels"])
-    outs = data.get("output")
-    if not isinstance(outs, list) or not outs:
-        raise _err(path, "output", "need at least one [[output]] block")
+    pairs = max(len(names["schemes"]), len(names["formulations"]), 1) * len(names["kernels"])
     outputs, files = [], set()
     for i, block in enumerate(outs):
         where = f"output[{i}]"
@@ -295,10 +385,13 @@ def load_scene(path):
         files.add(fname)
         _validate_values(path, where, kind, block, pairs)
         outputs.append(Output(kind, fname, {k: v for k, v in block.items() if k not in ("kind", "file")}))
-    return Scene(path, meta.get("title", Path(path).stem), names["schemes"], names["kernels"], tuple(outputs))
+    return Scene(path, meta.get("title", Path(path).stem), names["schemes"], names["kernels"], tuple(outputs),
+                 names["formulations"])
 
 
 def _validate_values(path, where, kind, block, pairs):
+    if kind.startswith("sound_"):
+        return _validate_sound(path, where, kind, block, pairs)
     if kind == "adr_curve":
         _check_phi_range(path, f"{where}.phi", block["phi"])
         _check_K(path, f"{where}.K", block["K"])
@@ -316,11 +409,7 @@ def _validate_values(path, where, kind, block, pairs):
             raise _err(path, f"{where}.K", "every K lies below the resolvable limit 2 phi")
         _check_output_size(path, where, n, pairs)
     elif kind == "cheapest":
-        Ks = block["K"] if isinstance(block["K"], list) else [block["K"]]
-        if not Ks or not all(_is(v, _NUMBER) for v in Ks):
-            raise _err(path, f"{where}.K", "must be a positive number or a non-empty array of them")
-        for v in Ks:
-            _check_K(path, f"{where}.K", v)
+        _check_wavelengths(path, where, block["K"])
         if not 0 < block["target"] < 1:
             raise _err(path, f"{where}.target", "must lie in (0, 1)")
         N_max = block.get("N_max", 400)
@@ -328,17 +417,7 @@ def _validate_values(path, where, kind, block, pairs):
             raise _err(path, f"{where}.N_max", f"must lie in [1, {LIMITS['cheapest_N_max']:,}] "
                                                f"(1/phi within the validated range phi >= {validate.PHI_MIN:g})")
     elif kind == "stability":
-        phi = block["phi"]
-        if isinstance(phi, dict):
-            _check_phi_range(path, f"{where}.phi", phi)
-            n = phi["points"]
-        else:
-            if not phi or not all(_is(v, _NUMBER) for v in phi):
-                raise _err(path, f"{where}.phi", "must be a non-empty array of numbers or a range")
-            for v in phi:
-                _check_phi(path, f"{where}.phi", v)
-            n = len(phi)
-        _check_points(path, f"{where}.phi", n, "stability_points", "the stability output")
+        _check_spacings(path, where, block["phi"])
     elif kind == "simulation":
         if ("points" in block) == ("K" in block or "phi" in block):
             raise _err(path, where, "give either K and phi, or points = [[K, phi], ...]")
@@ -349,17 +428,83 @@ def _validate_values(path, where, kind, block, pairs):
                 raise _err(path, f"{where}.points", "must be a non-empty array of [K, phi] pairs")
         elif not ("K" in block and "phi" in block):
             raise _err(path, where, "kind 'simulation' needs K and phi")
-        from ..simulate.particles import MAX_PARTICLES, check_resources, realise_lattice
-        for j, (Kv, ph) in enumerate(block.get("points", [[block.get("K"), block.get("phi")]])):
-            key = f"{where}.points[{j}]" if "points" in block else where
-            _check_phi(path, key, ph)
-            _check_K(path, key, Kv)
-            if Kv < 2 * ph:
-                raise _err(path, key if "points" in block else f"{where}.K",
-                           f"K = {Kv} is below the resolvable limit 2 phi = {2 * ph}")
-            n, _, _ = _checked(path, key, lambda: realise_lattice(float(Kv), float(ph), MAX_PARTICLES))
-            _checked(path, key, lambda: check_resources(n, 2 * math.floor(1 / ph) + 1, 2004 * 4 * 2,
-                                                        f"the simulation at K = {Kv}, phi = {ph}"))
+        _check_simulation_points(path, where, block.get("points", [[block.get("K"), block.get("phi")]]),
+                                 2004 * 4 * 2, "the simulation", single="points" not in block)
+
+
+def _validate_sound(path, where, kind, block, pairs):
+    if kind == "sound_curve":
+        ranges = [key for key in ("K", "phi") if isinstance(block[key], dict)]
+        if len(ranges) != 1:
+            raise _err(path, where, "sound_curve needs one of K and phi as a range and the other as a number")
+        along = ranges[0]
+        if along == "K":
+            _check_K_range(path, f"{where}.K", block["K"])
+            _check_phi(path, f"{where}.phi", block["phi"])
+            if block["K"]["max"] < 2 * block["phi"]:
+                raise _err(path, f"{where}.K", "every K lies below the resolvable limit 2 phi")
+        else:
+            _check_phi_range(path, f"{where}.phi", block["phi"])
+            _check_K(path, f"{where}.K", block["K"])
+            if block["K"] < 2 * block["phi"]["max"]:
+                raise _err(path, f"{where}.K", f"K = {block['K']} is below the resolvable limit 2 phi = "
+                                               f"{2 * block['phi']['max']} at the largest phi")
+        n = block[along]["points"]
+        _check_points(path, f"{where}.{along}.points", n, "curve_points", "the curve")
+        _check_output_size(path, where, 3 * n, pairs)
+    elif kind == "sound_stability":
+        _check_spacings(path, where, block["phi"])
+    elif kind == "sound_cheapest":
+        from ..analysis.sound_dissipation import MODELS
+        _check_wavelengths(path, where, block["K"])
+        if not 0 < block["target"] < 1:
+            raise _err(path, f"{where}.target", "must lie in (0, 1)")
+        if not 0 < block["nu"] <= 1e6:
+            raise _err(path, f"{where}.nu", "must lie in (0, 1e6] (nu/(c h))")
+        models = block.get("models", list(MODELS))
+        if not models or not all(isinstance(m, str) for m in models):
+            raise _err(path, f"{where}.models", "must be a non-empty array of model names")
+        for m in models:
+            if m not in MODELS:
+                raise _err(path, f"{where}.models", f"unknown dissipation model {m!r} (valid: {', '.join(MODELS)})")
+        N_max = block.get("N_max", 200)
+        if not 1 <= N_max <= LIMITS["cheapest_N_max"]:
+            raise _err(path, f"{where}.N_max", f"must lie in [1, {LIMITS['cheapest_N_max']:,}]")
+    elif kind == "sound_simulation":
+        pts = block["points"]
+        if not pts or not all(isinstance(pt, list) and len(pt) == 2 and all(_is(v, _NUMBER) for v in pt)
+                              for pt in pts):
+            raise _err(path, f"{where}.points", "must be a non-empty array of [K, phi] pairs")
+        # sound_mode's own estimate at its largest: 3 fields x 4 stages x 4 offsets x nested
+        _check_simulation_points(path, where, pts, 4 * 3 * 4 * 2, "the sound simulation")
+    elif kind == "sound_finite_amplitude":
+        Ks = block["K"]
+        if not Ks or not all(_is(v, _NUMBER) for v in Ks):
+            raise _err(path, f"{where}.K", "must be a non-empty array of numbers")
+        _check_phi(path, f"{where}.phi", block["phi"])
+        for v in Ks:
+            _check_K(path, f"{where}.K", v)
+            ratio = v / block["phi"]
+            if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) > 4096:
+                raise _err(path, f"{where}.K", f"K/phi = {ratio:g} must be an integer up to 4096 (one wavelength "
+                                               "in the box)")
+        if not 1e-8 <= block.get("amplitude", 1e-3) <= 0.2:
+            raise _err(path, f"{where}.amplitude", "must lie in [1e-8, 0.2]")
+        if not 0 < block.get("periods", 1.25) <= 100:
+            raise _err(path, f"{where}.periods", "must lie in (0, 100]")
+    elif kind == "sound_spurious":
+        _check_K_range(path, f"{where}.K", block["K"])
+        phi = block["phi"]
+        if not phi or not all(_is(v, _NUMBER) for v in phi):
+            raise _err(path, f"{where}.phi", "must be a non-empty array of numbers")
+        for v in phi:
+            _check_phi(path, f"{where}.phi", v)
+        for key, default in (("alpha", 1.0), ("delta", 0.1)):
+            if not 0 < block.get(key, default) <= 1e6:
+                raise _err(path, f"{where}.{key}", "must lie in (0, 1e6]")
+        n = block["K"]["points"] * len(phi)
+        _check_points(path, where, n, "map_points", "the spurious-damping output")
+        _check_output_size(path, where, n, pairs)
 
 
 # ---- the steps ------------------------------------------------------------------------------
@@ -432,6 +577,147 @@ def _compute(out, scheme, kobj, d):
     raise AssertionError(out.kind)
 
 
+def _compute_sound(out, name, kern):
+    """The data of one sound output for one (formulation, kernel) or, for the per-kernel
+    kinds, one kernel (``name`` is then ``None``)."""
+    from ..analysis import sound as snd
+    p = out.params
+    if out.kind == "sound_orders":
+        return snd.catalogue_entry(name, kern)
+    if out.kind == "sound_curve":
+        w = snd.wave(kern, **snd.CATALOGUE[name])
+        along = "K" if isinstance(p["K"], dict) else "phi"
+        xs = _grid(p[along])
+        Kv = xs if along == "K" else np.full_like(xs, float(p["K"]))
+        ph = xs if along == "phi" else np.full_like(xs, float(p["phi"]))
+        ok = Kv >= 2 * ph
+        phase = np.full(xs.shape, np.nan)
+        phase[ok] = w.phase_speed_error(Kv[ok], ph[ok])
+        damping = None
+        if w.dissipative:
+            damping = np.full(xs.shape, np.nan)
+            damping[ok] = w.damping_error(Kv[ok], ph[ok])
+        clean = lambda a: [None if not math.isfinite(v) else v for v in a.tolist()]    # noqa: E731
+        return {"along": along, along: xs.tolist(), "K" if along == "phi" else "phi": float(p[
+            "K" if along == "phi" else "phi"]), "phase_error": clean(phase),
+            "damping_error": None if damping is None else clean(damping), "dissipative": w.dissipative}
+    if out.kind == "sound_stability":
+        w = snd.wave(kern, **snd.CATALOGUE[name])
+        phis = _grid(p["phi"]) if isinstance(p["phi"], dict) else np.asarray(p["phi"], dtype=float)
+        rows = []
+        for ph in phis.tolist():
+            v = w.lattice_stability(ph)
+            rows.append({"phi": ph, "verdict": v.verdict, "growth": v.growth,
+                         "K_growth": None if math.isinf(v.K_growth) else v.K_growth,
+                         "dt_rk4": float(w.dt_max(ph, "rk4")) if v.verdict == "stable" else None,
+                         "conditions": [list(c) for c in v.conditions]})
+        return {"continuum": w.continuum_stability()[0], "spacings": rows}
+    if out.kind == "sound_simulation":
+        from ..simulate.sound import sound_mode
+        w = snd.wave(kern, **snd.CATALOGUE[name])
+        runs = []
+        for Kv, ph in p["points"]:
+            r = sound_mode(kern, float(Kv), float(ph), **snd.CATALOGUE[name])
+            derived = complex(w.omega(r.K_realised, float(ph), precision=40))
+            runs.append({"K": r.K_realised, "phi": float(ph), "n_particles": r.n_particles,
+                         "omega_sim": [r.omega.real, r.omega.imag], "omega": [derived.real, derived.imag],
+                         "relative_difference": abs(r.omega - derived) / abs(derived), "accuracy": r.accuracy})
+        cache.note(f"simulation:{name}/{kern}", True)
+        return runs
+    if out.kind == "sound_finite_amplitude":
+        return _finite_amplitude(p, name, kern)
+    if out.kind == "sound_cheapest":
+        from ..analysis.sound_dissipation import MODELS, cheapest_dissipation
+        Ks = p["K"] if isinstance(p["K"], list) else [p["K"]]
+        return [r.as_record() for Kv in Ks for r in cheapest_dissipation(
+            float(Kv), p["target"], p["nu"], [kern], p.get("models", MODELS), p.get("N_max", 200))]
+    if out.kind == "sound_spurious":
+        from ..analysis.sound_dissipation import spurious_damping
+        Ks = _grid(p["K"])
+        out_rows = []
+        for model, key, default in (("monaghan", "alpha", 1.0), ("delta-sph", "delta", 0.1)):
+            try:
+                out_rows.append(spurious_damping(model, kern, p.get(key, default), Ks, p["phi"]).as_record())
+            except SchemeError as err:        # no closed form for this kernel: recorded, not fatal
+                out_rows.append({"model": model, "kernel": kern, "strength": p.get(key, default),
+                                 "refused": str(err)})
+        return out_rows
+    raise AssertionError(out.kind)
+
+
+def _finite_amplitude(p, name, kern):
+    """The particle code at finite amplitude against the nonlinear PDE, beside the linear
+    theory's prediction of that error (the derived lattice roots against the PDE's)."""
+    from ..analysis import sound as snd
+    from ..derivation.linearise import Omega, k
+    from ..simulate.finite_amplitude import finite_amplitude_wave
+    import sympy as sp
+    f = snd.CATALOGUE[name]
+    if f.get("density") != "continuity" or f.get("background", 0.0) or f.get("viscosity") in (None, "monaghan") \
+            or f.get("diffusion"):
+        raise SchemeError(f"the finite-amplitude check needs continuity density, no background pressure and a "
+                          f"Laplacian viscosity; {name} is not one")
+    w = snd.wave(kern, **f)
+    coeffs = sp.Poly(w.exact_polynomial.as_expr(), Omega).all_coeffs()
+    runs = []
+    for Kv in p["K"]:
+        r = finite_amplitude_wave(kern, K=float(Kv), phi=float(p["phi"]), amplitude=p.get("amplitude", 1e-3),
+                                  periods=p.get("periods", 1.25), nu=f["nu"], viscosity=f["viscosity"],
+                                  pressure=f["pressure"])
+        kk = 2 * math.pi / r.K
+        roots = []
+        for om in (w.modes(r.K, r.phi), np.roots([complex(sp.N(c.subs(k, kk))) for c in coeffs])):
+            s1, s2 = -1j * kk * om[np.argsort(-np.abs(om))][:2]       # the displacement mode dropped
+            # v(t)/A of the standing wave released at rest density: exp(B t)_vv, B_vv = s1 + s2
+            roots.append((s1 * np.exp(s1 * r.T) - s2 * np.exp(s2 * r.T)) / (s1 - s2))
+        predicted = float(abs(roots[0] - roots[1]))
+        runs.append({**r.as_dict(), "linear_prediction": predicted, "ratio": r.error / predicted})
+    cache.note(f"simulation:{name}/{kern}", True)
+    return runs
+
+
+def _run_sound_block(path, name, kern, outputs):
+    """Every sound output of one (formulation, kernel), or of one kernel: ``(data, steps, cached)``."""
+    per_kernel = name is None
+    with cache.ledger() as log:
+        data = {}
+        for i, out in enumerate(outputs):
+            if (out.kind in KERNEL_KINDS) != per_kernel or not out.kind.startswith("sound_"):
+                continue
+            try:
+                data[i] = _compute_sound(out, name, kern)
+            except SchemeError as exc:
+                # a combination symsph cannot analyse (no closed form): recorded, so that one
+                # refused pair does not cost the whole scene
+                data[i] = {"refused": str(exc)}
+            except SymsphError as exc:
+                what = kern if per_kernel else f"{name} x {kern}"
+                raise SceneError(f"{path}: output[{i}] ({out.kind}, {what}): {exc}") from None
+        cache.note(f"sound:{name or 'models'}/{kern}", True)
+    computed = list(dict.fromkeys(log.computed))
+    return data, computed, [step for step in dict.fromkeys(log.cached) if step not in computed]
+
+
+def _cached_sound_block(path, name, kern, outputs):
+    from ..analysis.sound import CATALOGUE
+    from ..definitions.kernels import kernel as get_kernel
+    kobj = get_kernel(kern)
+    key = (name, repr(sorted(CATALOGUE[name].items())) if name else None, kobj.name, kobj.content_key,
+           repr([(o.kind, sorted(o.params.items())) for o in outputs]))
+    return _through_block_cache("scene-sound-block", key, SOUND_SCENE_DEPEND, f"block:{name or 'models'}/{kern}",
+                                lambda: _run_sound_block(path, name, kern, outputs))
+
+
+def _through_block_cache(step, key, depend, label, run):
+    """``(data, steps, cached)`` of a block: from the block cache, or ``run()`` and stored."""
+    found, value = cache.lookup(step, key, depend) if cache.enabled() else (False, None)
+    if found:
+        return value, [], [label]
+    data, steps, hits = run()
+    cache.store(step, key, data, depend)
+    return data, steps, hits
+
+
 def _run_block(path, scheme, kern, outputs):
     """Everything one (scheme, kernel) needs for ``outputs``: ``(data, steps, cached)``."""
     from ..analysis.dispersion import dispersion, orders
@@ -473,13 +759,8 @@ def _block_key(pair, outputs):
 
 def _cached_block(path, scheme, kern, outputs):
     """A block from the block cache, or computed (and stored) when missing."""
-    key = _block_key((scheme, kern), outputs)
-    found, value = cache.lookup("scene-block", key, SCENE_DEPEND) if cache.enabled() else (False, None)
-    if found:
-        return value, [], [f"block:{scheme}/{kern}"]
-    data, steps, hits = _run_block(path, scheme, kern, outputs)
-    cache.store("scene-block", key, data, SCENE_DEPEND)
-    return data, steps, hits
+    return _through_block_cache("scene-block", _block_key((scheme, kern), outputs), SCENE_DEPEND,
+                                f"block:{scheme}/{kern}", lambda: _run_block(path, scheme, kern, outputs))
 
 
 # ---- writing outputs --------------------------------------------------------------------------
@@ -497,12 +778,36 @@ def _write_atomic(path, text=None, fig=None):
             tmp.unlink()
 
 
-def _write_outputs(scene, blocks, out_dir):
+def _write_sound_output(scene, i, out, sound_blocks, path):
+    from .records import sound_record
+    if out.kind in KERNEL_KINDS:
+        payload = {k: sound_blocks[(None, k)][i] for k in scene.kernels}
+        if out.kind == "sound_cheapest":
+            rows = [r for k in scene.kernels for r in payload[k]]
+            rows.sort(key=lambda r: (r["K"], r["refused"] is not None, r["neighbours"] is None, r["neighbours"] or 0,
+                                     r["model"], r["kernel"]))
+            payload = rows
+    else:
+        payload = {f"{f}/{k}": sound_blocks[(f, k)][i] for f in scene.formulations for k in scene.kernels}
+        if out.kind == "sound_orders":
+            _write_atomic(path, json.dumps([sound_record(row) for row in payload.values()], indent=1) + "\n")
+            return
+    if path.suffix == ".json":
+        _write_atomic(path, json.dumps({"scene": scene.title, "kind": out.kind, "params": out.params,
+                                        "results": payload}, indent=1) + "\n")
+    else:
+        from .figures import scene_figure
+        _write_atomic(path, fig=scene_figure(out.kind, out.params, payload))
+
+
+def _write_outputs(scene, blocks, out_dir, sound_blocks=None):
     written = []
     pairs = [(s, k) for s in scene.schemes for k in scene.kernels]
     for i, out in enumerate(scene.outputs):
         path = out_dir / out.file
-        if out.kind == "orders":
+        if out.kind.startswith("sound_"):
+            _write_sound_output(scene, i, out, sound_blocks, path)
+        elif out.kind == "orders":
             records = [blocks[p][i] for p in pairs]
             if path.suffix == ".json":
                 _write_atomic(path, json.dumps(records, indent=1) + "\n")
@@ -545,6 +850,10 @@ def output_folder(path, probe_write=True):
     return out
 
 
+def _dispatch(function, args):
+    return function(*args)
+
+
 @dataclass
 class SceneResult:
     scene: Scene
@@ -564,13 +873,27 @@ def run_scene(scene, out=None, jobs=1, progress=None):
     validate.integer(jobs, "jobs", lo=1)
     out_dir = output_folder(Path(out) if out is not None else Path("scene-output") / scene.stem)
     start = time.perf_counter()
-    pairs = [(s, k) for s in scene.schemes for k in scene.kernels]
-    results = run_blocks(_cached_block, [(scene.path, s, k, scene.outputs) for s, k in pairs], jobs=jobs,
-                         progress=progress, label=lambda b: f"{b[1]} x {b[2]}")
-    blocks, steps, hits = {}, [], []
-    for pair, (data, ran, cached) in zip(pairs, results):
-        blocks[pair] = data
+    laplacian = tuple(o for o in scene.outputs if not o.kind.startswith("sound_"))
+    pairs = [(s, k) for s in scene.schemes for k in scene.kernels] if laplacian else []
+    kinds = {o.kind for o in scene.outputs}
+    sound_pairs = ([(f, k) for f in scene.formulations for k in scene.kernels] if kinds & set(SOUND_KINDS) else []) + (
+        [(None, k) for k in scene.kernels] if kinds & set(KERNEL_KINDS) else [])
+    # the Laplacian blocks see only the Laplacian outputs, so adding a sound output to a
+    # scene keeps their cache; indices stay those of scene.outputs
+    lap_outputs = tuple(o if not o.kind.startswith("sound_") else None for o in scene.outputs)
+    work = [(_cached_block, (scene.path, s, k, tuple(o for o in lap_outputs if o is not None)), ("lap", s, k))
+            for s, k in pairs]
+    work += [(_cached_sound_block, (scene.path, f, k, scene.outputs), ("sound", f, k)) for f, k in sound_pairs]
+    results = run_blocks(_dispatch, [(fn, args) for fn, args, _ in work], jobs=jobs, progress=progress,
+                         label=lambda b: (f"{b[1][1]} x {b[1][2]}" if b[1][1] is not None else f"models x {b[1][2]}"))
+    blocks, sound_blocks, steps, hits = {}, {}, [], []
+    lap_index = [i for i, o in enumerate(lap_outputs) if o is not None]
+    for (_, _, (family, a, b)), (data, ran, cached) in zip(work, results):
+        if family == "lap":
+            blocks[(a, b)] = {lap_index[j]: v for j, v in data.items()}
+        else:
+            sound_blocks[(a, b)] = data
         steps.extend(ran)
         hits.extend(cached)
-    files = _write_outputs(scene, blocks, out_dir)
+    files = _write_outputs(scene, blocks, out_dir, sound_blocks)
     return SceneResult(scene, files, steps, hits, time.perf_counter() - start)

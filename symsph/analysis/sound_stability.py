@@ -1,0 +1,202 @@
+r"""Stability of sound waves on the lattice: Routh--Hurwitz conditions as certified
+cosine polynomials.
+
+At fixed ``phi`` every block of a :class:`~symsph.analysis.sound.Wave` is a lattice sum
+over the ``N ~ 1/phi`` neighbours inside the support, so with ``s = -i omega dx/c`` the
+characteristic polynomial (its exact roots ``s = 0`` removed) is monic with real
+coefficients ``c_j(theta)``, ``theta = k dx``, that are *cosine polynomials* in ``theta``
+(checked: the sine parts come in pairs).  No mode grows (``Re s <= 0`` for every root) iff
+
+* degree 1: ``c_1 >= 0``;
+* degree 2: ``c_1 >= 0`` and ``c_2 >= 0``;
+* degree 3: ``c_1, c_2, c_3 >= 0`` and ``c_1 c_2 - c_3 >= 0``
+
+(closed Routh--Hurwitz conditions; for degree <= 3 they are exact, boundaries included:
+a boundary case factors into a neutral pair and a decaying or zero root).  Every
+condition is a cosine polynomial ``f(theta)`` with ``f(0) = 0`` (each ``c_j`` carries a
+factor ``k^2`` or more), so its sign on ``(0, pi]`` is decided by the certified minimum
+of ``f/theta^2`` of :class:`symsph.numeric.trigpoly.CosinePolynomial` (Taylor models
+with rigorous remainders): a negative band, however narrow, cannot be missed.  The
+coefficients of ``f`` are computed exactly up to rounding from samples on ``G``
+midpoints (a discrete cosine transform, exact for degree below ``G``); ``G`` is
+doubled until the top half of the coefficients is at rounding level, which certifies
+the degree.
+
+``"stable"`` means every condition is ``>= -TOLERANCE`` times its own scale
+``max |f/theta^2|``: a neutral system (no dissipation) is stable in this sense when
+its conservative coefficient is non-negative (no pairing/tensile instability).
+
+>>> from symsph import sound
+>>> w = sound.wave("wendland_c4", density="summation", pressure="symmetric", background=1.0)
+>>> w.lattice_stability(0.1).verdict
+'stable'
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import sympy as sp
+
+from ..core import validate
+from ..core.errors import SchemeError
+from ..derivation.linearise import k
+from ..numeric.trigpoly import CosinePolynomial
+
+__all__ = ["LatticeStability", "lattice_stability", "TOLERANCE", "hurwitz_conditions"]
+
+#: a condition ``f/theta^2 >= -TOLERANCE * max|f/theta^2|`` counts as satisfied: the
+#: rounding of the sampled coefficients (float64 blocks, ~1e-16 of their size, amplified
+#: by at most the degree's log in the transform) is below it
+TOLERANCE = 1e-11
+#: largest transform size tried before the degree is declared uncertified
+_G_MAX = 1 << 16
+#: the top half of the transform counts as empty below this fraction of the largest coefficient
+_TAIL = 1e-13
+
+
+class LatticeStability(NamedTuple):
+    """The lattice verdict at one spacing (plain data).
+
+    ``verdict``: ``"stable"`` (every condition certified ``>= -tol``), ``"unstable"`` (a
+    condition is certified negative beyond rounding) or ``"undecided"``.  ``conditions``:
+    per Hurwitz condition, ``(name, min of f/theta^2 relative to its scale, theta at the
+    min, certified sign)``.  ``growth``: the largest ``Im omega h/c`` of any mode (from the
+    roots, 0 when stable), at wavelength ``K_growth``.  ``degree``: the certified degree
+    of the cosine polynomials in ``theta``.
+    """
+
+    phi: float
+    verdict: str
+    conditions: tuple
+    growth: float
+    K_growth: float
+    degree: int
+
+
+def hurwitz_conditions(c):
+    """The closed Routh--Hurwitz conditions ``[(name, value)]`` of ``s^n + c_1 s^(n-1) + ...
+    + c_n`` (``c = [c_1, ..., c_n]``: numbers, arrays or SymPy expressions), ``n <= 3``;
+    each must be ``>= 0``."""
+    n = len(c)
+    if n == 1:
+        return [("c1", c[0])]
+    if n == 2:
+        return [("c1", c[0]), ("c2", c[1])]
+    if n == 3:
+        return [("c1", c[0]), ("c2", c[1]), ("c3", c[2]), ("c1*c2-c3", c[0] * c[1] - c[2])]
+    raise SchemeError(f"lattice stability of a degree-{n} relation: closed Routh-Hurwitz conditions are "
+                      "implemented for degree <= 3")
+
+
+class _Condition(NamedTuple):
+    name: str
+    function: object        # (k, *Y) -> value (numpy)
+    zero_order: int         # f ~ k^(2 p) at k -> 0 (from the continuum limit)
+    identically_zero: bool
+
+
+def _conditions(w):
+    """The Routh--Hurwitz conditions of ``w`` as functions of ``(k, Y_0, ...)`` (memoised
+    on the wave): ``s = -i omega`` with ``c = h = 1``; ``Omega = i s/k``, so the
+    coefficient of ``s^(n-j)`` in the monic relation is ``a_(n-j) (k/i)^j``."""
+    memo = w.__dict__.get("_hurwitz")
+    if memo is not None:
+        return memo
+    n, r = w.degree, w._zero_low
+    a = w._coefficient_exprs
+    c = [sp.expand(sp.cancel(a[n - j] * (k / sp.I) ** j / a[n])) for j in range(1, n - r + 1)]
+    out = []
+    for name, expr in hurwitz_conditions(c):
+        expr = sp.expand(sp.cancel(expr))
+        if sp.im(sp.expand_complex(expr)).simplify() != 0:
+            raise SchemeError(f"{w.system.name}: the lattice relation in s has complex coefficients")
+        expr = sp.re(expr) if expr.has(sp.I) else expr
+        zero = expr == 0
+        cont = sp.expand(expr.subs({y: 1 for y in w._Y}))
+        if zero or cont == 0:
+            order = 1
+        else:
+            num = sp.Poly(sp.numer(sp.together(cont)), k)
+            order = min(m[0] for m in num.monoms())
+            if order % 2:
+                raise SchemeError(f"{w.system.name}: condition {name} is odd in k at long waves")
+            order //= 2
+        out.append(_Condition(name, sp.lambdify((k,) + tuple(w._Y), expr, "numpy"), max(order, 1), zero))
+    w.__dict__["_hurwitz"] = out
+    return out
+
+
+def _condition_values(w, conditions, theta, ph):
+    """``g(theta) = f(theta) / (2 sin^2(theta/2))^(p-1)`` of every condition at ``theta``
+    (``f`` with ``s`` in units of ``c/dx``: weight ``phi^j`` on ``c_j``, so ``k = theta/phi``
+    and an overall ``phi^w``; the positive factor does not change signs).  Dividing the
+    known zero of order ``2p`` at ``theta = 0`` leaves a double zero, as the certificate
+    needs; the values are computed from blocks accurate to rounding relative to
+    themselves, so the division loses nothing."""
+    Kv = 2 * math.pi * ph / theta
+    Y, _ = w._blocks_at(Kv, np.full_like(Kv, ph))
+    kk = theta / ph
+    out = []
+    for cnd in conditions:
+        if cnd.identically_zero:
+            out.append(None)
+            continue
+        f = np.asarray(cnd.function(kk, *Y), dtype=complex).real * np.ones_like(theta)
+        out.append(f / (2 * np.sin(theta / 2) ** 2) ** (cnd.zero_order - 1))
+    return out
+
+
+def _cosine_coefficients(values):
+    """``a_m`` with ``f(theta_k) = sum_m a_m cos(m theta_k)`` at ``theta_k = (k + 1/2) pi/G``
+    (a DCT-II by one FFT of length ``4 G``; exact for degree below ``G``)."""
+    G = values.size
+    v = np.zeros(4 * G)
+    v[1:2 * G:2] = values
+    v[2 * G + 1::2] = values[::-1]
+    y = np.fft.rfft(v).real[:G] / 2          # sum_k f_k cos(pi m (2k+1)/(2G))
+    a = 2 * y / G
+    a[0] /= 2
+    return a
+
+
+def lattice_stability(w, phi_value):
+    """The certified :class:`LatticeStability` of wave ``w`` at spacing ``phi``."""
+    ph = float(validate.spacing(phi_value))
+    conditions = _conditions(w)
+    N = math.ceil(1 / ph) + 1
+    G = max(64, 1 << math.ceil(math.log2(16 * N)))
+    while True:
+        theta = (np.arange(G) + 0.5) * (math.pi / G)
+        values = _condition_values(w, conditions, theta, ph)
+        coeffs = [None if v is None else _cosine_coefficients(v) for v in values]
+        tails_ok = all(a is None or np.max(np.abs(a[G // 2:])) <= _TAIL * max(np.max(np.abs(a)), 1e-300)
+                       for a in coeffs)
+        if tails_ok or G >= _G_MAX:
+            break
+        G *= 2
+    degree, results, signs = 0, [], []
+    for cnd, a in zip(conditions, coeffs):
+        if a is None:
+            results.append((cnd.name, 0.0, 0.0, 1))      # zero by structure (no dissipation)
+            signs.append(1)
+            continue
+        big = np.flatnonzero(np.abs(a) > _TAIL * max(np.max(np.abs(a)), 1e-300))
+        n_eff = int(big.max()) if big.size else 0
+        degree = max(degree, n_eff + cnd.zero_order - 1)
+        f = CosinePolynomial(a[: n_eff + 1]).with_zero_at_origin()
+        probe = theta[:: max(1, G // 4096)]
+        scale = float(np.max(np.abs(f(probe) / probe ** 2)))
+        if not scale > 0:
+            results.append((cnd.name, 0.0, 0.0, 1))
+            signs.append(1)
+            continue
+        m = CosinePolynomial(f.a / scale).minimum_of_ratio(True, TOLERANCE, refine=4)
+        sign = m.sign if tails_ok else min(m.sign, 0)
+        results.append((cnd.name, float(m.M_min), float(m.theta), int(sign)))
+        signs.append(sign)
+    verdict = "unstable" if -1 in signs else ("stable" if all(s == 1 for s in signs) else "undecided")
+    growth, K_growth = (0.0, math.inf) if verdict == "stable" else w.max_growth(ph)
+    return LatticeStability(ph, verdict, tuple(results), float(growth), float(K_growth), degree)

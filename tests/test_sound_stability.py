@@ -1,0 +1,138 @@
+"""Lattice stability of sound waves: the certified Routh--Hurwitz verdicts against brute-force
+root scans and against the independent 110-digit linearisation of the particle equations."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symsph import sound
+from symsph.analysis.sound import CATALOGUE, catalogue_stability
+
+from symsph.definitions.kernels import kernel
+
+sys.path.insert(0, str(Path(__file__).parent))
+import sound_reference as ref  # noqa: E402
+
+KERNELS = ("wendland_c4", "cubic_spline", "quintic_spline", "gaussian")
+SPACINGS = (0.25, 1 / 7.5, 0.05)
+CASES = [(name, kern) for name in CATALOGUE for kern in KERNELS
+         if not ("monaghan" in name and kern == "gaussian")]      # refused: no closed form
+
+
+def brute_growth(w, ph, points=40001):
+    """``max Im(omega) dx/c`` over every mode on a dense ``theta = k dx`` grid (roots of the
+    relation, not the Hurwitz conditions), and the ``theta`` where it is attained."""
+    theta = np.unique(np.concatenate([np.geomspace(1e-5, 0.1, points // 4), np.linspace(0.1, math.pi, points)]))
+    Kv = 2 * math.pi * ph / theta
+    modes = w.modes(Kv, np.full_like(Kv, ph))
+    s = theta[:, None] * modes               # omega dx / c = Omega k dx
+    g = np.max(s.imag, axis=-1)
+    i = int(np.argmax(g))
+    return float(g[i]), float(theta[i]), float(np.max(np.abs(s)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,kern", CASES, ids=[f"{n}-{k}" for n, k in CASES])
+def test_certified_verdict_agrees_with_a_dense_root_scan(name, kern):
+    w = sound.wave(kern, **CATALOGUE[name])
+    for ph in SPACINGS:
+        v = w.lattice_stability(ph)
+        assert v.verdict in ("stable", "unstable"), (ph, v)
+        g, th, scale = brute_growth(w, ph)
+        # a neutral double root (s^2 = 0 at theta -> 0, or a neutral pair) is split by
+        # float64 rounding by up to sqrt(eps) |s| ~ 1.5e-8 |s|: growth below 1e-7 |s| is
+        # rounding; every instability found here grows at 1e-4 |s| or more
+        if v.verdict == "stable":
+            assert g <= 1e-7 * scale, (ph, g, th)
+        else:
+            assert g > 1e-6 * scale, (ph, g, th)
+            assert v.growth == pytest.approx(g / ph, rel=1e-3)     # growth in h/c units: / phi
+
+
+def _reference_growth(kern, formulation, ph, wavelength_dx):
+    """``max Im(omega) h/c`` over the modes of the 110-digit reference at ``K = M phi``
+    (``phi`` dyadic, so the float lattice is the reference's exactly)."""
+    K = ph * wavelength_dx
+    n = wavelength_dx * math.ceil((2 / ph + 2) / wavelength_dx)      # whole wavelengths, beyond the support
+    k = 2 * math.pi / K
+    return max(float((k * complex(om)).imag) for om in ref.modes(kernel(kern), formulation, K, ph, n))
+
+
+@pytest.mark.slow
+def test_pairing_instability_of_the_truncated_gaussian_with_background_pressure():
+    """A finding: with ``P_bg = rho c^2`` the truncated Gaussian lets waves of about three
+    particle spacings grow once the support holds 7.5 or more spacings (its conservative
+    coefficient ``c_2`` turns negative there); the Wendland C4 kernel does not."""
+    form = CATALOGUE["summation/symmetric/P_bg=1"]
+    w = sound.wave("gaussian", **form)
+    assert w.lattice_stability(0.2).verdict == "stable"
+    v = w.lattice_stability(0.1)
+    assert v.verdict == "unstable" and v.growth > 0.1
+    c2 = dict((c[0], c) for c in v.conditions)["c2"]
+    assert c2[3] == -1 and c2[1] < -1e-5
+    # the independent linearisation of the particle equations: the wave of 3 dx grows
+    # (1/phi = 32/3: not an integer, where the truncated Gaussian's jump at q = 1 would put a
+    # delta function in the summation density's derivative)
+    ph = 0.09375
+    g = _reference_growth("gaussian", dict(form), ph, 3)
+    assert g > 0.05
+    ours = float(np.max(w.modes(3 * ph, ph).imag)) * 2 * math.pi / (3 * ph)
+    assert ours == pytest.approx(g, rel=1e-10)
+    assert sound.wave("wendland_c4", **form).lattice_stability(0.1).verdict == "stable"
+
+
+@pytest.mark.slow
+def test_a_narrow_long_wave_band_is_found_near_the_delta_sph_threshold():
+    """Symmetric pressure, ``P_bg = rho c^2``, delta-SPH ``D = 0.1`` and Brookshaw viscosity:
+    the continuum is unstable for ``nu < (2 beta - 1) D = 0.1``.  Just below it the lattice
+    grows only for ``k dx`` below about 0.01 and by ``1e-8 c/dx``; the certificate finds
+    that band, and also that at ``phi = 1/4`` the lattice error of the blocks moves the
+    threshold below ``nu = 0.0999`` (stable there although the continuum is not)."""
+    w = sound.wave("wendland_c4", density="continuity", pressure="symmetric", background=1.0,
+                   viscosity="brookshaw", nu=0.0999, diffusion=0.1)
+    assert w.continuum_stability()[0] == "unstable"
+    v = w.lattice_stability(0.1)
+    assert v.verdict == "unstable"
+    g, th, scale = brute_growth(w, 0.1, points=200001)
+    assert 0 < g < 1e-7 and th < 0.01
+    stable = w.lattice_stability(0.25)
+    assert stable.verdict == "stable"
+    g, th, scale = brute_growth(w, 0.25, points=200001)
+    assert g <= 1e-9 * scale
+    above = sound.wave("wendland_c4", density="continuity", pressure="symmetric", background=1.0,
+                       viscosity="brookshaw", nu=0.1001, diffusion=0.1)
+    assert above.continuum_stability()[0] == "damped"
+    assert all(above.lattice_stability(ph).verdict == "stable" for ph in (0.25, 0.1, 1 / 30))
+
+
+@pytest.mark.slow
+def test_delta_sph_with_background_pressure_and_no_viscosity_grows_on_every_lattice():
+    w = sound.wave("cubic_spline", **CATALOGUE["continuity/symmetric/P_bg=1/delta-sph"])
+    for ph in (0.5, 0.2, 1 / 7.5, 0.02):
+        v = w.lattice_stability(ph)
+        assert v.verdict == "unstable"
+        # the growth rate is of order c/h: the long-wave instability of the continuum
+        g, _, _ = brute_growth(w, ph)
+        assert v.growth == pytest.approx(g / ph, rel=1e-3) and v.growth > 0.05
+
+
+def test_stability_summary_is_plain_data_and_withholds_dt_when_unstable():
+    st = catalogue_stability("continuity/symmetric/P_bg=1/delta-sph", "wendland_c4")
+    rec = st.as_record()
+    assert rec["continuum"] == "unstable" and rec["lattice"] == "unstable" and rec["dt_rk4"] is None
+    assert len(rec["unstable_spacings"]) == len(rec["spacings"])
+    ok = catalogue_stability("continuity/difference/brookshaw", "wendland_c4")
+    assert ok.lattice_summary == "stable" and ok.unstable_spacings == ()
+    w = sound.wave("wendland_c4", **CATALOGUE["continuity/difference/brookshaw"])
+    assert ok.dt_rk4 == pytest.approx(w.dt_max(0.1, "rk4"), rel=1e-12)
+
+
+def test_neutral_systems_are_stable_with_zero_dissipation_conditions():
+    w = sound.wave("wendland_c4", density="summation", pressure="symmetric")
+    v = w.lattice_stability(0.1)
+    assert v.verdict == "stable" and v.growth == 0.0
+    names = [c[0] for c in v.conditions]
+    assert names == ["c1", "c2"] and v.conditions[0][1:] == (0.0, 0.0, 1)     # c1 = 0 by structure
