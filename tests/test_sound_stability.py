@@ -136,3 +136,26 @@ def test_neutral_systems_are_stable_with_zero_dissipation_conditions():
     assert v.verdict == "stable" and v.growth == 0.0
     names = [c[0] for c in v.conditions]
     assert names == ["c1", "c2"] and v.conditions[0][1:] == (0.0, 0.0, 1)     # c1 = 0 by structure
+
+
+def test_max_growth_reports_no_growth_where_the_lattice_is_certified_stable():
+    """The dense scan splits the neutral double root at theta -> 0 by rounding (1.5e-8 here);
+    with a certified stable verdict max_growth says 0, not growth."""
+    w = sound.wave("cubic_spline", density="summation", pressure="symmetric", background=1.0)
+    assert w._scan_growth(0.05, 2000)[0] > 0                 # the rounding artefact is there
+    assert w.lattice_stability(0.05).verdict == "stable"
+    assert w.max_growth(0.05)[0] == 0.0
+    grows = sound.wave("gaussian", density="summation", pressure="symmetric", background=1.0)
+    assert grows.max_growth(0.1)[0] == pytest.approx(grows.lattice_stability(0.1).growth, rel=1e-12)
+
+
+def test_time_steps_per_integrator_in_the_summary():
+    from symsph.core.integrators import METHODS
+    neutral = catalogue_stability("summation/symmetric", "wendland_c4")
+    damped = catalogue_stability("continuity/difference/brookshaw", "wendland_c4")
+    w = sound.wave("wendland_c4", **CATALOGUE["continuity/difference/brookshaw"])
+    assert set(neutral.dt) == set(METHODS) == set(damped.as_record()["dt"])
+    # a neutral spectrum lies on the imaginary axis: Euler and RK2 have no stable step there
+    assert neutral.dt["euler"] == 0.0 and neutral.dt["rk2"] == 0.0 and neutral.dt["rk4"] > 1
+    for m in METHODS:
+        assert damped.dt[m] == pytest.approx(w.dt_max(0.1, m), rel=1e-12) and damped.dt[m] > 0

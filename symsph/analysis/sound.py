@@ -342,8 +342,16 @@ class Wave:
     def max_growth(self, phi_value, samples=2000):
         """``(max Im(omega) h/c, K at the max)`` over resolvable ``K`` and every mode at this
         spacing: a dense scan in ``k dx`` (log-spaced long waves, uniform short ones), refined
-        by golden sections around the largest values."""
+        by golden sections around the largest values.  Where the certified lattice verdict
+        (:meth:`lattice_stability`) is ``"stable"`` the value is at most 0: a positive scan
+        value there is the rounding of a neutral pair (``sqrt(eps)`` of the root), not growth."""
         ph = float(validate.spacing(phi_value))
+        g, K_at = self._scan_growth(ph, samples)
+        if g > 0 and self.lattice_stability(ph).verdict == "stable":
+            return 0.0, K_at
+        return g, K_at
+
+    def _scan_growth(self, ph, samples):
         theta_min = 2 * math.pi * ph / validate.K_MAX
         theta = np.unique(np.concatenate([np.geomspace(theta_min, 0.1, samples // 4),
                                           np.linspace(0.1, math.pi, samples)]))
@@ -686,21 +694,13 @@ def _continuum_orders(w):
     n = _CONTINUUM_TERMS
     series = {y: sp.expand(blk.concrete.sums[0].kappa_series(n)) for y, blk in zip(w._Y, w.blocks)}
     # exact series arithmetic swells even for rational constants (the summation systems'
-    # density divides); the orders are decided on 60-digit floats of the exact moments
-    if True:
-        # transcendental constants: the series arithmetic runs on 60-digit floats (the
-        # leading coefficients are then numbers, not closed forms; zero is decided at 40)
-        series = {y: sp.expand(sp.N(e, 60)) for y, e in series.items()}
-        numeric = True
-    else:
-        numeric = False
-    block_series = {y: _truncate(e, n) for y, e in series.items()}
-    if numeric:
-        block_series = {y: [sp.N(c, 60) for c in row] for y, row in block_series.items()}
-    coeffs = [_compose(c, block_series, w._Y, n, numeric) for c in w._coefficient_exprs]
-    exact = [_truncate(sp.sympify(c).subs(k, kappa), n) for c in w._exact_exprs]
-    if numeric:
-        exact = [[sp.N(c, 60) for c in row] for row in exact]
+    # density divides), and transcendental ones (atan, log of a regularised term) worse:
+    # the series arithmetic runs on 60-digit floats of the exact moments (the leading
+    # coefficients are then numbers, not closed forms; zero is decided at 40 digits)
+    series = {y: sp.expand(sp.N(e, 60)) for y, e in series.items()}
+    block_series = {y: [sp.N(c, 60) for c in _truncate(e, n)] for y, e in series.items()}
+    coeffs = [_compose(c, block_series, w._Y, n, True) for c in w._coefficient_exprs]
+    exact = [[sp.N(c, 60) for c in _truncate(sp.sympify(c).subs(k, kappa), n)] for c in w._exact_exprs]
     om = _forward_series(coeffs, n)
     om0 = _forward_series(exact, n)
     out = {}
@@ -939,7 +939,9 @@ class SoundStability:
     """Stability of one wave (plain data): the continuum verdict (Routh--Hurwitz, exact),
     the certified lattice verdict at each of ``spacings``, the spacings where a mode grows
     with the largest growth rate ``Im omega h/c`` there, and ``dt_rk4 = dt c/h`` at
-    ``phi = DT_SPACING`` (``None`` when a mode grows there: no step is stable)."""
+    ``phi = DT_SPACING`` (``None`` when a mode grows there: no step is stable); ``dt`` the
+    same for every integrator (0 for Euler and RK2 on a neutral spectrum: their stability
+    regions touch the imaginary axis only at the origin)."""
 
     system: str
     kernel: str
@@ -951,6 +953,7 @@ class SoundStability:
     K_at_max_growth: float | None
     dt_rk4: float | None
     dt_phi: float
+    dt: dict = dataclasses.field(default_factory=dict)     # per integrator (euler, rk2, rk4)
 
     @property
     def lattice_summary(self):
@@ -962,7 +965,8 @@ class SoundStability:
         return {"continuum": self.continuum, "lattice": self.lattice_summary,
                 "spacings": list(self.spacings), "lattice_by_spacing": list(self.lattice),
                 "unstable_spacings": list(self.unstable_spacings), "max_growth": self.max_growth,
-                "K_at_max_growth": self.K_at_max_growth, "dt_rk4": self.dt_rk4, "dt_phi": self.dt_phi}
+                "K_at_max_growth": self.K_at_max_growth, "dt_rk4": self.dt_rk4, "dt_phi": self.dt_phi,
+                "dt": dict(self.dt)}
 
 
 def _stability_summary(w):
@@ -971,11 +975,12 @@ def _stability_summary(w):
     bad = [v for v in verdicts if v.verdict == "unstable"]
     worst = max(bad, key=lambda v: v.growth, default=None)
     at_dt = w.lattice_stability(DT_SPACING)
-    dt = None if at_dt.verdict != "stable" else float(w.dt_max(DT_SPACING, "rk4"))
+    from ..core.integrators import METHODS
+    steps = {m: (None if at_dt.verdict != "stable" else float(w.dt_max(DT_SPACING, m))) for m in METHODS}
     return SoundStability(w.system.name, w.kernel.name, continuum, STABILITY_SPACINGS,
                           tuple(v.verdict for v in verdicts), tuple(v.phi for v in bad),
                           0.0 if worst is None else worst.growth, None if worst is None else worst.K_growth,
-                          dt, DT_SPACING)
+                          steps["rk4"], DT_SPACING, steps)
 
 
 def catalogue_stability(name, kernel):

@@ -198,5 +198,5 @@ def lattice_stability(w, phi_value):
         results.append((cnd.name, float(m.M_min), float(m.theta), int(sign)))
         signs.append(sign)
     verdict = "unstable" if -1 in signs else ("stable" if all(s == 1 for s in signs) else "undecided")
-    growth, K_growth = (0.0, math.inf) if verdict == "stable" else w.max_growth(ph)
+    growth, K_growth = (0.0, math.inf) if verdict == "stable" else w._scan_growth(ph, 2000)
     return LatticeStability(ph, verdict, tuple(results), float(growth), float(K_growth), degree)
