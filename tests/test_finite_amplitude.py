@@ -36,8 +36,10 @@ def linear_error(K, phi, T):
     return float(abs(_standing(-1j * kk * sph, T) - _standing(-1j * kk * exact, T)))
 
 
-def test_spectral_reference_is_accurate_and_conserves_mass():
-    L, n, A, nu = 8.0, 32, 1e-2, 0.05
+@pytest.mark.parametrize("n", [32, 15, 45])
+def test_spectral_reference_is_accurate_and_conserves_mass(n):
+    """Odd particle counts included (an odd transform grid would be shortened by one)."""
+    L, A, nu = 8.0, 1e-2, 0.05
     v, rho, err = spectral_reference(L, n, A, 2 * math.pi / L, nu, 10.0)
     assert err < 1e-8        # against errors of 1e-3 and more in the SPH runs
     # mass per unit m is 1/rho integrated: the Lagrangian volume L is conserved
@@ -57,7 +59,8 @@ def test_practical_order_in_K_and_agreement_with_the_linear_theory():
         r = finite_amplitude_wave("wendland_c4", K=K, phi=0.125, amplitude=1e-3, periods=1.25)
         assert r.reference_error < 1e-8
         predicted = linear_error(K, 0.125, r.T)
-        # the nonlinear terms move the error by O(A) of itself
+        # the nonlinear terms move the error by about A^2 x 60 of itself (measured: 6e-5 at
+        # K = 32; test_the_nonlinear_part_... shows the A^2 growth): 1e-3 leaves a margin of 15
         assert abs(r.error / predicted - 1) < 1e-3, (K, r.error, predicted)
         errors.append(r.error)
     slopes = [math.log2(errors[i] / errors[i + 1]) for i in range(2)]
@@ -76,7 +79,8 @@ def test_the_nonlinear_part_of_the_error_grows_with_the_amplitude():
 
 
 @pytest.mark.parametrize("kwargs", [dict(amplitude=0.5), dict(periods=-1.0), dict(density="summation"),
-                                    dict(K=8.0, phi=0.3)])
+                                    dict(K=8.0, phi=0.3), dict(K=1.0, phi=0.25), dict(viscosity=None),
+                                    dict(viscosity="monaghan")])
 def test_bad_input_is_refused_in_one_line(kwargs):
     args = dict(kernel="wendland_c4", K=8.0, phi=0.125)
     args.update(kwargs)

@@ -4,9 +4,11 @@ roots of the exact lattice sums (the claim in the README's section "Sound waves"
 import mpmath
 import numpy as np
 import pytest
+import sympy as sp
 
 from symsph import sound
 from symsph.analysis.sound import CATALOGUE
+from symsph.derivation.linearise import Omega, k as ksym
 
 # the phase-speed and damping errors are formed without cancellation against the exact
 # root (the e-form), so what remains is the rounding of the exact root itself, a few ulp
@@ -15,6 +17,19 @@ from symsph.analysis.sound import CATALOGUE
 # floor is larger), plus a relative error from the blocks' own evaluators
 ABSOLUTE = 1e-15
 RELATIVE = 1e-12
+
+
+def _exact50(w, Kv, near):
+    """The continuum PDE's forward root at 50 digits (its own polynomial, mpmath roots), so
+    that the rounding of the float exact root is part of what is tested."""
+    k = 2 * mpmath.pi / mpmath.mpf(Kv)
+    coeffs = sp.Poly(w.exact_polynomial.as_expr(), Omega).all_coeffs()
+    with mpmath.workdps(50):
+        values = [mpmath.mpc(sp.N(c.subs(ksym, sp.Float(k, 60)), 60)) for c in coeffs]
+        while values and values[-1] == 0:          # the displacement mode Omega = 0
+            values.pop()
+        roots = mpmath.polyroots(values, maxsteps=200, extraprec=200)
+        return min(roots, key=lambda r: abs(complex(r) - near))
 
 
 def _grid(ph):
@@ -36,12 +51,13 @@ def test_phase_and_damping_errors_to_the_stated_accuracy(name, kern):
         damping = np.atleast_1d(w.damping_error(K, np.full_like(K, ph))) if w.dissipative else None
         for i, Kv in enumerate(K):
             om = w.omega(float(Kv), ph, precision=50)
+            ex = _exact50(w, float(Kv), exact[i])
             with mpmath.workdps(50):
-                ref_p = float(mpmath.re(om) / mpmath.mpf(exact[i].real) - 1)
+                ref_p = float(mpmath.re(om) / mpmath.re(ex) - 1)
                 floor = ABSOLUTE * abs(exact[i])
                 assert abs(phase[i] - ref_p) <= RELATIVE * abs(ref_p) + floor / abs(exact[i].real), \
                     (ph, Kv, phase[i], ref_p)
                 if damping is not None:
-                    ref_d = float(mpmath.im(om) / mpmath.mpf(exact[i].imag) - 1)
+                    ref_d = float(mpmath.im(om) / mpmath.im(ex) - 1)
                     assert abs(damping[i] - ref_d) <= RELATIVE * abs(ref_d) + floor / abs(exact[i].imag), \
                         (ph, Kv, damping[i], ref_d)

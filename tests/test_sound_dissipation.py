@@ -6,8 +6,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from symsph.analysis.sound_dissipation import (MODELS, calibrated_wave, cheapest_dissipation,
-                                               decrement_coefficient, spurious_damping)
+from symsph.analysis.sound_dissipation import MODELS, calibrated_wave, cheapest_dissipation, spurious_damping
 from symsph.core.errors import SymsphError
 
 
@@ -68,9 +67,6 @@ def test_spurious_damping_is_first_order_in_h_over_lambda(model, strength):
     # beyond K = 1e3 the lattice part of nu_eff at phi = 0.02 (about 1e-8 relative for the
     # artificial viscosity) starts to show: still decreasing, more slowly
     assert abs(ratio[2]) < abs(ratio[1]) / 50
-    assert s.nu_eff == pytest.approx(decrement_coefficient(calibrated_wave(
-        "monaghan", "wendland_c4", s.nu_eff) if model == "monaghan" else calibrated_wave(
-        "delta-sph", "wendland_c4", s.nu_eff)) / (2 * math.pi ** 2), rel=1e-14)
 
 
 @pytest.mark.parametrize("call", [

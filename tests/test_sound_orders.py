@@ -128,8 +128,9 @@ def test_residue_orders_of_the_quintic_spline_are_the_slopes():
     assert o.order_phi_phase_by_residue == {0: 6, 1: 5, 2: 5} and o.order_phi_phase == 5
     K = 5.3
     exact = complex(w.exact(K))
-    for Ns, p in (([24, 48, 96, 192], 6), ([16, 32, 64, 128], 5)):
-        roots = {N: w.omega(K, 1.0 / N, precision=50) for N in Ns}
-        diffs = [float((roots[N] - roots[2 * N]).real / exact.real) for N in Ns[:-1]]
-        slope = _slope([1.0 / N for N in Ns[-3:-1]], diffs[-2:])
+    # differences e(1/N) - e(1/4N) stay in one residue class (4 = 1 mod 3)
+    for Ns, p in (([24, 96, 384], 6), ([16, 64, 256], 5), ([20, 80, 320], 5)):
+        roots = {N: w.omega(K, 1.0 / N, precision=50) for N in Ns + [4 * Ns[-1]]}
+        diffs = [float((roots[N] - roots[4 * N]).real / exact.real) for N in Ns]
+        slope = _slope([1.0 / N for N in Ns[-2:]], diffs[-2:])
         assert abs(slope - p) < 0.2, (p, slope, diffs)

@@ -63,14 +63,24 @@ def _reference_growth(kern, formulation, ph, wavelength_dx):
 
 @pytest.mark.slow
 def test_pairing_instability_of_the_truncated_gaussian_with_background_pressure():
-    """A finding: with ``P_bg = rho c^2`` the truncated Gaussian lets waves of about three
-    particle spacings grow once the support holds 7.5 or more spacings (its conservative
-    coefficient ``c_2`` turns negative there); the Wendland C4 kernel does not."""
+    """A finding: with ``P_bg = rho c^2`` the truncated Gaussian lets waves of two to three
+    particle spacings grow once the support holds about 6.5 spacings or more (its
+    conservative coefficient ``c_2`` turns negative; not monotone near the onset, e.g.
+    stable at 7.1), with either density; the polynomial kernels stay stable at every
+    spacing of the summary."""
+    from symsph.analysis.sound import STABILITY_SPACINGS
     form = CATALOGUE["summation/symmetric/P_bg=1"]
     w = sound.wave("gaussian", **form)
     assert w.lattice_stability(0.2).verdict == "stable"
     v = w.lattice_stability(0.1)
-    assert v.verdict == "unstable" and v.growth > 0.1
+    assert v.verdict == "unstable" and v.growth > 0.1 and 2 <= v.K_growth / 0.1 <= 3
+    cont = sound.wave("gaussian", **CATALOGUE["continuity/symmetric/P_bg=1"])
+    assert cont.lattice_stability(0.2).verdict == "stable" and cont.lattice_stability(0.1).verdict == "unstable"
+    assert all(w.lattice_stability(ph).verdict == "unstable" for ph in STABILITY_SPACINGS if 1 / ph >= 7.5)
+    for kern in ("wendland_c2", "wendland_c4", "cubic_spline", "quintic_spline"):
+        for name in ("summation/symmetric/P_bg=1", "continuity/symmetric/P_bg=1"):
+            poly = sound.wave(kern, **CATALOGUE[name])
+            assert all(poly.lattice_stability(ph).verdict == "stable" for ph in STABILITY_SPACINGS), (kern, name)
     c2 = dict((c[0], c) for c in v.conditions)["c2"]
     assert c2[3] == -1 and c2[1] < -1e-5
     # the independent linearisation of the particle equations: the wave of 3 dx grows
@@ -145,6 +155,9 @@ def test_max_growth_reports_no_growth_where_the_lattice_is_certified_stable():
     assert w._scan_growth(0.05, 2000)[0] > 0                 # the rounding artefact is there
     assert w.lattice_stability(0.05).verdict == "stable"
     assert w.max_growth(0.05)[0] == 0.0
+    # and the time step is not withheld for it (the split at the Nyquist wave is as large
+    # as the root there, so it is judged against the spectrum's scale)
+    assert w.dt_max(0.05, "rk4") > 0.5
     grows = sound.wave("gaussian", density="summation", pressure="symmetric", background=1.0)
     assert grows.max_growth(0.1)[0] == pytest.approx(grows.lattice_stability(0.1).growth, rel=1e-12)
 

@@ -347,7 +347,9 @@ class Wave:
         value there is the rounding of a neutral pair (``sqrt(eps)`` of the root), not growth."""
         ph = float(validate.spacing(phi_value))
         g, K_at = self._scan_growth(ph, samples)
-        if g > 0 and self.lattice_stability(ph).verdict == "stable":
+        # only a rounding-sized value is cleared (|s| <= pi/phi in c/h units; a neutral pair
+        # splits by sqrt(eps) ~ 1.5e-8 of it): anything larger would contradict the certificate
+        if 0 < g <= 1e-6 * math.pi / ph and self.lattice_stability(ph).verdict == "stable":
             return 0.0, K_at
         return g, K_at
 
@@ -451,7 +453,9 @@ class Wave:
     def dt_max(self, phi_value, method="rk4", samples=2000):
         """The largest explicit step ``dt c/h`` for which every mode of every resolvable
         wave at this spacing is inside the integrator's stability region (a dense scan in
-        ``k dx``; ``0`` when a mode grows, ``inf`` for a zero spectrum)."""
+        ``k dx``; ``0`` when a mode grows, ``inf`` for a zero spectrum).  Where the lattice
+        is certified stable, a rounding-sized positive real part (a neutral pair split by
+        ``sqrt(eps)``) is set to 0 rather than read as growth."""
         from ..core.integrators import max_stable_step
         ph = float(validate.spacing(phi_value))
         theta = np.unique(np.concatenate([np.geomspace(2 * math.pi * ph / validate.K_MAX, 0.1, samples // 4),
@@ -459,8 +463,14 @@ class Wave:
         Kv = 2 * math.pi * ph / theta
         modes = self.modes(Kv, np.full_like(Kv, ph))
         s_values = (-1j * (2 * math.pi / Kv)[:, None] * modes).ravel()     # s = -i omega, c = h = 1
-        # rounding of a neutral mode (|Re s| ~ 1e-16 |s|) is not growth
-        s_values = np.where(np.abs(s_values.real) <= 1e-12 * np.abs(s_values), 1j * s_values.imag, s_values)
+        # rounding of a neutral mode (|Re s| ~ 1e-16 |s|) is not growth; where the lattice is
+        # certified stable, neither is the sqrt(eps) split of a neutral double root
+        # (relative to the spectrum's scale: at a double root, e.g. s = 0 at the Nyquist
+        # wave, the split is as large as the root itself)
+        neutral = np.abs(s_values.real) <= 1e-12 * np.abs(s_values)
+        if self.lattice_stability(ph).verdict == "stable":
+            neutral |= (s_values.real > 0) & (s_values.real <= 1e-6 * np.max(np.abs(s_values)))
+        s_values = np.where(neutral, 1j * s_values.imag, s_values)
         return max_stable_step(s_values, method)
 
     # -- orders ----------------------------------------------------------------------------

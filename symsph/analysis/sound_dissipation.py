@@ -19,12 +19,12 @@ model                  calibration (derived, not typed in)
 :func:`cheapest_dissipation` answers "for a damping error ``|B| <= target`` at
 wavelength ``K``, which model, kernel and ``h/dx`` gets there with the fewest
 neighbours" (``B = Im omega / Im omega_exact - 1``, ``omega_exact`` the viscous PDE's
-root; the lattice must be stable there).  :func:`spurious_damping` answers the second
+root; the certified lattice verdict there is part of each answer).  :func:`spurious_damping` answers the second
 question: a model used as a *shock-capturing* term (artificial viscosity with ``alpha``,
 delta-SPH with ``delta``) damps a sound wave that physically is undamped; its
-logarithmic decrement per period ``-2 pi Im omega / Re omega`` tends to
+logarithmic decrement per period ``-2 pi Im omega / Re omega`` tends in the continuum to
 ``2 pi^2 nu_eff / K`` (``nu_eff`` in ``c h``) as ``K -> oo``: first order in ``h/lambda``,
-whatever the kernel.
+whatever the kernel (at fixed ``phi`` the lattice's own ``nu_eff`` differs slightly).
 
 >>> from symsph.analysis.sound_dissipation import calibrated_wave
 >>> w = calibrated_wave("monaghan", "wendland_c4", nu=0.01)

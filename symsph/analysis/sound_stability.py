@@ -18,9 +18,11 @@ factor ``k^2`` or more), so its sign on ``(0, pi]`` is decided by the certified 
 of ``f/theta^2`` of :class:`symsph.numeric.trigpoly.CosinePolynomial` (Taylor models
 with rigorous remainders): a negative band, however narrow, cannot be missed.  The
 coefficients of ``f`` are computed exactly up to rounding from samples on ``G``
-midpoints (a discrete cosine transform, exact for degree below ``G``); ``G`` is
-doubled until the top half of the coefficients is at rounding level, which certifies
-the degree.
+midpoints (a discrete cosine transform, exact for degree below ``G``).  ``G`` exceeds
+twice a degree bound (each wavenumber-dependent block is one lattice sum over at most
+``N + 1`` neighbours, so a condition of total degree ``d`` in the blocks has degree at
+most ``d (N + 1)`` in ``theta``), and the top half of the coefficients is checked to be
+at rounding level.
 
 ``"stable"`` means every condition is ``>= -TOLERANCE`` times its own scale
 ``max |f/theta^2|``: a neutral system (no dissipation) is stable in this sense when
@@ -42,6 +44,7 @@ import sympy as sp
 
 from ..core import validate
 from ..core.errors import SchemeError
+from ..core.symbols import K
 from ..derivation.linearise import k
 from ..numeric.trigpoly import CosinePolynomial
 
@@ -96,6 +99,7 @@ class _Condition(NamedTuple):
     function: object        # (k, *Y) -> value (numpy)
     zero_order: int         # f ~ k^(2 p) at k -> 0 (from the continuum limit)
     identically_zero: bool
+    block_degree: int       # total degree in the wavenumber-dependent blocks (numerator)
 
 
 def _conditions(w):
@@ -124,7 +128,16 @@ def _conditions(w):
             if order % 2:
                 raise SchemeError(f"{w.system.name}: condition {name} is odd in k at long waves")
             order //= 2
-        out.append(_Condition(name, sp.lambdify((k,) + tuple(w._Y), expr, "numpy"), max(order, 1), zero))
+        # the degree bound: each wavenumber-dependent block is one lattice sum over at most
+        # N + 1 neighbours, a trigonometric polynomial of degree <= N + 1 in theta (k^n Y
+        # is the sum itself); blocks without K (the summation background density) are
+        # constants and may divide
+        moving = [y for y, b in zip(w._Y, w.linear.blocks) if any(t.integrand.has(K) for t in b.multiplier.sums)]
+        num, den = sp.fraction(sp.together(expr))
+        if den.free_symbols & set(moving):
+            raise SchemeError(f"{w.system.name}: condition {name} divides by a wavenumber-dependent block")
+        degree = sp.Poly(num, *moving).total_degree() if moving and num != 0 else 0
+        out.append(_Condition(name, sp.lambdify((k,) + tuple(w._Y), expr, "numpy"), max(order, 1), zero, degree))
     w.__dict__["_hurwitz"] = out
     return out
 
@@ -167,7 +180,10 @@ def lattice_stability(w, phi_value):
     ph = float(validate.spacing(phi_value))
     conditions = _conditions(w)
     N = math.ceil(1 / ph) + 1
-    G = max(64, 1 << math.ceil(math.log2(16 * N)))
+    # the transform is exact for degree below G, and a degree bound beyond G/2 could alias
+    # into the low half: G > 2 x (bound) rules both out; the tail test is then a check
+    bound = max([c.block_degree * N for c in conditions] + [1])
+    G = max(64, 1 << math.ceil(math.log2(max(16 * N, 2 * bound + 2))))
     while True:
         theta = (np.arange(G) + 0.5) * (math.pi / G)
         values = _condition_values(w, conditions, theta, ph)

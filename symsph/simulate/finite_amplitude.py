@@ -17,6 +17,8 @@ starts both from the uniform lattice at rest density with the velocity
 pressure, Brookshaw viscosity by default) with RK4 for ``periods`` wave periods, and
 returns the largest difference of the particle velocities from the reference at the
 particles' mass coordinates, relative to ``A``.  Nothing here comes from the derivation.
+The viscous term is ``nu v_xx`` (a kinematic Laplacian of the velocity, as the SPH
+operators ``nu L(v)`` approximate), not the conservative ``(rho nu v_x)_x / rho``.
 
 >>> r = finite_amplitude_wave("wendland_c4", K=4.0, phi=0.25, amplitude=1e-2, periods=0.25)
 >>> r.n_particles, r.reference_error < 1e-9
@@ -39,13 +41,14 @@ from .sound import ParticleSystem
 __all__ = ["spectral_reference", "finite_amplitude_wave", "FiniteAmplitudeResult"]
 
 
-def _rhs(rho_hat, v_hat, kwave, nu, keep):
-    """The Lagrangian equations in Fourier space (products in physical space, dealiased)."""
-    rho = np.fft.irfft(rho_hat * keep)
-    v_m = np.fft.irfft(1j * kwave * v_hat * keep)
+def _rhs(rho_hat, v_hat, kwave, nu, keep, M):
+    """The Lagrangian equations in Fourier space (products in physical space, dealiased;
+    ``n = M`` on every inverse transform, so an odd grid is not shortened by one)."""
+    rho = np.fft.irfft(rho_hat * keep, n=M)
+    v_m = np.fft.irfft(1j * kwave * v_hat * keep, n=M)
     rho_m_hat = 1j * kwave * rho_hat
     drho = -np.fft.rfft(rho * rho * v_m)
-    dv = -rho_m_hat + nu * np.fft.rfft(rho * np.fft.irfft(1j * kwave * np.fft.rfft(rho * v_m) * keep))
+    dv = -rho_m_hat + nu * np.fft.rfft(rho * np.fft.irfft(1j * kwave * np.fft.rfft(rho * v_m) * keep, n=M))
     return drho * keep, dv * keep
 
 
@@ -60,10 +63,10 @@ def _spectral_run(L, M, amplitude, k, nu, T, dt_factor):
     steps = max(1, math.ceil(T / dt0))
     dt = T / steps
     for _ in range(steps):
-        k1 = _rhs(rho_hat, v_hat, kwave, nu, keep)
-        k2 = _rhs(rho_hat + 0.5 * dt * k1[0], v_hat + 0.5 * dt * k1[1], kwave, nu, keep)
-        k3 = _rhs(rho_hat + 0.5 * dt * k2[0], v_hat + 0.5 * dt * k2[1], kwave, nu, keep)
-        k4 = _rhs(rho_hat + dt * k3[0], v_hat + dt * k3[1], kwave, nu, keep)
+        k1 = _rhs(rho_hat, v_hat, kwave, nu, keep, M)
+        k2 = _rhs(rho_hat + 0.5 * dt * k1[0], v_hat + 0.5 * dt * k1[1], kwave, nu, keep, M)
+        k3 = _rhs(rho_hat + 0.5 * dt * k2[0], v_hat + 0.5 * dt * k2[1], kwave, nu, keep, M)
+        k4 = _rhs(rho_hat + dt * k3[0], v_hat + dt * k3[1], kwave, nu, keep, M)
         rho_hat = rho_hat + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
         v_hat = v_hat + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
     return np.fft.irfft(v_hat, n=M), np.fft.irfft(rho_hat, n=M)
@@ -75,6 +78,7 @@ def spectral_reference(L, n, amplitude, k, nu, T, modes=None):
     run with twice the modes and half the step (relative to ``amplitude``)."""
     M = modes or max(128, 1 << math.ceil(math.log2(2 * n)))
     M = n * math.ceil(M / n)
+    M += M % 2 * M          # even: an odd multiple of n doubles (still a multiple of n)
     v1, r1 = _spectral_run(L, M, amplitude, k, nu, T, 1.0)
     v2, r2 = _spectral_run(L, 2 * M, amplitude, k, nu, T, 0.5)
     step1, step2 = M // n, 2 * M // n
@@ -115,9 +119,13 @@ def finite_amplitude_wave(kernel, K, phi, amplitude=1e-2, periods=1.0, nu=0.05, 
     nu = validate.real(nu, "nu", lo=0, hi=10)
     if density != "continuity":
         raise DomainError("the finite-amplitude check starts at rest density: use density='continuity'")
+    if viscosity not in ("direct", "difference", "nested", "brookshaw"):
+        raise DomainError(f"viscosity {viscosity!r}: the reference is viscous acoustics with nu; the particle "
+                          "code must use a Laplacian (direct, difference, nested or brookshaw)")
     n, waves, K_real = realise_lattice(K, phi, 4096)
     if waves != 1:
-        raise DomainError(f"K = {K} and phi = {phi}: the box must hold one wavelength (K/phi an integer)")
+        raise DomainError(f"K = {K} and phi = {phi}: the box must hold one wavelength (K/phi an integer "
+                          "and K >= 2, two support radii)")
     phi = float(phi)
     T = periods * K_real
     # reach: the largest displacement, A T (a bound), so that no neighbour enters unseen

@@ -488,6 +488,10 @@ def _validate_sound(path, where, kind, block, pairs):
             if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) > 4096:
                 raise _err(path, f"{where}.K", f"K/phi = {ratio:g} must be an integer up to 4096 (one wavelength "
                                                "in the box)")
+            if v < 2:
+                # a box shorter than two support radii holds a second wavelength (realise_lattice)
+                raise _err(path, f"{where}.K", f"K = {v:g}: the box of one wavelength must be at least 2 support "
+                                               "radii long (K >= 2)")
         if not 1e-8 <= block.get("amplitude", 1e-3) <= 0.2:
             raise _err(path, f"{where}.amplitude", "must lie in [1e-8, 0.2]")
         if not 0 < block.get("periods", 1.25) <= 100:
