@@ -63,11 +63,11 @@ def _reference_growth(kern, formulation, ph, wavelength_dx):
 
 @pytest.mark.slow
 def test_pairing_instability_of_the_truncated_gaussian_with_background_pressure():
-    """A finding: with ``P_bg = rho c^2`` the truncated Gaussian lets waves of two to three
-    particle spacings grow once the support holds about 6.5 spacings or more (its
-    conservative coefficient ``c_2`` turns negative; not monotone near the onset, e.g.
-    stable at 7.1), with either density; the polynomial kernels stay stable at every
-    spacing of the summary."""
+    """A finding: with ``P_bg = rho c^2`` the truncated Gaussian is stable at h/dx = 5 and
+    lets waves of two to three particle spacings grow at every summary spacing from
+    h/dx = 7.5 (its conservative coefficient ``c_2`` turns negative; the onset in between is
+    not monotone), with either density; the polynomial kernels stay stable at every spacing
+    of the summary."""
     from symsph.analysis.sound import STABILITY_SPACINGS
     form = CATALOGUE["summation/symmetric/P_bg=1"]
     w = sound.wave("gaussian", **form)
