@@ -149,11 +149,12 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("text, key, reason", BAD)
-def test_invalid_scenes_are_refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason):
+def refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason, block="_run_block"):
+    """``text`` as a scene is refused by load_scene and by ``symsph run`` in one line naming
+    ``key`` and ``reason``, with ``block`` (the computation) never called and no output."""
     path = tmp_path / "bad.toml"
     path.write_text(text)
-    monkeypatch.setattr(scenes, "_run_block", lambda *a, **k: pytest.fail("computed for an invalid scene"))
+    monkeypatch.setattr(scenes, block, lambda *a, **k: pytest.fail("computed for an invalid scene"))
     with pytest.raises(SceneError) as exc:
         load_scene(path)
     msg = str(exc.value)
@@ -162,6 +163,11 @@ def test_invalid_scenes_are_refused_before_any_work(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and reason in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("text, key, reason", BAD)
+def test_invalid_scenes_are_refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason):
+    refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason)
 
 
 def test_missing_scene_file(tmp_path, capsys):

@@ -8,10 +8,8 @@ import pytest
 
 from symsph import sound
 from symsph.analysis.sound import CATALOGUE
-from symsph.studies import scenes
-from symsph.studies.cli import symsph_main
-from symsph.studies.scenes import SceneError, load_scene, run_scene
-from test_scenes import write
+from symsph.studies.scenes import run_scene
+from test_scenes import refused_before_any_work, write
 
 
 SCENE = """
@@ -141,18 +139,7 @@ BAD = [
 
 @pytest.mark.parametrize("text, key, reason", BAD)
 def test_invalid_sound_scenes_are_refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason):
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    monkeypatch.setattr(scenes, "_run_sound_block", lambda *a, **k: pytest.fail("computed for an invalid scene"))
-    with pytest.raises(SceneError) as exc:
-        load_scene(path)
-    msg = str(exc.value)
-    assert str(path) in msg and reason in msg and key in msg
-    assert symsph_main(["run", str(path), "--quiet", "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and reason in err
-    assert not (tmp_path / "o").exists()
-
+    refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason, block="_run_sound_block")
 
 def test_finite_amplitude_scene_refuses_what_it_cannot_model_and_runs_the_rest(tmp_path, no_disk_cache):
     run_scene(write(tmp_path, """

@@ -28,13 +28,12 @@ def _relation_latex(name):
     P = sp.latex(w.linear.polynomial.as_expr())
     blocks = []
     for b in w.linear.blocks:
-        F = sum(s.integrand for s in b.multiplier.sums) if len(b.multiplier.sums) == 1 else None
-        if F is None:
-            continue
-        expr = b.multiplier.combination.subs(dict(zip(b.multiplier.symbols, [sp.Symbol("S")] * len(b.multiplier.symbols))))
-        body = sp.latex(F)
-        blocks.append(f"{sp.latex(b.symbol)}=\\phi\\sum_{{j\\ge1}}F(j\\phi),\\ F(q)={body}"
-                      if expr == sp.Symbol("S") else f"{sp.latex(b.symbol)}: \\texttt{{{b.origin}}}")
+        m = b.multiplier
+        if len(m.sums) == 1 and m.combination == m.symbols[0]:
+            # the block is its one lattice sum: show the summand
+            blocks.append(f"{sp.latex(b.symbol)}=\\phi\\sum_{{j\\ge1}}F(j\\phi),\\ F(q)={sp.latex(m.sums[0].integrand)}")
+        else:
+            blocks.append(f"{sp.latex(b.symbol)}: \\texttt{{{b.origin}}}")
     return P, blocks
 
 
