@@ -45,6 +45,7 @@ _LAZY = {
     "clear_cache": ("symsph.core.cache", "clear_cache"),
     "stability": ("symsph.analysis.stability", None),
     "sound": ("symsph.analysis.sound", None),
+    "codes": ("symsph.analysis.codes", None),
     "simulate": ("symsph.simulate", None),
     "scenes": ("symsph.studies.scenes", None),
     "cache": ("symsph.core.cache", None),
@@ -54,7 +55,7 @@ __all__ = [
     "dispersion", "Dispersion", "orders",
     "kernel", "Kernel", "KERNELS", "pysph_to_symsph", "symsph_to_pysph",
     "scheme", "Scheme", "NeighbourSum", "SCHEMES",
-    "stability_margin", "dt_coefficient", "stability", "sound", "simulate", "scenes",
+    "stability_margin", "dt_coefficient", "stability", "sound", "codes", "simulate", "scenes",
     "clear_cache",
     "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError", "ResourceError",
 ]

@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 
+import symsph
+
 from symsph import sound
 from symsph.analysis.sound import CATALOGUE
 from symsph.studies.scenes import run_scene
@@ -91,7 +93,18 @@ def test_rerun_of_a_sound_scene_comes_from_the_cache(tmp_path, fresh_cache):
         assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
 
 
-def test_a_model_without_closed_form_is_recorded_not_fatal(tmp_path, no_disk_cache):
+def test_a_model_that_cannot_be_analysed_is_recorded_not_fatal(tmp_path, no_disk_cache, monkeypatch):
+    """A refusal (here forced for Monaghan's viscosity) becomes a row with its reason; the
+    other models are still answered.  Without the refusal the Gaussian's artificial
+    viscosity is analysed too (its moments are 60-digit quadratures)."""
+    from symsph.analysis import sound_dissipation
+    calibrated = sound_dissipation.calibrated_wave
+
+    def refuse_monaghan(model, kern, nu):
+        if model == "monaghan":
+            raise symsph.SchemeError("Monaghan refused for the test")
+        return calibrated(model, kern, nu)
+    monkeypatch.setattr(sound_dissipation, "calibrated_wave", refuse_monaghan)
     run_scene(write(tmp_path, """
         [select]
         kernels = ["gaussian"]
@@ -105,7 +118,10 @@ def test_a_model_without_closed_form_is_recorded_not_fatal(tmp_path, no_disk_cac
     """), tmp_path / "out")
     rows = json.loads((tmp_path / "out" / "c.json").read_text())["results"]
     assert rows[0]["model"] == "viscosity:brookshaw" and rows[0]["N"] is not None
-    assert rows[1]["model"] == "monaghan" and "Gaussian" in rows[1]["refused"]
+    assert rows[1]["model"] == "monaghan" and rows[1]["refused"] == "Monaghan refused for the test"
+    monkeypatch.setattr(sound_dissipation, "calibrated_wave", calibrated)
+    rows = sound_dissipation.cheapest_dissipation(50.0, 1e-2, 0.01, ["gaussian"], models=["monaghan"])
+    assert rows[0].refused is None and rows[0].N is not None and abs(rows[0].B) <= 1e-2
 
 
 BAD = [

@@ -25,12 +25,21 @@ def _id(f):
     return "-".join(str(v) for v in f.values())
 
 
+# every formulation with four polynomial kernels; the Gaussian with the forms whose
+# moments have no closed form (artificial viscosity) or a jump at the edge matters
+CASES = [(kernel, f) for kernel in ("wendland_c4", "cubic_spline", "quintic_spline", "wendland_c2_ho4")
+         for f in FORMULATIONS] + [("gaussian", f) for f in (FORMULATIONS[1], FORMULATIONS[3], FORMULATIONS[8])]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("kernel", ["wendland_c4", "cubic_spline", "quintic_spline", "wendland_c2_ho4"])
-@pytest.mark.parametrize("f", FORMULATIONS, ids=_id)
+@pytest.mark.parametrize("kernel,f", CASES, ids=lambda v: v if isinstance(v, str) else _id(v))
 def test_simulated_wave_matches_the_dispersion_relation(kernel, f):
     w = sound.wave(kernel, **f)
-    for K, phi in LATTICES:
+    # a kernel cut at W(h) != 0 has no linearisation when a neighbour sits exactly at the
+    # cut (integer 1/phi): the truncated Gaussian runs on the non-integer lattices only
+    lattices = LATTICES if kernel != "gaussian" else [(K, ph) for K, ph in LATTICES + [(20.0, 0.07)]
+                                                      if abs(1 / ph - round(1 / ph)) > 1e-6]
+    for K, phi in lattices:
         r = simulate.sound_mode(kernel, K, phi, **f)
         om = w.omega(K, phi)
         # the contract (1e-8), and the run's own error estimate (a bound of the

@@ -88,8 +88,6 @@ def test_other_kernels_match_the_nonlinear_equations(name):
     for f in (dict(density="summation", pressure="symmetric", background=0.75, viscosity="nested", nu=0.05),
               dict(density="continuity", pressure="difference", viscosity="monaghan", alpha=1.0),
               dict(density="continuity", pressure="symmetric", background=1.0, diffusion=0.1)):
-        if f.get("viscosity") == "monaghan" and not kern.is_polynomial:
-            continue                      # refused: see test_artificial_viscosity_needs_a_polynomial_kernel
         w = sound.wave(name, **f)
         # a kernel that jumps at q = 1 has no linearisation with a neighbour exactly there
         lattices = LATTICES[:2] if kern.edge_smoothness >= 0 else LATTICES[1:3]
@@ -242,9 +240,17 @@ def test_bad_input_is_refused_in_one_line(kwargs, message):
     assert "\n" not in text and message in text
 
 
-def test_artificial_viscosity_needs_a_polynomial_kernel():
-    with pytest.raises(symsph.SchemeError, match="no closed form"):
-        sound.wave("gaussian", viscosity="monaghan")
+def test_artificial_viscosity_with_a_gaussian_has_its_effective_viscosity():
+    """The regularised term times a Gaussian has no closed-form moments: they are 60-digit
+    quadratures.  nu_eff against a direct quadrature of the linearised pair force, as for
+    the polynomial kernel above."""
+    kern = kernel("gaussian")
+    w = sound.wave("gaussian", viscosity="monaghan", alpha=1.0, hs=0.5, eps=0.01)
+    W1 = sp.lambdify(q, kern.derivative_expression(1), "mpmath")
+    with mpmath.workdps(40):
+        reg = mpmath.mpf(1) / 400
+        nu_eff = -0.5 / 2 * 2 * mpmath.quad(lambda x: x ** 3 * W1(x) / (x * x + reg), [0, 0.05, 0.2, 1])
+        assert abs(mpmath.mpf(sp.N(w.nu_pde, 40)) - nu_eff) <= 1e-35 * abs(nu_eff)
 
 
 def test_bad_resolution_is_refused():

@@ -98,12 +98,46 @@ def test_derive_orders_sound_table_and_json(capsys):
     assert "continuity/difference" in text and max(len(line) for line in text.splitlines()) <= 120
     assert derive_orders_main(["--sound", "--formulation", "continuity/difference", "--kernel", "gaussian",
                                "--kernel", "cubic_spline", "--json", "--quiet", "--jobs", "1"]) == 0
-    rows = json.loads(capsys.readouterr().out)
-    assert {r["kernel"] for r in rows} == {"gaussian", "cubic_spline"}
-    refused = [r for r in rows if "refused" in r]
-    assert len(refused) == 1 and "polynomial kernels" in refused[0]["refused"]
-    done = [r for r in rows if "refused" not in r][0]
-    assert done["order_K_phase"] == 2 and done["order_phi_phase"] == 4
+    rows = {r["kernel"]: r for r in json.loads(capsys.readouterr().out)}
+    assert set(rows) == {"gaussian", "cubic_spline"} and not any("refused" in r for r in rows.values())
+    assert rows["cubic_spline"]["order_K_phase"] == 2 and rows["cubic_spline"]["order_phi_phase"] == 4
+    # the truncated Gaussian: a sound-speed bias that survives K -> oo, lattice error phi^1
+    assert rows["gaussian"]["order_K_phase"] == 0 and rows["gaussian"]["order_phi_phase"] == 1
+
+
+@pytest.mark.parametrize("name", ["summation/symmetric", "summation/difference", "continuity/symmetric",
+                                  "continuity/difference", "continuity/difference/brookshaw"])
+def test_truncated_gaussian_sound_speed_bias_is_its_edge_jump(name):
+    """By hand: int_{-h}^{h} W'(x) e^{-ikx} dx = ik (1 - 2 W(h)) + O(k^3) for a kernel cut at
+    W(h) != 0 (the boundary term of the integration by parts). The pressure gradient and the
+    density's response to a displacement (summation or continuity: both through W') each
+    carry the factor, so omega = c k (1 - 2 W(h)) at long waves: the phase error -> -2 W(h),
+    independent of K.  With a background pressure the symmetric form also sees W'(h)."""
+    import mpmath
+    o = sound.catalogue_orders(name, "gaussian")[2]
+    with mpmath.workdps(50):
+        edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))    # W(h) of exp(-(3q)^2)
+        assert o.order_K_phase == 0
+        assert abs(mpmath.mpf(str(o.leading_K_phase)) + 2 * edge) < mpmath.mpf(10) ** -40
+        assert mpmath.nstr(-2 * edge, 3) == "-0.000418"          # the README's number
+
+
+@pytest.mark.parametrize("name", ["summation/symmetric/P_bg=1", "continuity/symmetric/P_bg=1"])
+def test_truncated_gaussian_sound_speed_bias_with_background_pressure(name):
+    """By hand, continuing the case above: the symmetric form's background term
+    -2 P0 sum m W''(x_ab)(xi_a - xi_b) has, in the continuum, the symbol
+    int W''(y)(1 - e^{-iky}) dy = k^2 (g + W'(h)) + O(k^4) with g = 1 - 2 W(h) (two
+    integrations by parts, h = 1).  With delta rho = -i k g xi:
+    omega^2/k^2 = (c^2 - 2 P0) g^2 + 2 P0 (g + W'(h)); for P0 = c^2 = 1 that is
+    1 - 4 W(h)^2 + 2 W'(h), and W'(h) = -18 W(h) for exp(-(3q)^2)."""
+    import mpmath
+    o = sound.catalogue_orders(name, "gaussian")[2]
+    with mpmath.workdps(50):
+        edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))
+        expected = mpmath.sqrt(1 - 4 * edge ** 2 - 36 * edge) - 1
+        assert o.order_K_phase == 0
+        assert abs(mpmath.mpf(str(o.leading_K_phase)) - expected) < mpmath.mpf(10) ** -40
+        assert mpmath.nstr(expected, 3) == "-0.00377"          # the README's number
 
 
 @pytest.mark.parametrize("argv", [["--sound", "--formulation", "eulerian/upwind"],
@@ -134,3 +168,50 @@ def test_residue_orders_of_the_quintic_spline_are_the_slopes():
         diffs = [float((roots[N] - roots[4 * N]).real / exact.real) for N in Ns]
         slope = _slope([1.0 / N for N in Ns[-2:]], diffs[-2:])
         assert abs(slope - p) < 0.2, (p, slope, diffs)
+
+
+# every formulation with every kernel of the report's orders table (scene 08: a jump at
+# the edge, residue structure modulo 2 and 3), and the dissipative ones with a modulus-4 kernel
+REPORT_KERNELS = ("wendland_c2", "wendland_c4", "cubic_spline", "quintic_spline", "gaussian")
+SLOPE_CASES = [(name, kernel) for name in sound.CATALOGUE for kernel in REPORT_KERNELS] + [
+    (name, "cubic_spline_ho4") for name in ("continuity/difference/brookshaw", "continuity/difference/monaghan",
+                                            "continuity/difference/delta-sph")]
+
+
+def test_slope_cases_cover_the_report_table():
+    import tomllib
+    from pathlib import Path
+    scene = tomllib.loads((Path(__file__).parent.parent / "derivations/report/08_sound_orders.toml").read_text())
+    assert set(scene["select"]["kernels"]) <= set(REPORT_KERNELS)
+    assert set(scene["select"]["formulations"]) <= set(sound.CATALOGUE)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,kernel", SLOPE_CASES, ids=lambda v: v)
+def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
+    """The lattice part of the error, omega(K, 1/N) - omega(K, phi -> 0), both at 50 digits,
+    at N1 >= 128 and N2 = 2 N1 - rho in one residue class rho (mod the wave's modulus): its
+    local slope is the derived order of that class.  The next term is O(phi) relative to the
+    leading one; at N >= 128 it moves a local slope by well under 0.2 for the coefficients
+    seen here (at most ~10 times the leading one)."""
+    _, _, o = sound.catalogue_orders(name, kernel)
+    if isinstance(o, str):
+        pytest.skip(o)              # refused with a reason (artificial viscosity x Gaussian)
+    w = sound.wave(kernel, **sound.CATALOGUE[name])
+    K = 5.3
+    exact = complex(w.exact(K))
+    continuum = w.continuum_omega(K, precision=50)
+    checked = 0
+    for part, by_residue in (("phase", o.order_phi_phase_by_residue), ("damping", o.order_phi_damping_by_residue)):
+        modulus = max(len(by_residue), 1)
+        for rho, p in by_residue.items():
+            if p is None:
+                continue
+            N1 = 128 + (rho - 128) % modulus
+            N2 = 2 * N1 - rho
+            take = (lambda z: z.real / exact.real) if part == "phase" else (lambda z: z.imag / exact.imag)
+            e1, e2 = (float(take(w.omega(K, 1.0 / N, precision=50) - continuum)) for N in (N1, N2))
+            slope = math.log(abs(e1 / e2)) / math.log(N2 / N1)
+            assert abs(slope - p) < 0.2, (part, rho, p, slope, e1, e2)
+            checked += 1
+    assert checked > 0

@@ -18,8 +18,7 @@ import sound_reference as ref  # noqa: E402
 
 KERNELS = ("wendland_c4", "cubic_spline", "quintic_spline", "gaussian")
 SPACINGS = (0.25, 1 / 7.5, 0.05)
-CASES = [(name, kern) for name in CATALOGUE for kern in KERNELS
-         if not ("monaghan" in name and kern == "gaussian")]      # refused: no closed form
+CASES = [(name, kern) for name in CATALOGUE for kern in KERNELS]
 
 
 def brute_growth(w, ph, points=40001):

@@ -74,7 +74,6 @@ class NormalisedBlock:
         self.symbol = block.symbol
         self.origin = block.origin
         raw = asymptotics.concretise(block.multiplier, kern)
-        _check_closed_form(raw, block.origin, kern)
         self.order, self.coefficient = _leading_term(raw.sums[0], block.origin)
         # the normalisation goes into the prefactors, never into the radial functions: an
         # exact transcendental constant (atan, log from a regularised term's moments) inside
@@ -88,6 +87,22 @@ class NormalisedBlock:
         F = block.multiplier.sums[0].integrand
         self.key = (sp.srepr(self.concrete.combination), sp.srepr(F), sp.srepr(scale), kern.name, kern.content_key)
 
+    def continuum_mp(self, Kv):
+        """``Y`` of the SPH continuum (``phi -> 0``) at ``K``, at the working precision:
+        the lattice sum replaced by its integral (the Taylor series of the trigonometric
+        factor on high-precision moments where ``k h`` is small, quadrature otherwise)."""
+        Kv = mpmath.mpf(Kv)
+        terms = self.concrete.sums[0].terms
+        if all(t.nu * 2 * mpmath.pi / Kv <= 8 for t in terms):
+            integral = sum((t.continuum_mp(Kv) for t in terms), mpmath.mpf(0))
+        else:
+            integral = mpmath.mpf(0)
+            for lo, hi, expr in self.concrete.sums[0].integrand_pieces():
+                if expr != 0:
+                    f = sp.lambdify((q, K), expr, "mpmath")
+                    integral += mpmath.quad(lambda x: f(x, Kv), [mpmath.mpf(lo.p) / lo.q, mpmath.mpf(hi.p) / hi.q])
+        return self.reference._E(Kv, 0, integral)
+
     @property
     def evaluator(self):
         return cache.cached("sound-block", self.key, lambda: Evaluator(self.concrete), depends=SOUND_DEPEND,
@@ -96,21 +111,6 @@ class NormalisedBlock:
     @functools.cached_property
     def reference(self):
         return ReferenceEvaluator(self.concrete)
-
-
-def _check_closed_form(concrete, origin, kern):
-    """Refuse, before any integration is tried, a block whose moments have no closed form:
-    a rational function of ``q`` (a regularised term such as ``x/(x^2 + eps hs^2)``) times
-    a Gaussian kernel.  SymPy would search for an antiderivative for minutes and fail."""
-    for s in concrete.sums:
-        for t in s.terms:
-            for _, _, r in t.pieces:
-                plain = r.xreplace({e: sp.Integer(1) for e in r.atoms(sp.exp)})
-                if r.has(sp.exp) and sp.denom(sp.together(plain)).has(q):
-                    raise SchemeError(f"block {origin} with kernel {kern.name}: the moments of a rational "
-                                      "function times a Gaussian have no closed form; the sound analysis "
-                                      "supports regularised terms (artificial viscosity) with polynomial "
-                                      "kernels only")
 
 
 def _leading_term(concrete_sum, origin):
@@ -147,21 +147,31 @@ class Wave:
         Y = sp.symbols(f"Y_0:{len(self.blocks)}", real=True)
         bs = sp.symbols(f"b_0:{len(self.blocks)}", real=True)
         self._Y, self._b = Y, bs
-        to_Y = {blk.symbol: blk.coefficient * k ** blk.order * y for blk, y in zip(self.blocks, Y)}
+        # the blocks' continuum constants stay symbols C_i through the algebra and are put
+        # back at the end: with erf(3), exp(9) or atan(10) in them, SymPy's polynomial
+        # domains (Poly, cancel) search for gcds over the constants for minutes
+        C = sp.symbols(f"C_0:{len(self.blocks)}", real=True, nonzero=True)
+        back = {c: blk.coefficient for c, blk in zip(C, self.blocks)}
+        to_Y = {blk.symbol: c * k ** blk.order * y for blk, c, y in zip(self.blocks, C, Y)}
         subs_values = {sym: sp.nsimplify(v, rational=True) for sym, v in self.values.items()}
         P = sp.expand(self.linear.polynomial.as_expr().xreplace(to_Y).xreplace(subs_values))
-        self.polynomial = sp.Poly(P, Omega)
-        self.degree = self.polynomial.degree()
-        coeffs = [sp.cancel(self.polynomial.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
+        polynomial = sp.Poly(P, Omega)
+        self.degree = polynomial.degree()
+        coeffs = [sp.cancel(polynomial.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
         # the continuum limit of the SPH relation (every Y = 1) and the PDE's
         continuum = [sp.expand(sp.cancel(c.subs({y: 1 for y in Y}))) for c in coeffs]
+        coeffs = [c.xreplace(back) for c in coeffs]
+        continuum = [sp.expand(c.xreplace(back)) for c in continuum]
+        self.polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(coeffs)), Omega, domain="EX")
         nu_pde = self._pde_viscosity(continuum, subs_values)
         D_pde = sp.nsimplify(system.pde.D.xreplace(subs_values), rational=True)
         self.nu_pde, self.D_pde = nu_pde, D_pde
         P0 = pde_polynomial(self.states, nu_pde, D_pde)
         exact = [sp.expand(P0.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
         self.exact_polynomial = P0
-        self.continuum_polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(continuum)), Omega)
+        self.continuum_polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(continuum)), Omega,
+                                            domain="EX")
+        self._continuum_exprs = continuum
         # dP = P - P_0 in the b_i (Y_i = 1 + b_i): numerators expanded, so no constant cancels
         deltas = []
         for c, c0 in zip(coeffs, exact):
@@ -204,9 +214,9 @@ class Wave:
         b = [blk.evaluator.error(Kv, ph) for blk in self.blocks]
         return Y, b
 
-    def _coefficients(self, Kv, ph):
+    def _coefficients(self, Kv, ph, blocks=None):
         kk = 2 * np.pi / Kv
-        Y, b = self._blocks_at(Kv, ph)
+        Y, b = self._blocks_at(Kv, ph) if blocks is None else blocks
         args = (kk, *Y, *b)
         shape = Kv.shape
         a = [np.broadcast_to(np.asarray(f(*args), dtype=complex), shape) for f in self._a]
@@ -262,9 +272,16 @@ class Wave:
         idx = np.argmax(key, axis=-1)
         return np.take_along_axis(roots, idx[..., None], axis=-1)[..., 0]
 
-    def _solve(self, K_value, phi_value):
-        Kv, ph = validate.resolution(K_value, phi_value)
-        a, a0, da = self._coefficients(Kv, ph)
+    def _solve(self, K_value, phi_value, continuum=False):
+        if continuum:
+            Kv = validate.wavelength(K_value)
+            ph = np.zeros_like(Kv)
+            b = [np.broadcast_to(blk.evaluator.continuum_minus_one(Kv.ravel()).reshape(Kv.shape), Kv.shape)
+                 for blk in self.blocks]
+            a, a0, da = self._coefficients(Kv, ph, ([1.0 + x for x in b], b))
+        else:
+            Kv, ph = validate.resolution(K_value, phi_value)
+            a, a0, da = self._coefficients(Kv, ph)
         Om0 = self._forward_exact(a0)
         roots = self._roots(a)
         nontrivial = roots[..., self._zero_low:]
@@ -302,6 +319,26 @@ class Wave:
         if precision is not None:
             return self._omega_mp(K_value, phi_value, validate.precision(precision))
         _, _, Om0, e, _ = self._solve(K_value, phi_value)
+        out = Om0 * (1 + e)
+        return out if out.ndim else out[()]
+
+    def continuum_omega(self, K_value, precision=None):
+        """``omega/(c k)`` of the forward wave in the SPH continuum (``phi -> 0`` at fixed
+        ``K``): the kernel's error alone, so that ``omega - continuum_omega`` is the
+        lattice's.  Float64, or mpmath at ``precision`` digits (the blocks' continuum
+        integrals from high-precision moments)."""
+        if precision is not None:
+            dps = validate.precision(precision)
+            Kv = validate.wavelength(K_value)
+            e_float = self._solve(Kv, None, continuum=True)[3]
+            out = np.empty(Kv.shape, dtype=object)
+            for idx in np.ndindex(Kv.shape):
+                Kx = float(Kv[idx])
+                with mpmath.workdps(dps + 15):
+                    Y = [blk.continuum_mp(Kx) for blk in self.blocks]
+                    out[idx] = self._root_mp(Kx, Y, [y - 1 for y in Y], dps, complex(e_float[idx]))
+            return out if out.ndim else out[()]
+        _, _, Om0, e, _ = self._solve(K_value, None, continuum=True)
         out = Om0 * (1 + e)
         return out if out.ndim else out[()]
 
@@ -400,39 +437,58 @@ class Wave:
         conservative relation, even in ``s``, whose roots are all on the imaginary axis) or
         ``"unstable"`` (a mode grows at some ``k``).  The displacement mode ``Omega = 0`` of
         continuity systems is neutral and factored out first."""
-        s_ = sp.Symbol("s")
-        # P(Omega) with Omega = i s / k (s = -i omega), times k^n: a polynomial in s
-        P = sp.expand(self.continuum_polynomial.as_expr().subs(Omega, sp.I * s_ / k) * k ** self.degree)
-        poly = sp.Poly(P, s_)
-        while poly.degree() > 0 and poly.coeff_monomial(1) == 0:
-            poly = sp.Poly(sp.expand(poly.as_expr() / s_), s_)
-        coeffs = [sp.expand(c) for c in poly.all_coeffs()]
+        # P(Omega) with Omega = i s / k (s = -i omega), times k^n: the coefficient of s^m is
+        # c_m (i/k)^m k^n, read off the coefficient list (no polynomial domain over the
+        # constants: with erf(3) or atan(10) in them, SymPy's gcds take minutes)
+        n_full = self.degree
+        by_s = [sp.expand(c * sp.I ** m * k ** (n_full - m)) for m, c in enumerate(self._continuum_exprs)]
+        while len(by_s) > 1 and by_s[0] == 0:
+            by_s = by_s[1:]                            # the displacement mode s = 0
+        coeffs = by_s[::-1]                            # a_0 s^n + a_1 s^(n-1) + ... + a_n
+        # rational constants (at k = 2 every part is a rational number) keep the verdict exact
+        exact = all(sp.expand(part).is_Rational for c in self._continuum_exprs
+                    for part in sp.expand(c.subs(k, 2)).as_real_imag())
+        # transcendental constants (the Gaussians' erf(3), a regularised term's atan): the
+        # verdict from 60-digit coefficients and 50-digit roots; a root within 1e-40 of the
+        # real axis or of 0 is counted as on it
+        num = (lambda x: sp.expand(x)) if exact else (lambda x: sp.expand(sp.N(x, 60)))
         lead = coeffs[0]
-        coeffs = [sp.expand(c / lead) for c in coeffs]
-        if any(sp.expand(sp.im(sp.expand_complex(c))) != 0 for c in coeffs):
+        coeffs = [num(c / lead) for c in coeffs]
+        if any(sp.expand(sp.im(sp.expand_complex(c))) != 0 and abs(sp.N(sp.im(sp.expand_complex(c)), 50)
+                                                                   .subs(k, 1)) > 1e-40 for c in coeffs):
             raise SchemeError("the continuum relation has complex coefficients in s: Routh-Hurwitz needs real ones")
         n = len(coeffs) - 1
-        a = [sp.re(c) for c in coeffs]                 # a_0 s^n + a_1 s^(n-1) + ... + a_n
+        a = [num(sp.re(sp.expand_complex(c))) for c in coeffs]
 
         def entry(i, j):
             idx = 2 * (j + 1) - (i + 1)
             return a[idx] if 0 <= idx <= n else 0
         H = sp.Matrix(n, n, lambda i, j: entry(i, j))
-        conditions = [sp.factor(sp.expand(H[:m, :m].det())) for m in range(1, n + 1)]
+        conditions = [(sp.factor if exact else num)(sp.expand(H[:m, :m].det())) for m in range(1, n + 1)]
         kk = sp.Symbol("kk", positive=True)
-        if all(sp.expand(a[i]) == 0 for i in range(1, n + 1, 2)):
+
+        def real_roots(coefficients):
+            """Real roots of a polynomial (highest power first): exact or at 50 digits."""
+            if exact:
+                return sp.Poly(coefficients, sp.Dummy()).real_roots()
+            with mpmath.workdps(50):
+                cs = [mpmath.mpf(sp.N(c, 50)) for c in coefficients]
+                big = max(abs(c) for c in cs)
+                cs = [c if abs(c) > big * mpmath.mpf(10) ** -40 else mpmath.mpf(0) for c in cs]
+                while cs and cs[0] == 0:
+                    cs = cs[1:]                        # a vanished leading term: lower degree
+                zeros = 0
+                while cs and cs[-1] == 0:
+                    cs, zeros = cs[:-1], zeros + 1     # roots at 0 (polyroots converges badly on them)
+                roots = mpmath.polyroots(cs, maxsteps=800, extraprec=400) if len(cs) > 1 else []
+            return [sp.Integer(0)] * zeros + [sp.Float(mpmath.re(r), 50) for r in roots if abs(mpmath.im(r)) <= 1e-40]
+
+        if all(a[i] == 0 or abs(sp.N(a[i].subs(k, 1), 50)) <= 1e-40 for i in range(1, n + 1, 2)):
             # even in s: s^2 = u with a real polynomial in u; neutral iff every root u <= 0
             # (the coefficients are homogeneous in k: k = 1 decides every k)
-            u = sp.Symbol("u")
-            even = sp.Poly(sum(a[i].subs(k, 1) * u ** ((n - i) // 2) for i in range(0, n + 1, 2)), u)
-            if all(c.is_rational for c in even.all_coeffs()):
-                ok = len(even.real_roots()) == even.degree() and all(r <= 0 for r in even.real_roots())
-            else:
-                # transcendental constants (erf(3), e for the Gaussians): roots at 50 digits;
-                # a root within 1e-40 of the real axis or of 0 is counted as on it
-                with mpmath.workdps(50):
-                    roots = mpmath.polyroots([sp.N(c, 50) for c in even.all_coeffs()], maxsteps=200, extraprec=200)
-                    ok = all(abs(mpmath.im(r)) <= 1e-40 and mpmath.re(r) <= 1e-40 for r in roots)
+            even = [a[i].subs(k, 1) for i in range(0, n + 1, 2)]
+            roots = real_roots(even)
+            ok = len(roots) == len(even) - 1 and all(r <= 1e-40 for r in roots)
             return ("neutral" if ok else "unstable"), conditions
         stable = True
         for c in conditions:
@@ -441,11 +497,11 @@ class Wave:
                 continue
             # a polynomial in k: positive for all k > 0 iff no positive root with a sign change
             # and positive at some k (checked at k = 1 and in between the real roots)
-            poly_k = sp.Poly(sp.expand(sp.numer(sp.together(c_k))), kk)
-            roots = sorted(r for r in poly_k.real_roots() if r > 0)
+            top, den = sp.fraction(sp.together(c_k))
+            poly_k = sp.Poly(sp.expand(top), kk, domain="EX")
+            roots = sorted(r for r in real_roots(poly_k.all_coeffs()) if r > 0)
             probes = [sp.Rational(1, 2) * (roots[0] if roots else 1)] + [
                 (roots[i] + roots[i + 1]) / 2 for i in range(len(roots) - 1)] + ([roots[-1] + 1] if roots else [])
-            den = sp.denom(sp.together(c_k))
             if any(sp.N((poly_k.as_expr() / den).subs(kk, p_), 30) <= 0 for p_ in probes):
                 stable = False
         return ("damped" if stable else "unstable"), conditions
@@ -499,6 +555,11 @@ class Wave:
         with mpmath.workdps(dps + 15):
             Y = [blk.reference.multiplier(Kv, ph, dps + 15) for blk in self.blocks]
             b = [blk.reference.error(Kv, ph, dps + 15) for blk in self.blocks]
+            return self._root_mp(Kv, Y, b, dps, e_guess)
+
+    def _root_mp(self, Kv, Y, b, dps, e_guess):
+        """The forward root at ``dps`` digits from the blocks' values ``Y`` and errors ``b``."""
+        with mpmath.workdps(dps + 15):
             kk = 2 * mpmath.pi / mpmath.mpf(Kv)
             args = (kk, *Y, *b)
             a0 = [mpmath.mpc(f(kk)) for f in self._a0_mp]
@@ -616,7 +677,9 @@ def _compose(expr, block_series, Y, n, numeric):
     num, den = sp.fraction(sp.together(sp.sympify(expr)))
     top = _compose_polynomial(num, block_series, Y, n, numeric)
     if not sp.sympify(den).has(*Y, k):
-        return [sp.expand(c / den) for c in top]
+        # numeric: the constant denominator too (an exact erf(3) or atan left in it would
+        # multiply through every later series product)
+        return [sp.N(c / den, 60) if numeric else sp.expand(c / den) for c in top]
     return _ps_mul(top, _ps_inv(_compose_polynomial(den, block_series, Y, n, numeric), n), n)
 
 
@@ -729,8 +792,9 @@ def _continuum_orders(w):
     return out
 
 
-def _block_orders(blk, kern):
-    return cache.cached("sound-block-orders", blk.key, lambda: asymptotics.analyse(blk.concrete, kern),
+def _block_orders(blk):
+    # the phi part only: the wave's continuum series is expanded by _continuum_orders
+    return cache.cached("sound-block-lattice-orders", blk.key, lambda: asymptotics.lattice_orders(blk.concrete),
                         depends=SOUND_DEPEND, label=f"orders:{blk.origin}")
 
 
@@ -754,8 +818,31 @@ def _sensitivities(w, Kv):
     return om0, sens
 
 
+def _independent(w, i, part):
+    """Whether ``part`` (phase: Re, damping: Im) of the forward root is independent of
+    block ``i``: unchanged to 1e-12 relative when ``Y_i`` moves by 1% and 5% at each test
+    ``K`` (a first derivative that vanishes with a second that does not changes it by ~1e-4
+    and ~2.5e-3)."""
+    take = (lambda z: z.real) if part == "phase" else (lambda z: z.imag)
+    for Kv in _TEST_K:
+        om0, _ = _sensitivities(w, Kv)
+        Yc = [1.0 + float(blk.evaluator.continuum_minus_one(np.array([Kv]))[0]) for blk in w.blocks]
+        kk = 2 * math.pi / Kv
+        values = []
+        for shift in (0.0, 0.01, 0.05):
+            Y = list(Yc)
+            Y[i] *= 1 + shift
+            subs = {k: kk, **{y: v for y, v in zip(w._Y, Y)}}
+            a = [complex(sp.N(c.subs(subs))) for c in w._coefficient_exprs]
+            roots = np.roots(list(reversed(a[w._zero_low:])))
+            values.append(take(roots[np.argmin(np.abs(roots - om0))]))
+        if any(abs(v - values[0]) > 1e-12 * max(abs(values[0]), 1e-300) for v in values[1:]):
+            return False
+    return True
+
+
 def _lattice_orders(w):
-    orders = [_block_orders(blk, w.kernel) for blk in w.blocks]
+    orders = [_block_orders(blk) for blk in w.blocks]
     # blocks can differ in their residue structure (a modulus 2 block beside a modulus 1
     # one): the wave's residues are modulo the lcm, each block read at its own residue
     moduli = [o.residue_modulus for o in orders]
@@ -767,32 +854,44 @@ def _lattice_orders(w):
         if part == "damping" and not w.dissipative:
             result[part] = (None, {})
             continue
+        # a block whose (real) lattice error cannot move this part of the root at first
+        # order (the inviscid blocks and the damping of an underdamped pair: Im omega is
+        # set by the dissipative block alone) enters only through products of two block
+        # errors, at twice its order at least
+        inert = [all(abs((s_i[i].real if part == "phase" else s_i[i].imag)) <= 1e-9 * abs(s_i[i])
+                     for _, _, s_i in points) for i in range(len(orders))]
+        # ... unless this part of the root does not depend on the block at all (a block the
+        # relation does not contain, or the exact damping of an underdamped pair): then it
+        # never enters
+        absent = [dead and _independent(w, i, part) for i, dead in enumerate(inert)]
+        inert = [dead and not gone for dead, gone in zip(inert, absent)]
+        orders_part = [None if gone else o for o, gone in zip(orders, absent)]
         by_residue = {}
         for rho in range(modulus):
-            ords = [o.order_phi_by_residue.get(rho % m) for o, m in zip(orders, moduli)]
-            finite = [p for p in ords if p is not None]
+            ords = [o.order_phi_by_residue.get(rho % m) if o is not None else None
+                    for o, m in zip(orders_part, moduli)]
+            finite = [p for p, dead in zip(ords, inert) if p is not None and not dead]
+            second = [2 * p for p, dead in zip(ords, inert) if p is not None and dead]
             if not finite:
+                if second:
+                    notes.append(f"{part}: for N = {rho} (mod {modulus}) only blocks that move it at second "
+                                 f"order have lattice errors; the order is phi^{min(second)} or higher "
+                                 "(not derived)")
                 by_residue[rho] = None
                 continue
             p = min(finite)
+            if second and min(second) <= p:
+                notes.append(f"{part}: for N = {rho} (mod {modulus}) the second-order terms of blocks that "
+                             f"do not move it at first order reach phi^{min(second)} <= phi^{p}; the order "
+                             "there is not derived")
+                by_residue[rho] = None
+                continue
+            ords = [None if dead else o for o, dead in zip(ords, inert)]
             # the leading coefficient of the wave's lattice error: sum of the blocks' leading
             # lattice terms weighted by the root's sensitivity; zero at every test K = cancelled
             nonzero = False
             leading = [i for i, ordi in enumerate(ords) if ordi == p]
-            # a block's leading term is stored for the residues of its own lowest order only
-            missing = [i for i in leading if (rho % moduli[i]) not in orders[i].leading_term_by_residue]
             for Kv, om0, sens in points:
-                if missing:
-                    if len(leading) > 1:
-                        break
-                    # one block at this order: its (real, nonzero) phi^p term moves the root
-                    # by s_i times it, so the wave's term vanishes only if s_i's part does
-                    s_i = sens[leading[0]]
-                    part_value = s_i.real / om0.real if part == "phase" else s_i.imag / om0.imag
-                    if abs(part_value) > 1e-9 * abs(s_i):
-                        nonzero = True
-                        break
-                    continue
                 total, scale = 0j, 0.0
                 for i in leading:
                     lead = complex(sp.N(orders[i].leading_term_by_residue[rho % moduli[i]].subs(
@@ -804,11 +903,6 @@ def _lattice_orders(w):
                 if abs(value) > 1e-9 * max(ref, 1e-300):
                     nonzero = True
                     break
-            if missing and len(leading) > 1:
-                notes.append(f"{part}: for N = {rho} (mod {modulus}) several blocks share the order phi^{p}; "
-                             "whether their terms cancel was not checked")
-                by_residue[rho] = p
-                continue
             if not nonzero:
                 notes.append(f"{part}: the blocks' phi^{p} terms cancel for N = {rho} (mod {modulus}); "
                              "the order there is higher (not derived)")
@@ -849,20 +943,9 @@ def _unconditional(w, orders, result):
 
 
 def _derive_orders(w):
-    if not w.kernel.is_polynomial:
-        raise SchemeError(f"sound orders with the kernel {w.kernel.name}: only polynomial kernels are supported "
-                          "yet (the exact lattice analysis of the Gaussians' blocks is too slow)")
-    if any(not blk.concrete.polynomial for blk in w.blocks) and len(w.kernel.breakpoints) > 2:
-        # exact moments of a rational integrand (artificial viscosity) on every piece of a
-        # spline kernel: SymPy takes over ten minutes for the quintic spline
-        raise SchemeError(f"orders of {w.system.name} with the piecewise kernel {w.kernel.name}: the exact "
-                          "moments of its regularised term are not supported yet (single-piece kernels only)")
     cont = _continuum_orders(w)
     lat, generic, unconditional, notes = _lattice_orders(w)
     notes = list(notes)
-    if any(not blk.concrete.polynomial for blk in w.blocks):
-        notes.append("phi orders of the regularised term not yet confirmed by 50-digit slopes: its length "
-                     "sqrt(eps) hs puts the asymptotic regime at 1/phi > 128")
     if cont["damping"][0] == 0:
         notes.append("damping: the continuum limit damps at a different rate from the PDE's "
                      "(the error does not vanish as K -> oo)")

@@ -96,6 +96,26 @@ def integrate_q(expr, a, b, fast_only=False):
     return total.xreplace(constants)
 
 
+def integral_or_number(expr, a, b, dps=60, exact=True):
+    """``int_a^b expr dq``: exact where :func:`integrate_q` finds it without SymPy's general
+    search, or (``exact``) by that search for an integrand without a ``q``-dependent
+    exponential (a regularised term with a polynomial kernel: atan and log); otherwise a
+    ``dps``-digit ``Float`` by mpmath quadrature (a regularised term times a Gaussian has
+    no closed form, and the search would take minutes and fail)."""
+    value = integrate_q(expr, a, b, fast_only=True)
+    if value is not None:
+        return value
+    expr = sp.sympify(expr)
+    if exact and not any(e.has(q) for e in expr.atoms(sp.exp)):
+        return integrate_q(expr, a, b)
+    import mpmath
+    f = sp.lambdify(q, expr, "mpmath")
+    a, b = sp.Rational(a), sp.Rational(b)
+    with mpmath.workdps(dps + 10):
+        value = mpmath.quad(f, [mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q])
+    return sp.Float(value, dps)
+
+
 def _exp_polynomial_form(expr):
     """``{g: P}`` with ``expr = sum P(q) exp(g(q))`` (``g`` polynomial), or ``None``."""
     masked, constants = _mask_constants(sp.sympify(expr))
@@ -134,11 +154,54 @@ def derivatives_at(expr, point, m_max):
     rational = _rational_taylor(expr, point, m_max)
     if rational is not None:
         return rational
+    mixed = _exp_rational_derivatives(expr, point, m_max)
+    if mixed is not None:
+        return mixed
     values, d = [], expr
     for m in range(m_max + 1):
         values.append(d.subs(q, point))
         d = sp.diff(d, q)
     return values
+
+
+def _exp_rational_derivatives(expr, point, m_max):
+    """Derivatives of ``sum R(q) exp(g(q))`` (``R`` rational, ``g`` polynomial: a
+    regularised term times a Gaussian) by Leibniz's rule on the two factors' exact
+    derivatives; repeated differentiation of the product swells for minutes."""
+    masked, constants = _mask_constants(sp.sympify(expr))
+    parts = {}
+    for term in sp.Add.make_args(masked):
+        g, rest = sp.Integer(0), sp.Integer(1)
+        # numerator and denominator apart, exponentials factored out of each (expand would
+        # push exp(-g) into a denominator's sum)
+        num, den = sp.fraction(sp.together(term))
+        for part, sign in ((num, 1), (den, -1)):
+            for f in sp.Mul.make_args(sp.factor_terms(part)):
+                # exp(x).as_base_exp() is (E, x): a power of an exponential is read by hand
+                base, power = (f.base, f.exp) if isinstance(f, sp.Pow) else (f, sp.Integer(1))
+                if isinstance(base, sp.exp) and base.has(q):
+                    if not base.args[0].is_polynomial(q) or not power.is_Integer:
+                        return None
+                    g += sign * power * base.args[0]
+                else:
+                    rest *= f ** sign
+        g = sp.expand(g)
+        parts[g] = parts.get(g, 0) + rest
+    values = [sp.Integer(0)] * (m_max + 1)
+    for g, R in parts.items():
+        r_der = _rational_taylor(R, point, m_max)
+        if r_der is None:
+            return None
+        # (P e^g)' = (P' + g' P) e^g from P = 1: the derivatives of e^g at the point
+        gp = sp.Poly(sp.diff(g, q), q)
+        eg = sp.exp(g.subs(q, point)) if g != 0 else 1
+        P, e_der = sp.Poly(1, q), []
+        for m in range(m_max + 1):
+            e_der.append(P.as_expr().subs(q, point) * eg)
+            P = P.diff(q) + gp * P
+        for m in range(m_max + 1):
+            values[m] += sum(sp.binomial(m, j) * r_der[j] * e_der[m - j] for j in range(m + 1))
+    return [sp.expand(v.xreplace(constants)) for v in values]
 
 
 def _rational_taylor(expr, point, m_max):

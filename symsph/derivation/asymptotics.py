@@ -42,11 +42,11 @@ from . import lattice
 from ..core.errors import SchemeError
 from ..definitions.kernels import Kernel
 from .lattice import KernelDerivative
-from ..definitions._integrals import derivatives_at, integrate_q, numeric_moments
+from ..definitions._integrals import derivatives_at, integral_or_number, integrate_q, numeric_moments
 from ..core.symbols import K, kappa, phi, q
 
 __all__ = ["Term", "ConcreteTerm", "ConcreteSum", "ConcreteMultiplier", "concretise",
-           "trig_derivative", "Orders", "analyse", "closed_form", "continuum_transform"]
+           "trig_derivative", "Orders", "LatticeOrders", "analyse", "lattice_orders", "closed_form", "continuum_transform"]
 
 _X = sp.Symbol("x")   # fractional lattice offset
 _Y = sp.Symbol("y")
@@ -192,10 +192,13 @@ class ConcreteTerm:
         return self.prefactor * total
 
     def moment(self, p):
-        """``int_0^1 q^p r(q) dq`` exactly (cached)."""
+        """``int_0^1 q^p r(q) dq`` (cached): exact where a closed form is found without a
+        general search, otherwise (a regularised term times a Gaussian) a 60-digit number
+        (see :func:`~symsph.definitions._integrals.integral_or_number`)."""
         cache = self.__dict__.setdefault("_moment_cache", {})
         if p not in cache:
-            cache[p] = sum((integrate_q(q ** p * r, a, b) for a, b, r in self.pieces if r != 0), sp.Integer(0))
+            cache[p] = sum((integral_or_number(q ** p * r, a, b) for a, b, r in self.pieces if r != 0),
+                           sp.Integer(0))
         return cache[p]
 
     def numeric_moments(self, p_max, dps):
@@ -625,12 +628,31 @@ def _by_residue(values, modulus):
     return sp.Piecewise(*[(v, sp.Eq(sp.Mod(Nsym, modulus), r)) for r, v in values.items()], (sp.nan, True))
 
 
-def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
-    """Orders of approximation, leading terms and the convergence verdict."""
+@dataclass(frozen=True)
+class LatticeOrders:
+    """The ``phi`` part of :class:`Orders` alone: orders per residue class of ``N = 1/phi``
+    (integer), the generic order, and the exact leading term of every residue class at
+    its own order (:class:`Orders` keeps those of the lowest order only)."""
+
+    order_phi: int | None
+    order_phi_by_residue: dict
+    residue_modulus: int
+    order_phi_generic: int | None
+    leading_term_by_residue: dict
+
+
+def lattice_orders(cm: ConcreteMultiplier, progress=None) -> LatticeOrders:
+    """Orders in ``phi`` and the leading lattice terms, without the continuum's ``1/K``
+    series (which needs every exact moment: minutes for a regularised integrand on the
+    pieces of a spline kernel, and not needed by callers that expand the continuum
+    themselves, such as the sound analysis)."""
+    return _lattice_part(cm, _Expansion(cm), progress)
+
+
+def _lattice_part(cm, exp_obj, progress):
     bps = cm.breakpoints
     L = cm.residue_modulus
     k_max = K_MAX_ORDER
-    exp_obj = _Expansion(cm)
     num = _Numerics(exp_obj)
 
     def integer(rho):
@@ -658,9 +680,28 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
                for rho in range(L) for fgen in _GENERIC_F for Kv in _TEST_K[1:]):
             order_generic = k
             break
+    # leading term of every residue class at its own order, integer 1/phi (exact in K)
+    leading_by_residue = {}
+    for rho, kk in by_residue.items():
+        if kk is not None:
+            offs = _integer_offsets(bps, rho, L)
+            expr = exp_obj.coefficient(kk, offs, continuum=lambda i: cm.sums[i].continuum())
+            leading_by_residue[rho] = _tidy(expr) * phi ** kk
+    return LatticeOrders(order_phi, dict(by_residue), L, order_generic, leading_by_residue)
+
+
+def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
+    """Orders of approximation, leading terms and the convergence verdict."""
+    bps = cm.breakpoints
+    L = cm.residue_modulus
+    k_max = K_MAX_ORDER
+    exp_obj = _Expansion(cm)
+    lat = _lattice_part(cm, exp_obj, progress)
+    by_residue, order_phi, order_generic = lat.order_phi_by_residue, lat.order_phi, lat.order_phi_generic
+    lowest = [rho for rho, k in by_residue.items() if k == order_phi] if order_phi is not None else []
+    leading_by_residue = {rho: lat.leading_term_by_residue[rho] for rho in lowest}
     # exact large-K behaviour c K^a of each coefficient: a > 0 means conditional convergence
     growth, large_K = {}, {}
-    lowest = [rho for rho, k in by_residue.items() if k == order_phi] if order_phi is not None else []
     for k in range(order_phi or 1, min(k_max, (order_phi or 1) + 4) + 1) if order_phi else ():
         exps = {}
         for rho in range(L):
@@ -671,12 +712,6 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
                     large_K[rho] = lead[0] * K ** lead[1] * phi ** k
         if exps:
             growth[k] = max(exps.values())
-    # leading term, integer 1/phi (exact in K)
-    leading_by_residue = {}
-    for rho in lowest:
-        offs = _integer_offsets(bps, rho, L)
-        expr = exp_obj.coefficient(order_phi, offs, continuum=lambda i: cm.sums[i].continuum())
-        leading_by_residue[rho] = _tidy(expr) * phi ** order_phi
     leading = _by_residue(leading_by_residue, L) if order_phi else sp.Integer(0)
     large = _by_residue(large_K, L) if large_K else sp.Integer(0)
     # generic leading term with symbolic offsets x_b = ceiling(b/phi) - b/phi

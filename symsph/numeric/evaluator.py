@@ -38,14 +38,13 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-import mpmath
 import numpy as np
 import sympy as sp
 
 from . import native as cc
 from .small import N_SHORT, N_SMALL, SmallLattices
 from .trigpoly import LatticePolynomial
-from ..definitions._integrals import derivatives_at, integrate_q
+from ..definitions._integrals import derivatives_at, integral_or_number
 from ..core import bernoulli, validate
 from ..core.geometry import lattice_of, lattices, offsets as lattice_offsets
 from ..core.symbols import K, kappa, phi, q
@@ -251,14 +250,8 @@ class _TermData:
                                          Fraction(0)))
             elif c != 0:
                 for a, b, r in term.pieces:
-                    if r == 0:
-                        continue
-                    exact = integrate_q(q ** p * r, a, b, fast_only=True)
-                    if exact is None:   # 40-digit quadrature: the float series needs no more
-                        f = sp.lambdify(q, q ** p * r, "mpmath")
-                        with mpmath.workdps(40):
-                            exact = sp.Float(mpmath.quad(f, [mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q]), 40)
-                    moment += exact
+                    if r != 0:      # 40 digits where no closed form: the float series needs no more
+                        moment += integral_or_number(q ** p * r, a, b, dps=40, exact=False)
                 if not term.polynomial:
                     moment = sp.Float(sp.N(moment, 40), 40)
             coeffs.append(sp.nsimplify(c * nu ** p * moment) if term.polynomial else c * nu ** p * moment)
@@ -271,7 +264,10 @@ class _TermData:
             return math.inf
         d = 1.0
         for a, b, r in term.pieces:
-            den = sp.denom(sp.together(r))
+            # exponential factors (a Gaussian kernel) have no poles: the rest of the
+            # denominator is the regularised term's polynomial
+            den = sp.Mul(*[f for f in sp.Mul.make_args(sp.factor_terms(sp.denom(sp.together(r))))
+                           if not (isinstance(f, sp.exp) or (isinstance(f, sp.Pow) and isinstance(f.base, sp.exp)))])
             if den.has(q) and den.is_polynomial(q):
                 for root in sp.Poly(den, q).nroots():
                     re, im = float(sp.re(root)), float(sp.im(root))
@@ -292,7 +288,7 @@ class _TermData:
                 self.parts_vals[i, m, 0] = _float(upper[m])
                 self.parts_vals[i, m, 1] = _float(lower[m])
         self.parts_deg = np.array(deg, dtype=np.int64)
-        self.plain = _float(sum(integrate_q(r, a, b) for a, b, r in rows)) if rows else 0.0
+        self.plain = _float(sum(integral_or_number(r, a, b, dps=40) for a, b, r in rows)) if rows else 0.0
         # beyond kappa_q the asymptotic by-parts series of a non-polynomial piece is exact to ~1e-17
         self.kappa_q = math.inf if term.polynomial else max(40.0, 40.0 / max(self.singular_distance, 1e-3))
 
