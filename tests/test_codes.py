@@ -226,3 +226,12 @@ def test_bad_input_is_refused_in_one_line(call, message):
     with pytest.raises(symsph.SymsphError) as info:
         call()
     assert "\n" not in str(info.value) and message in str(info.value)
+
+
+def test_a_parameter_the_equation_does_not_take_is_refused():
+    with pytest.raises(symsph.SchemeError, match="takes no parameter 'c0'"):
+        codes.pysph("wc.transport_velocity.MomentumEquationViscosity", "CubicSpline", 1.3, nu=0.01, c0=10.0)
+    # rho0 is the equation's own argument; on the lattice at rho = rho0 it cancels
+    a = codes.pysph("wc.viscosity.LaminarViscosityDeltaSPH", "CubicSpline", 1.3, nu=0.01, rho0=2.0)
+    b = codes.pysph("wc.viscosity.LaminarViscosityDeltaSPH", "CubicSpline", 1.3, nu=0.01)
+    assert a.multiplier(20.0) == b.multiplier(20.0)

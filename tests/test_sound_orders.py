@@ -195,8 +195,7 @@ def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
     leading one; at N >= 128 it moves a local slope by well under 0.2 for the coefficients
     seen here (at most ~10 times the leading one)."""
     _, _, o = sound.catalogue_orders(name, kernel)
-    if isinstance(o, str):
-        pytest.skip(o)              # refused with a reason (artificial viscosity x Gaussian)
+    assert not isinstance(o, str), o            # nothing in the catalogue is refused
     w = sound.wave(kernel, **sound.CATALOGUE[name])
     K = 5.3
     exact = complex(w.exact(K))
@@ -205,8 +204,7 @@ def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
     for part, by_residue in (("phase", o.order_phi_phase_by_residue), ("damping", o.order_phi_damping_by_residue)):
         modulus = max(len(by_residue), 1)
         for rho, p in by_residue.items():
-            if p is None:
-                continue
+            assert p is not None, (part, rho, o.notes)      # every residue's order is derived
             N1 = 128 + (rho - 128) % modulus
             N2 = 2 * N1 - rho
             take = (lambda z: z.real / exact.real) if part == "phase" else (lambda z: z.imag / exact.imag)

@@ -171,3 +171,25 @@ def test_time_steps_per_integrator_in_the_summary():
     assert neutral.dt["euler"] == 0.0 and neutral.dt["rk2"] == 0.0 and neutral.dt["rk4"] > 1
     for m in METHODS:
         assert damped.dt[m] == pytest.approx(w.dt_max(0.1, m), rel=1e-12) and damped.dt[m] > 0
+
+
+@pytest.mark.parametrize("scale", ["1", "pi", "atan(10)", "7*exp(-9)"])
+def test_continuum_verdict_does_not_depend_on_how_the_constants_are_written(scale):
+    """A Hurwitz determinant that is exactly zero (an undamped pair beside damped modes)
+    comes out of 60-digit constants as ~1e-64 of its parts: the numeric branch must read it
+    as zero, as the exact branch does, whatever the constants (the verdict is "unstable":
+    a condition that is not positive)."""
+    import types
+    import sympy as sp
+    from symsph.analysis.sound import Wave
+    from symsph.derivation.linearise import Omega, k as ksym
+    P = sp.expand(sp.sympify(scale) * (Omega ** 2 - 1 + sp.exp(-9))
+                  * (Omega ** 2 + sp.I * sp.erf(3) * ksym * Omega / 20 - sp.erf(3)))
+    poly = sp.Poly(P, Omega, domain="EX")
+    stand_in = types.SimpleNamespace(degree=4, _continuum_exprs=[poly.coeff_monomial(Omega ** n) for n in range(5)])
+    assert Wave.continuum_stability(stand_in)[0] == "unstable"
+    exact = sp.Poly(sp.expand(sp.sympify(scale) * (Omega ** 2 - 1) * (Omega ** 2 + sp.I * ksym * Omega / 20 - 1)),
+                    Omega)
+    rational = types.SimpleNamespace(degree=4, _continuum_exprs=[exact.coeff_monomial(Omega ** n) for n in range(5)])
+    if scale == "1":
+        assert Wave.continuum_stability(rational)[0] == "unstable"

@@ -9,9 +9,9 @@ support radius, so ``h_code = h / radius_scale`` and ``EPS = (h / (10 radius_sca
 is read from the code's source (the path is cited) and declared as a neighbour sum in
 symsph's symbols; nothing else is translated by hand.
 
-The lattice is the one every symsph analysis uses: uniform, at rest, ``rho = rho_0 = 1``
-and ``m = rho_0 dx`` for every particle (so PySPH's inverse volume ``V = rho/m`` is
-``1/dx``).  An equation's multiplier ``M`` is its rate of change on ``u = sin(k x)``
+The lattice is the one every symsph analysis uses: uniform, at rest, ``rho = rho_0`` and
+``m = rho_0 dx`` for every particle (so PySPH's inverse volume ``V = rho/m`` is ``1/dx``);
+an equation's ``rho0`` then cancels from its multiplier.  An equation's multiplier ``M`` is its rate of change on ``u = sin(k x)``
 divided by ``-nu k^2 u``, ``nu`` the viscosity or diffusivity the equation is meant to
 have (the ``coefficient`` of the entry says which it is, in the code's parameters).
 
@@ -241,11 +241,13 @@ def pysph(equation, kernel, hdx, **params):
     if 1.0 / (ck.radius_scale * hdx) > 1:
         raise DomainError(f"hdx = {hdx:g} with {kernel} (support {ck.radius_scale} h) leaves fewer than "
                                    "one neighbour per support radius on each side")
-    known = set(eq.defaults) | set(eq.required) | {"nu", "c0", "rho0", "alpha", "g1", "dim", "eta"}
+    # the equation's own constructor arguments only: a name it does not take is refused,
+    # never silently ignored
+    known = set(eq.defaults) | set(eq.required)
     unknown = sorted(set(params) - known)
     if unknown:
         raise SchemeError(f"{equation} takes no parameter {unknown[0]!r}; its parameters: "
-                          f"{', '.join(sorted(set(eq.defaults) | set(eq.required)))}")
+                          f"{', '.join(sorted(known))}")
     values = {**eq.defaults, **params}
     for name, value in values.items():
         validate.real(value, name, lo=0, lo_open=name not in ("eta",))

@@ -452,8 +452,18 @@ class Wave:
         # verdict from 60-digit coefficients and 50-digit roots; a root within 1e-40 of the
         # real axis or of 0 is counted as on it
         num = (lambda x: sp.expand(x)) if exact else (lambda x: sp.expand(sp.N(x, 60)))
+
+        def chop(expr, scale):
+            """``expr`` with the terms below 1e-40 of ``scale`` removed (numeric branch only:
+            an exact zero computed from 60-digit constants is ~1e-60 of its parts)."""
+            if exact:
+                return expr
+            return sp.Add(*[t for t in sp.Add.make_args(sp.expand(expr))
+                            if abs(t.subs(k, 1)) > sp.Float(10) ** -40 * scale])
         lead = coeffs[0]
         coeffs = [num(c / lead) for c in coeffs]
+        size = max([abs(sp.N(t.subs(k, 1), 50)) for c in coeffs for t in sp.Add.make_args(sp.expand(c))] + [1])
+        coeffs = [chop(c, size) for c in coeffs]
         if any(sp.expand(sp.im(sp.expand_complex(c))) != 0 and abs(sp.N(sp.im(sp.expand_complex(c)), 50)
                                                                    .subs(k, 1)) > 1e-40 for c in coeffs):
             raise SchemeError("the continuum relation has complex coefficients in s: Routh-Hurwitz needs real ones")
@@ -464,7 +474,16 @@ class Wave:
             idx = 2 * (j + 1) - (i + 1)
             return a[idx] if 0 <= idx <= n else 0
         H = sp.Matrix(n, n, lambda i, j: entry(i, j))
-        conditions = [(sp.factor if exact else num)(sp.expand(H[:m, :m].det())) for m in range(1, n + 1)]
+        conditions = []
+        for m in range(1, n + 1):
+            det = sp.expand(H[:m, :m].det())
+            if exact:
+                conditions.append(sp.factor(det))
+                continue
+            # Hadamard's bound on the determinant's parts (the coefficients are homogeneous in
+            # k: k = 1 is representative) sets the scale below which a term is rounding
+            rows = [sp.sqrt(sum(abs(sp.N(H[i, j].subs(k, 1), 50)) ** 2 for j in range(m))) for i in range(m)]
+            conditions.append(chop(num(det), sp.Mul(*rows)))
         kk = sp.Symbol("kk", positive=True)
 
         def real_roots(coefficients):
@@ -483,12 +502,12 @@ class Wave:
                 roots = mpmath.polyroots(cs, maxsteps=800, extraprec=400) if len(cs) > 1 else []
             return [sp.Integer(0)] * zeros + [sp.Float(mpmath.re(r), 50) for r in roots if abs(mpmath.im(r)) <= 1e-40]
 
-        if all(a[i] == 0 or abs(sp.N(a[i].subs(k, 1), 50)) <= 1e-40 for i in range(1, n + 1, 2)):
+        if all(a[i] == 0 for i in range(1, n + 1, 2)):
             # even in s: s^2 = u with a real polynomial in u; neutral iff every root u <= 0
             # (the coefficients are homogeneous in k: k = 1 decides every k)
             even = [a[i].subs(k, 1) for i in range(0, n + 1, 2)]
             roots = real_roots(even)
-            ok = len(roots) == len(even) - 1 and all(r <= 1e-40 for r in roots)
+            ok = len(roots) == len(even) - 1 and all((r <= 0) if exact else (r <= 1e-40) for r in roots)
             return ("neutral" if ok else "unstable"), conditions
         stable = True
         for c in conditions:

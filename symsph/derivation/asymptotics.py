@@ -646,10 +646,10 @@ def lattice_orders(cm: ConcreteMultiplier, progress=None) -> LatticeOrders:
     series (which needs every exact moment: minutes for a regularised integrand on the
     pieces of a spline kernel, and not needed by callers that expand the continuum
     themselves, such as the sound analysis)."""
-    return _lattice_part(cm, _Expansion(cm), progress)
+    return _lattice_part(cm, _Expansion(cm), progress, every_residue=True)
 
 
-def _lattice_part(cm, exp_obj, progress):
+def _lattice_part(cm, exp_obj, progress, every_residue=False):
     bps = cm.breakpoints
     L = cm.residue_modulus
     k_max = K_MAX_ORDER
@@ -680,10 +680,11 @@ def _lattice_part(cm, exp_obj, progress):
                for rho in range(L) for fgen in _GENERIC_F for Kv in _TEST_K[1:]):
             order_generic = k
             break
-    # leading term of every residue class at its own order, integer 1/phi (exact in K)
+    # leading term of every residue class at its own order (or of the lowest ones only, all
+    # that analyse reports), integer 1/phi (exact in K)
     leading_by_residue = {}
     for rho, kk in by_residue.items():
-        if kk is not None:
+        if kk is not None and (every_residue or kk == order_phi):
             offs = _integer_offsets(bps, rho, L)
             expr = exp_obj.coefficient(kk, offs, continuum=lambda i: cm.sums[i].continuum())
             leading_by_residue[rho] = _tidy(expr) * phi ** kk
