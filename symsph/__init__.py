@@ -46,6 +46,7 @@ _LAZY = {
     "stability": ("symsph.analysis.stability", None),
     "sound": ("symsph.analysis.sound", None),
     "codes": ("symsph.analysis.codes", None),
+    "advise": ("symsph.analysis.advice", "advise"),
     "simulate": ("symsph.simulate", None),
     "scenes": ("symsph.studies.scenes", None),
     "cache": ("symsph.core.cache", None),
@@ -55,7 +56,7 @@ __all__ = [
     "dispersion", "Dispersion", "orders",
     "kernel", "Kernel", "KERNELS", "pysph_to_symsph", "symsph_to_pysph",
     "scheme", "Scheme", "NeighbourSum", "SCHEMES",
-    "stability_margin", "dt_coefficient", "stability", "sound", "codes", "simulate", "scenes",
+    "stability_margin", "dt_coefficient", "stability", "sound", "codes", "advise", "simulate", "scenes",
     "clear_cache",
     "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError", "ResourceError",
 ]

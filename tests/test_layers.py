@@ -15,7 +15,7 @@ LAYERS = [
     ("definitions", ["_integrals", "kernels", "schemes", "systems"]),
     ("derivation", ["lattice", "asymptotics", "linearise"]),
     ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
-    ("analysis", ["dispersion", "stability", "sound_stability", "sound", "sound_dissipation", "codes"]),
+    ("analysis", ["dispersion", "stability", "sound_stability", "sound", "sound_dissipation", "codes", "advice"]),
     ("simulate", ["particles", "diffusion", "sound", "finite_amplitude"]),
     ("studies", ["console", "latex", "records", "parallel", "figures", "practical", "scenes", "cli", "report_sound", "report"]),
 ]

@@ -40,7 +40,10 @@ from ..definitions.kernels import Kernel, kernel as get_kernel
 from ..definitions.schemes import NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
 from .dispersion import dispersion
 
-__all__ = ["CodeOperator", "pysph", "PYSPH_KERNELS", "PYSPH_EQUATIONS", "PYSPH_SOURCE"]
+__all__ = ["CodeOperator", "pysph", "dualsphysics", "sphinxsys", "textbook", "operator", "code",
+           "resolve_equation", "scale_free", "check", "Finding", "CHECK_LENGTHS", "CODES", "PYSPH_KERNELS", "PYSPH_EQUATIONS", "PYSPH_SOURCE",
+           "DUALSPHYSICS_KERNELS", "DUALSPHYSICS_EQUATIONS", "DUALSPHYSICS_SOURCE", "SPHINXSYS_KERNELS",
+           "SPHINXSYS_EQUATIONS", "SPHINXSYS_SOURCE", "TEXTBOOK_KERNELS", "TEXTBOOK_EQUATIONS"]
 
 #: the PySPH sources the entries were read from (pypr/pysph at this commit)
 PYSPH_SOURCE = "pypr/pysph a57e6534aff39018f18e30066252ac1a8ca8ae50"
@@ -102,6 +105,8 @@ class _Equation:
     #: the equation's rate over nu is ``factor`` times the declared scheme's (the scheme is
     #: the operator normalised to approximate u_xx, so equal operators share one evaluator)
     factor: object = 1
+    #: the field the operator acts on (alternatives are sought among equations on one field)
+    acts_on: str = "velocity"
 
 
 def _eps(rs, factor=sp.Rational(1, 100)):
@@ -116,6 +121,41 @@ def _morris(weight, reg):
 
 def _number(value):
     return sp.nsimplify(value, rational=True)
+
+
+def _brookshaw_like(weight, reg):
+    """``weight * sum_b dx (u_a - u_b) W'(r) / (r + reg)``, ``r = |x_ab|`` (``x W'(x) = r W'(r)``)."""
+    return weight * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab ** 2 + reg * sp.Abs(x_ab))
+
+
+def _kernel_scaled(summand, c):
+    """``summand`` with every explicit length (``x_ab``, ``dx``, ``h``) times ``c`` and each
+    kernel derivative ``W^(n)`` divided by ``c^(n + 1)``: the summand at lengths ``c`` times
+    larger, the kernel keeping its shape (``W = w(|x|/h)/h``)."""
+    derivs = [d for d in summand.atoms(sp.Derivative) if d.expr == dW(0)]
+    marks = {d: sp.Dummy(f"D{i}") for i, d in enumerate(derivs)}
+    marks[dW(0)] = sp.Dummy("D")
+    back = {m: d / c ** (1 + (sum(n for _, n in d.variable_count) if isinstance(d, sp.Derivative) else 0))
+            for d, m in marks.items()}
+    return summand.xreplace(marks).xreplace({x_ab: c * x_ab, dx: c * dx, h: c * h}).xreplace(back)
+
+
+def scale_free(summand):
+    """True when a rate/nu summand scales like ``1/length^2`` (a Laplacian over a diffusivity),
+    i.e. it has no absolute length in it; decided from the declared formula.
+
+    >>> scale_free(_morris(2, (h / 20) ** 2)), scale_free(_brookshaw_like(1, (h / 2) ** 2 / 100))
+    (True, False)
+    """
+    s = sp.Symbol("s", positive=True)
+    return sp.simplify(_kernel_scaled(summand, s) * s ** 2 / summand) == 1
+
+
+def _at_length(summand, h_value):
+    """The scale-free summand equal to ``summand`` when the support radius is ``h_value`` (a
+    number in the code's length unit): ``c^2 S(c x, c dx, c h)`` with ``c = h_value / h``."""
+    c = _number(h_value) / h
+    return sp.simplify(_kernel_scaled(summand, c) * c ** 2)
 
 
 PYSPH_EQUATIONS = {
@@ -176,13 +216,162 @@ PYSPH_EQUATIONS = {
         lambda p, rs: _morris(2, _eps(rs)), "nu (the pressure diffusivity)", {}, ("nu",),
         "pysph/sph/wc/edac.py, EDACEquation.loop, its diffusion term: (V_d^-2 + V_s^-2)/m_d "
         "* 2 nu rho_d rho_s/(rho_d + rho_s) * x W'/(x^2 + EPS) (p_d - p_s)",
-        ("the field is the pressure p; the equation's other term couples p to the velocity",)),
+        ("the field is the pressure p; the equation's other term couples p to the velocity",), 1, "pressure"),
     "gas_dynamics.basic.ADKEAccelerations": _Equation(
         lambda p, rs: _morris(2, _eps(rs)), "g1 h c (the conductivity H at rest: div v = 0)", {}, ("g1",),
         "pysph/sph/gas_dynamics/basic.py, ADKEAccelerations.loop, the energy equation's conduction: "
         "0.5 m_s 2 x W' (H_d + H_s)(e_d - e_s)/(rho_ds (x^2 + EPS)), H = g1 h c + g2 h^2 (|div| - div)",
         ("the field is the specific energy e; the constructor sets g2 = g1 (the g2 argument is ignored), "
-         "which a lattice at rest does not see",)),
+         "which a lattice at rest does not see",), 1, "energy"),
+    "wc.viscosity.MonaghanSignalViscosityFluids": _Equation(
+        # nu_a = alpha h c_a / 8, eta = nu_a nu_b/(nu_a rho_a + nu_b rho_b) = nu/(2 rho):
+        # a = 8 nu/h_code sum V (v.x) grad W / (r + 0.01 h_code^2), and (v.x) grad W = v r W'
+        lambda p, rs: 8 / (h / rs) * dx * (u_a - u_b) * x_ab * dW(1) / (sp.Abs(x_ab) + _eps(rs)), "alpha h c / 8",
+        {}, ("alpha", "h"),
+        "pysph/sph/wc/viscosity.py, MonaghanSignalViscosityFluids.loop: force = -16 eta (v.x)/(HIJ (RIJ + "
+        "0.01 HIJ^2)), a += -m_s force DWIJ, eta = nu_a nu_b/(nu_a rho_a + nu_b rho_b), nu = 0.125 alpha h c",
+        ("RIJ + 0.01 HIJ^2 adds a length to an area: the operator depends on the length unit, so the code's "
+         "smoothing length h (in that unit) is a parameter",)),
+    "surface_tension.ShadlooViscosity": _Equation(
+        # mu = 0.125 alpha h c rho (harmonic mean of equal values), V = rho/m = 1/dx:
+        # a = -8 mu dx^2 sum v r W'/(r^2 + EPS) = -4 rho dx nu (the normalised form) = -4 m nu L
+        lambda p, rs: _morris(2, _eps(rs)), "alpha h c / 8 (mu/rho, mu = 0.125 alpha h c rho)", {}, ("alpha", "m"),
+        "pysph/sph/surface_tension.py, ShadlooViscosity.loop: piij = 8 mu12 (v.x)/(V_d V_s (x^2 + EPS)), "
+        "a += -piij DWIJ, mu = 0.125 alpha h c rho, V the inverse volume",
+        ("no 1/m_d (a force, not an acceleration) and the sign of a -grad W term: M = -4 m, m the particle "
+         "mass in the code's unit",),
+        lambda p: -4 * _number(p["m"])),
+    "gas_dynamics.basic.MPMAccelerations": _Equation(
+        lambda p, rs: _brookshaw_like(1, sp.Rational(1, 100) * (h / rs) ** 2),
+        "1 (d_del2e is used as the Laplacian of e, in the alpha2 switch only)", {}, ("h",),
+        "pysph/sph/gas_dynamics/basic.py, MPMAccelerations.loop: d_del2e += m_s/rho_s (e_d - e_s) Fij/(RIJ + EPS), "
+        "Fij = dW/dr",
+        ("half Brookshaw's 2 sum V (e_a - e_b) W'/r, and RIJ + EPS adds a length to an area: the operator "
+         "depends on the length unit (the particles' h in that unit is a parameter)",), 1, "energy"),
+}
+
+#: DualSPHysics's sources (DualSPHysics/DualSPHysics at this commit)
+DUALSPHYSICS_SOURCE = "DualSPHysics/DualSPHysics ef3721a861fda961f0e2f9ec4cd317b19de99086"
+
+#: the Wendland C2 function of 2D and 3D, ``(1 + 4r)(1 - r)^4`` (``r = |x|/support``), which
+#: DualSPHysics and SPHinXsys use in every dimension (in 1D it is not the 1D Wendland C2,
+#: ``(1 + 3r)(1 - r)^3``, that PySPH's ``WendlandQuinticC2_1D`` is); normalised in 1D
+WENDLAND_C2_2D3D = Kernel("wendland_c2_2d3d", [(0, 1, sp.Rational(3, 2) * (1 - q) ** 4 * (1 + 4 * q))],
+                          description="Wendland C2 of 2D/3D, (1 + 4q)(1 - q)^4, normalised in 1D")
+
+#: DualSPHysics's kernels (``src/source/FunSphKernel.h``): support ``2 h`` for both; the
+#: code has 2D and 3D only, so the 1D-normalised shape is used (a multiplier does not see the
+#: normalisation of a normalised kernel)
+DUALSPHYSICS_KERNELS = {
+    "Wendland": _CodeKernel(WENDLAND_C2_2D3D, 2, "DualSPHysics has no 1D kernels: its Wendland function "
+                                                 "(1 + 2q)(1 - q/2)^4, normalised in 1D"),
+    "Cubic": _CodeKernel("cubic_spline", 2, "DualSPHysics has no 1D kernels: the cubic spline shape, normalised "
+                                            "in 1D (its tensile correction acts on the pressure only)"),
+}
+
+_DS_ETA2 = sp.Rational(1, 100)         # Eta2 = (0.1 h)^2
+
+DUALSPHYSICS_EQUATIONS = {
+    "Laminar": _Equation(
+        lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2), "visco (kinematic)", {}, ("visco",),
+        "src/source/JSphCpu.cpp, InteractionForcesFluid, ViscoTreatment 3 (laminar): temp = 4 visco/((rr2 + Eta2) "
+        "(rho_a + rho_b)), ace += m_b temp (r.grad W) dv, Eta2 = (0.1 h)^2"),
+    "LaminarSPS": _Equation(
+        lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2), "visco (kinematic)", {}, ("visco",),
+        "src/source/JSphCpu.cpp, InteractionForcesFluid, ViscoTreatment 2 (laminar + SPS): the laminar term as "
+        "ViscoTreatment 3 plus the SPS stress sum m_b (tau_a/rho_a^2 + tau_b/rho_b^2) grad W",
+        ("the SPS eddy viscosity is proportional to |strain|, so its stress is second order in the wave's "
+         "amplitude: on a linear wave only the laminar term acts",)),
+    "Artificial": _Equation(
+        # pi = -alpha c0 h (v.r)/(r^2 + Eta2)/rho_bar, ace -= m_b pi grad W: in 1D
+        # alpha c0 h sum V v r W'/(r^2 + Eta2) = (alpha h c0 / 2) times the normalised form
+        lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2),
+        "alpha h c0 / 2 (its viscosity on a 1D lattice with the switch off; alpha = Visco)", {}, ("alpha", "c0"),
+        "src/source/JSphCpu.cpp, InteractionForcesFluid, ViscoTreatment 1 (artificial): if dot < 0: amubar = "
+        "h dot/(rr2 + Eta2), pi_visc = -visco cbar amubar/robar m_b, ace -= pi_visc grad W",
+        ("modelled without the switch dot = v.r < 0, which is not linear: the switched term acts on "
+         "approaching pairs only (on a standing wave, on half of them at a time), so its effective "
+         "viscosity is below the one given here",)),
+    "DDT.Molteni": _Equation(
+        lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2), "delta h c0 (DDTkh c0 / 2, DDTkh = 2 h delta)",
+        {"delta": 0.1}, ("c0",),
+        "src/source/JSphCpu.cpp, InteractionForcesFluid, DensityDT 1 (Molteni & Colagrossi): visc_densi = DDTkh "
+        "cbar (rho_a/rho_b - 1)/(rr2 + Eta2), ar += visc_densi (r.grad W) m_b",
+        ("the field is the density",), 1, "density"),
+    "DDT.Fourtakas": _Equation(
+        lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2), "delta h c0 (DDTkh c0 / 2, DDTkh = 2 h delta)",
+        {"delta": 0.1}, ("c0",),
+        "src/source/JSphCpu.cpp, InteractionForcesFluid, DensityDT 2 (Fourtakas et al. 2019): visc_densi = DDTkh "
+        "cbar ((rho_b - rho_a) - drho_H)/(rr2 + Eta2), ar -= visc_densi (r.grad W) m_b/rho_b",
+        ("the field is the density; without gravity the hydrostatic part drho_H is 0 and the term is "
+         "Molteni & Colagrossi's",), 1, "density"),
+}
+
+#: SPHinXsys's sources (Xiangyu-Hu/SPHinXsys at this commit)
+SPHINXSYS_SOURCE = "Xiangyu-Hu/SPHinXsys 9f33297dc609355dfe36f55426c8a64c35cb80d5"
+
+#: SPHinXsys's kernels (``src/shared/kernels``): cut-off ``2 h``; ``h = 1.3 dp`` by default
+SPHINXSYS_KERNELS = {
+    "KernelWendlandC2": _CodeKernel(WENDLAND_C2_2D3D, 2, "SPHinXsys's KernelWendlandC2 is (1 + 2q)(1 - q/2)^4 "
+                                                         "in every dimension (factor 3/(4h) in 1D)"),
+    "KernelCubicBSpline": _CodeKernel("cubic_spline", 2),
+}
+
+SPHINXSYS_EQUATIONS = {
+    "fluid_dynamics.ViscousForceInner": _Equation(
+        # dv/dt = (1/rho) sum 2 mu (v_i - v_j)/(r + 0.01 h) dW/dr V_j: 2 nu sum V v W'(r)/(r + 0.01 h)
+        lambda p, rs: _brookshaw_like(2, (h / rs) / 100), "mu / rho", {}, ("mu",),
+        "src/shared/particle_dynamics/fluid_dynamics/viscous_dynamics.hpp, ViscousForce<Inner<>, FixedViscosity>: "
+        "vel_derivative = (v_i - v_j)/(r_ij + 0.01 h), force += e.(2 e) mu vel_derivative dW_ij V_j, times V_i",
+        ("r + 0.01 h (not r^2 + 0.01 h^2): a length regularises a length, so the operator is scale free",)),
+    "fluid_dynamics.ViscousForceCK": _Equation(
+        lambda p, rs: _morris(2, _eps(rs)), "mu / rho", {}, ("mu",),
+        "src/shared/shared_ck/particle_dynamics/fluid_dynamics/viscous_force.hpp: vel_derivative = "
+        "(v_i - v_j)/(|r|^2 + 0.01 h^2), force += r.(2 e) mu vel_derivative dW_ij V_j"),
+    "diffusion_reaction.DiffusionRelaxationInner": _Equation(
+        lambda p, rs: 2 * dx * (u_a - u_b) * dW(1) / x_ab, "the diffusion coefficient D", {}, ("D",),
+        "src/shared/particle_dynamics/diffusion_reaction_dynamics/diffusion_dynamics.hpp, DiffusionRelaxation"
+        "<Inner<KernelGradientInner>>: d_species += D (phi_i - phi_j) 2 dW_ij V_j / r_ij",
+        ("Brookshaw's form with no regulariser",), 1, "species"),
+}
+
+#: the textbook forms (cited per entry); kernels in symsph's names with the support radius
+#: their authors use (``2 h`` for the cubic spline and the Wendland kernels, ``2.5 h`` for
+#: the quartic spline, ``3 h`` for the quintic spline and the Gaussians)
+TEXTBOOK_KERNELS = {
+    "cubic_spline": _CodeKernel("cubic_spline", 2),
+    "quartic_spline": _CodeKernel("quartic_spline", sp.Rational(5, 2)),
+    "quintic_spline": _CodeKernel("quintic_spline", 3),
+    "wendland_c2": _CodeKernel("wendland_c2", 2),
+    "wendland_c4": _CodeKernel("wendland_c4", 2),
+    "wendland_c6": _CodeKernel("wendland_c6", 2),
+    "gaussian": _CodeKernel("gaussian", 3),
+    "super_gaussian": _CodeKernel("super_gaussian", 3),
+}
+
+TEXTBOOK_EQUATIONS = {
+    "morris1997": _Equation(
+        lambda p, rs: _morris(2, sp.Rational(1, 100) * (h / rs) ** 2), "mu / rho", {}, ("mu",),
+        "Morris, Fox & Zhu, J. Comput. Phys. 136 (1997) 214: dv_a/dt = sum_b m_b (mu_a + mu_b) x_ab.grad_a W_ab "
+        "/ (rho_a rho_b (x_ab^2 + 0.01 h^2)) v_ab"),
+    "cleary_monaghan1999": _Equation(
+        lambda p, rs: _morris(2, sp.Rational(1, 100) * (h / rs) ** 2), "k / (rho c), the thermal diffusivity",
+        {}, ("k",),
+        "Cleary & Monaghan, J. Comput. Phys. 148 (1999) 227: c dT_a/dt = sum_b 4 m_b k_a k_b/(rho_a rho_b "
+        "(k_a + k_b)) T_ab x_ab.grad_a W_ab/(x_ab^2 + 0.01 h^2)",
+        ("the field is the temperature",), 1, "temperature"),
+    "espanol_revenga2003": _Equation(
+        # m dv_i/dt = -sum_j F_ij/(d_i d_j) [(5 eta/3 - zeta) v_ij + 5 (zeta + eta/3) e (e.v_ij)],
+        # F = -W'/r, d = 1/dx: in 1D e (e.v) = v, a = (5 eta/3 + 2 zeta)/rho * 2 sum dx v W'/r
+        lambda p, rs: 2 * dx * (u_a - u_b) * dW(1) / x_ab, "(4 eta/3 + zeta) / rho, a longitudinal wave's",
+        {"zeta": 0.0}, ("eta",),
+        "Espanol & Revenga, Phys. Rev. E 67 (2003) 026705, the SDPD friction force: -(5 eta/3 - zeta) F_ij/(d_i d_j) "
+        "v_ij - 5 (zeta + eta/3) F_ij/(d_i d_j) e_ij (e_ij.v_ij), F = -W'/r (zeta = 0 form read from "
+        "lammps/lammps src/DPD-SMOOTH/pair_sdpd_taitwater_isothermal.cpp)",
+        ("the coefficients assume an isotropic 3D neighbourhood: on a 1D lattice a longitudinal wave feels "
+         "5 eta/3 + 2 zeta instead of 4 eta/3 + zeta",),
+        lambda p: (sp.Rational(5, 3) * _number(p["eta"]) + 2 * _number(p["zeta"]))
+        / (sp.Rational(4, 3) * _number(p["eta"]) + _number(p["zeta"]))),
 }
 
 
@@ -205,11 +394,14 @@ class CodeOperator:
     source: str
     notes: tuple = field(default=())
     factor: float = 1.0
+    acts_on: str = "velocity"
+    #: False when the code's formula holds an absolute length (it was evaluated at ``params["h"]``)
+    scale_free: bool = True
 
     @property
     def phi(self):
         """``dx/h`` with ``h`` symsph's support radius, ``radius_scale * h_code``."""
-        return 1.0 / (self.radius_scale * self.hdx)
+        return 1.0 / (float(self.radius_scale) * self.hdx)
 
     def K_phi(self, wavelength_over_dx):
         """``(K, phi)`` of a wave ``wavelength_over_dx`` particle spacings long."""
@@ -228,17 +420,65 @@ class CodeOperator:
         return M if self.factor == 1 else self.factor * M
 
 
-def pysph(equation, kernel, hdx, **params):
-    """The PySPH equation ``equation`` (its path under ``pysph.sph``) with PySPH's kernel
-    class ``kernel`` at PySPH's ``hdx = h/dx``; ``params`` are the equation's constructor
-    arguments (the viscosity ``nu`` etc.; they set which ``nu`` divides, not ``M``)."""
-    if equation not in PYSPH_EQUATIONS:
-        raise UnknownNameError("PySPH equation", equation, tuple(PYSPH_EQUATIONS))
-    if kernel not in PYSPH_KERNELS:
-        raise UnknownNameError("PySPH kernel", kernel, tuple(PYSPH_KERNELS))
-    eq, ck = PYSPH_EQUATIONS[equation], PYSPH_KERNELS[kernel]
+@dataclass(frozen=True)
+class _Code:
+    """One code: its kernel classes, its equations and the source they were read from."""
+
+    label: str
+    kernels: dict
+    equations: dict
+    source: str
+
+
+def _codes():
+    return {"pysph": _Code("PySPH", PYSPH_KERNELS, PYSPH_EQUATIONS, PYSPH_SOURCE),
+            "dualsphysics": _Code("DualSPHysics", DUALSPHYSICS_KERNELS, DUALSPHYSICS_EQUATIONS,
+                                  DUALSPHYSICS_SOURCE),
+            "sphinxsys": _Code("SPHinXsys", SPHINXSYS_KERNELS, SPHINXSYS_EQUATIONS, SPHINXSYS_SOURCE),
+            "textbook": _Code("textbook", TEXTBOOK_KERNELS, TEXTBOOK_EQUATIONS, "the papers cited per entry")}
+
+
+#: the codes in the catalogue
+CODES = tuple(_codes())
+
+
+def code(name):
+    """The :class:`_Code` called ``name`` (``"pysph"``)."""
+    table = _codes()
+    if name not in table:
+        raise UnknownNameError("code", name, tuple(table))
+    return table[name]
+
+
+def resolve_equation(code_name, name):
+    """The full name of ``code_name``'s equation ``name``: the full path, or its last parts
+    when they name one equation (``"LaminarViscosity"``, ``"gtvf.MomentumEquationViscosity"``).
+
+    >>> resolve_equation("pysph", "LaminarViscosity")
+    'wc.viscosity.LaminarViscosity'
+    """
+    entry = code(code_name)
+    if name in entry.equations:
+        return name
+    found = [full for full in entry.equations if full.endswith("." + name)]
+    if len(found) == 1:
+        return found[0]
+    if found:
+        raise SchemeError(f"{entry.label} equation {name!r} is ambiguous: {', '.join(found)}")
+    raise UnknownNameError(f"{entry.label} equation", name, tuple(entry.equations))
+
+
+def operator(code_name, equation, kernel, hdx, **params):
+    """The equation ``equation`` of ``code_name`` with the code's kernel class ``kernel`` at
+    the code's ``hdx = h_code/dx`` (see :func:`pysph`)."""
+    entry = code(code_name)
+    if equation not in entry.equations:
+        raise UnknownNameError(f"{entry.label} equation", equation, tuple(entry.equations))
+    if kernel not in entry.kernels:
+        raise UnknownNameError(f"{entry.label} kernel", kernel, tuple(entry.kernels))
+    eq, ck = entry.equations[equation], entry.kernels[kernel]
     hdx = validate.real(hdx, "hdx", lo=0, lo_open=True)
-    if 1.0 / (ck.radius_scale * hdx) > 1:
+    if 1.0 / (float(ck.radius_scale) * hdx) > 1:
         raise DomainError(f"hdx = {hdx:g} with {kernel} (support {ck.radius_scale} h) leaves fewer than "
                                    "one neighbour per support radius on each side")
     # the equation's own constructor arguments only: a name it does not take is refused,
@@ -250,18 +490,139 @@ def pysph(equation, kernel, hdx, **params):
                           f"{', '.join(sorted(known))}")
     values = {**eq.defaults, **params}
     for name, value in values.items():
-        validate.real(value, name, lo=0, lo_open=name not in ("eta",))
+        validate.real(value, name, lo=0, lo_open=name not in ("eta", "zeta"))
     missing = [r for r in eq.required if r not in values]
+    if missing == ["h"]:
+        raise SchemeError(f"{equation} needs 'h', the smoothing length in the code's length unit (its formula "
+                          "depends on the unit)")
     if missing:
         raise SchemeError(f"{equation} needs {missing[0]!r} (its {eq.coefficient.split(' ')[0]} sets nu)")
     rs = ck.radius_scale
     summand = eq.summand(values, rs)
+    free = scale_free(summand)
+    if not free:
+        if "h" not in values:
+            raise SchemeError(f"{equation} depends on the length unit: give the smoothing length h in the "
+                              "code's unit")
+        # the code's h is h_code; symsph's support radius is radius_scale times it
+        summand = _at_length(summand, rs * _number(values["h"]))
     # named by content: equations that are the same operator share one evaluator and cache
     sch = Scheme(f"code:{sp.sstr(summand)}", NeighbourSum(summand), description=eq.source,
-                 reference=f"{PYSPH_SOURCE}: {eq.source.split(',')[0]}")
+                 reference=f"{entry.source}: {eq.source.split(',')[0]}")
     kern = get_kernel(ck.symsph)
     notes = tuple(n for n in (ck.note,) if n) + eq.notes
     factor = eq.factor(values) if callable(eq.factor) else eq.factor
-    return CodeOperator("pysph", equation, kernel, float(hdx), dict(values), sch, kern, rs, eq.coefficient,
-                        eq.source, notes, int(factor) if sp.Integer(factor) == factor else float(factor))
+    return CodeOperator(code_name, equation, kernel, float(hdx), dict(values), sch, kern, rs, eq.coefficient,
+                        eq.source, notes, int(factor) if sp.Integer(factor) == factor else float(factor),
+                        eq.acts_on, free)
 
+
+def dualsphysics(equation, kernel, hdx, **params):
+    """DualSPHysics's ``equation`` (:data:`DUALSPHYSICS_EQUATIONS`: ``"Laminar"``,
+    ``"Artificial"``, ``"DDT.Molteni"``, ...) with its kernel ``"Wendland"`` or ``"Cubic"`` at
+    ``hdx = h/dp`` (DualSPHysics's ``h``: the support is ``2 h``)."""
+    return operator("dualsphysics", equation, kernel, hdx, **params)
+
+
+def sphinxsys(equation, kernel, hdx, **params):
+    """SPHinXsys's ``equation`` (:data:`SPHINXSYS_EQUATIONS`) with its kernel class at
+    ``hdx = h/dp`` (SPHinXsys's smoothing length; the cut-off is ``2 h``, default ``h = 1.3 dp``)."""
+    return operator("sphinxsys", equation, kernel, hdx, **params)
+
+
+def textbook(equation, kernel, hdx, **params):
+    """A textbook form (:data:`TEXTBOOK_EQUATIONS`: ``"morris1997"``, ``"cleary_monaghan1999"``,
+    ``"espanol_revenga2003"``) with a symsph kernel at its authors' ``h/dx`` (see
+    :data:`TEXTBOOK_KERNELS` for the support each kernel has in their ``h``)."""
+    return operator("textbook", equation, kernel, hdx, **params)
+
+
+def pysph(equation, kernel, hdx, **params):
+    """The PySPH equation ``equation`` (its path under ``pysph.sph``) with PySPH's kernel
+    class ``kernel`` at PySPH's ``hdx = h/dx``; ``params`` are the equation's constructor
+    arguments (the viscosity ``nu`` etc.; they set which ``nu`` divides, not ``M``)."""
+    return operator("pysph", equation, kernel, hdx, **params)
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One derived property of a code's equation that its user should know."""
+
+    code: str
+    equation: str
+    kind: str        # "anti-diffusive", "scaled", "length-unit", "bias", "unstable", "same-operator"
+    text: str
+    value: float | None = None
+
+    def as_record(self):
+        return {"code": self.code, "equation": self.equation, "kind": self.kind, "text": self.text,
+                "value": self.value}
+
+
+#: the length units at which a scale-dependent equation is compared (``h`` in the code's unit)
+CHECK_LENGTHS = (0.01, 1.0, 100.0)
+
+
+def _probe(code_name, equation, kernel, hdx, h_value=1.0):
+    eq = code(code_name).equations[equation]
+    values = {r: (h_value if r == "h" else 1.0) for r in eq.required}
+    return operator(code_name, equation, kernel, hdx, **values)
+
+
+def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
+    """The :class:`Finding` list of every equation of ``code_name`` with ``kernel`` (default
+    the code's first kernel class) at ``hdx``, each derived from the operator itself: the
+    sign and size of ``M`` on long waves (``long_wavelength`` dx), whether it depends on the
+    length unit (``M`` at :data:`CHECK_LENGTHS`), the continuum limit's bias, lattice
+    stability at this spacing, and which equations are the same operator."""
+    from .stability import stability_margin
+    entry = code(code_name)
+    kernel = kernel or next(iter(entry.kernels))
+    if kernel not in entry.kernels:
+        raise UnknownNameError(f"{entry.label} kernel", kernel, tuple(entry.kernels))
+    found, groups = [], {}
+    names = list(entry.equations)
+    for i, name in enumerate(names, 1):
+        if progress:
+            progress(i, len(names), name)
+        op = _probe(code_name, name, kernel, hdx)
+        eq = entry.equations[name]
+        # a factor that takes a parameter (Shadloo's -4 m) is its own operator, not a coincidence at m = 1
+        own = callable(eq.factor) and any(
+            eq.factor({**eq.defaults, **{r: 1.0 for r in eq.required}, p: 2.0})
+            != eq.factor({**eq.defaults, **{r: 1.0 for r in eq.required}}) for p in eq.required)
+        groups.setdefault((op.scheme.name, op.factor, name if own else None), []).append(name)
+        M_long = float(op.multiplier(long_wavelength))
+        if M_long < 0:
+            found.append(Finding(code_name, name, "anti-diffusive",
+                                 f"anti-diffusive on a uniform lattice: M = {M_long:.4g} on a {long_wavelength:g} dx "
+                                 "wave (every wave grows)", M_long))
+        elif abs(M_long - 1) > 0.05:
+            found.append(Finding(code_name, name, "scaled",
+                                 f"M = {M_long:.4g} on a {long_wavelength:g} dx wave: the operator is {M_long:.3g} times "
+                                 f"the intended one ({entry.equations[name].coefficient})", M_long))
+        if not op.scale_free:
+            values = [float(_probe(code_name, name, kernel, hdx, H).multiplier(long_wavelength))
+                      for H in CHECK_LENGTHS]
+            found.append(Finding(code_name, name, "length-unit",
+                                 "depends on the length unit: M = " + ", ".join(
+                                     f"{v:.4g} (h = {H:g})" for v, H in zip(values, CHECK_LENGTHS)),
+                                 max(values) - min(values)))
+        bias = op.factor * (1 + float(op.dispersion.continuum_error(1e8))) - 1
+        if abs(bias) > 1e-6 and not M_long < 0:
+            found.append(Finding(code_name, name, "bias",
+                                 f"does not converge: B -> {bias:.3g} as dx/h -> 0 and then lambda/h -> oo", bias))
+        if op.factor > 0:
+            margin = stability_margin(op.scheme, op.kernel, op.phi)
+            if margin.M_min < 0:
+                found.append(Finding(code_name, name, "unstable",
+                                     f"unstable at h/dx = {hdx:g}: M = {op.factor * margin.M_min:.3g} on the "
+                                     f"{margin.K_at_min / op.phi:.4g} dx wave", op.factor * margin.M_min))
+    for members in groups.values():
+        if len(members) > 1:
+            for name in members:
+                others = [m for m in members if m != name]
+                found.append(Finding(code_name, name, "same-operator",
+                                     "the same operator as " + ", ".join(others) + " on a uniform lattice"))
+    order = {n: i for i, n in enumerate(names)}
+    return sorted(found, key=lambda f: order[f.equation])

@@ -54,7 +54,7 @@ from .dispersion import dispersion
 
 __all__ = [
     "TOLERANCE", "REFERENCE_PHI", "N_SCAN", "Margin", "PhiVerdict", "stability_margin", "verdict_at",
-    "max_eigen_coefficient", "dt_coefficient", "continuum_condition", "continuum_margin",
+    "max_eigen_coefficient", "fastest_wave", "dt_coefficient", "continuum_condition", "continuum_margin",
     "nonnegative_by_structure", "Stability", "analyse_stability", "stability_lookup", "describe_pattern",
     "STABILITY_DEPEND",
 ]
@@ -189,6 +189,20 @@ def max_eigen_coefficient(scheme, kernel, phi):
         fmax, _, _ = lp.cosine(float(ph)).maximum()
         out[idx] = max(fmax, 0.0) / float(ph) ** 2
     return float(out) if arr.ndim == 0 else out
+
+
+def fastest_wave(scheme, kernel, phi):
+    """``(rho, K)``: the largest ``(k h)^2 M`` over resolvable waves at one spacing and the
+    wave that has it (the operator's fastest mode; ``K = 2 phi`` is the Nyquist wave).
+
+    >>> rho, K_at = fastest_wave("difference", "wendland_c2", 0.25)
+    >>> bool(rho > 0 and K_at >= 0.5)
+    True
+    """
+    sch, kern = get_scheme(scheme), get_kernel(kernel)
+    ph = float(validate.spacing(phi))
+    fmax, theta, _ = _lattice_polynomial(sch, kern).cosine(ph).maximum()
+    return max(fmax, 0.0) / ph ** 2, (math.inf if theta == 0 else 2 * math.pi * ph / theta)
 
 
 def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False):

@@ -343,7 +343,8 @@ class Kernel:
                 yield mask, b, kind, f
 
     def value(self, x, derivative=0):
-        """``w^(n)(x)`` of the even extension, vectorised over ``x`` (NumPy)."""
+        """``w^(n)(q)`` of the even extension at ``q = x`` (in units of the support radius,
+        so ``x`` is ``q = |x|/h``), vectorised (NumPy)."""
         x = np.asarray(x, dtype=float)
         s = np.abs(x)
         out = np.zeros_like(s)

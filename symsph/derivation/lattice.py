@@ -231,7 +231,8 @@ def _derive(sch_obj):
     # M = -sigma/k^2 = -(K h / 2 pi)^2 * prod_i h^{p_i} (phi S_i + L_i)
     if h_power + 2 != 0:
         raise SchemeError(f"scheme {sch_obj.name!r} does not approximate a second derivative: "
-                          f"its symbol scales as h^{h_power}")
+                          f"its symbol scales as h^{h_power} (declare a rate over its diffusivity, which "
+                          "scales as h^-2: divide an artificial viscosity by its coefficient, e.g. alpha h c/6)")
     prefactor = -(K / (2 * sp.pi)) ** 2
     n = len(stages)
     if n in (1, 2):

@@ -4,6 +4,8 @@
     derive-orders --scheme brookshaw --kernel wendland_c4 --json
     derive-orders --sound [--formulation NAME] [--kernel NAME] [--json]
     symsph run SCENE.toml --out DIR
+    symsph advise --code pysph --kernel WendlandQuinticC2 --hdx 1.3 --equation LaminarViscosity --wavelength 20
+    symsph codes [--code NAME] [--check [--kernel K] [--hdx H]] [--json]
     symsph cache --info | --prune [--max-mb MB] | --clear
 
 User errors (unknown names, bad options or values, refused resources) print one line and
@@ -244,6 +246,58 @@ def _cache_info_text(data):
     return "\n".join(lines)
 
 
+def _param(text):
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {value!r}") from None
+
+
+def _bar(prog):
+    """A progress bar on stderr, one line per step (readable in logs as well as terminals)."""
+    def show(i, n, label):
+        width = 24
+        done = width * i // max(n, 1)
+        print(f"{prog}: [{'#' * done}{'.' * (width - done)}] {i}/{n} {label}", file=sys.stderr, flush=True)
+    return show
+
+
+def _advise(args, progress):
+    from ..analysis.advice import advise, format_advice
+    a = advise(args.code, args.equation, args.kernel, args.hdx, args.wavelength, target=args.target,
+               method=args.method, params=dict(args.param or ()), alternatives=not args.no_alternatives,
+               count=args.count, progress=progress)
+    return json.dumps(a.as_record(), indent=1) if args.json else format_advice(a)
+
+
+def _codes_text(args, progress):
+    from ..analysis import codes
+    names = [args.code] if args.code else list(codes.CODES)
+    for n in names:
+        codes.code(n)
+    if args.check:
+        found = [f for n in names for f in codes.check(n, args.kernel, args.hdx, progress=progress)]
+        if args.json:
+            return json.dumps([f.as_record() for f in found], indent=1)
+        lines = []
+        for f in found:
+            lines.append(f"{f.code} {f.equation}: {f.kind}: {f.text}")
+        return "\n".join(lines)
+    rows = []
+    for n in names:
+        entry = codes.code(n)
+        for eq_name, eq in entry.equations.items():
+            rows.append({"code": n, "equation": eq_name, "acts_on": eq.acts_on, "nu": eq.coefficient,
+                         "parameters": sorted(set(eq.defaults) | set(eq.required)), "source": eq.source,
+                         "kernels": list(entry.kernels)})
+    if args.json:
+        return json.dumps(rows, indent=1)
+    return "\n".join(f"{r['code']:12s} {r['equation']:50s} {r['acts_on']:11s} nu = {r['nu']}" for r in rows)
+
+
 def symsph_main(argv=None):
     """``symsph run SCENE.toml [--out DIR]``, ``symsph cache ...`` and ``symsph clear-cache``."""
     parser = Parser(prog="symsph", description="symsph: run scenes, manage the cache.")
@@ -265,7 +319,42 @@ def symsph_main(argv=None):
     what.add_argument("--clear", action="store_true", help="remove every entry symsph wrote")
     cache_cmd.add_argument("--max-mb", type=_number, help="cap for --prune (default $SYMSPH_CACHE_MAX_MB or 500)")
     cache_cmd.add_argument("--json", action="store_true")
+    adv = sub.add_parser("advise", help="how wrong, how stable and how costly one code's equation is, and what "
+                                        "is better (in the code's own conventions)")
+    adv.add_argument("--code", required=True, help="pysph, dualsphysics, sphinxsys or textbook")
+    adv.add_argument("--kernel", required=True, help="the code's kernel class (e.g. WendlandQuinticC2)")
+    adv.add_argument("--hdx", required=True, type=_number, help="the code's h/dx")
+    adv.add_argument("--equation", required=True, help="the equation (full path or unambiguous last parts)")
+    adv.add_argument("--wavelength", required=True, type=_number, help="the wave's length in particle spacings (>= 2)")
+    adv.add_argument("--target", type=_number, help="|B| the alternatives must reach (default: this |B|)")
+    adv.add_argument("--method", default="rk4", help="explicit method for dt_max: euler, rk2, rk4")
+    adv.add_argument("--param", action="append", type=_param, metavar="NAME=VALUE",
+                     help="an equation parameter (e.g. eta=0.01; h=... for length-unit dependent terms)")
+    adv.add_argument("--count", type=_jobs, default=5, help="how many alternatives (default 5)")
+    adv.add_argument("--no-alternatives", action="store_true", help="skip the search for alternatives")
+    adv.add_argument("--json", action="store_true")
+    adv.add_argument("--quiet", action="store_true", help="no progress bar")
+    _cache_options(adv)
+    cds = sub.add_parser("codes", help="the catalogue of real codes' operators, and derived findings (--check)")
+    cds.add_argument("--code", help="one code (default: all)")
+    cds.add_argument("--check", action="store_true", help="derive each equation's findings")
+    cds.add_argument("--kernel", help="kernel class for --check (default: the code's first)")
+    cds.add_argument("--hdx", type=_number, default=1.3, help="h/dx for --check (default 1.3)")
+    cds.add_argument("--json", action="store_true")
+    cds.add_argument("--quiet", action="store_true", help="no progress bar")
+    _cache_options(cds)
     args = parser.parse_args(argv)
+    if args.command in ("advise", "codes"):
+        progress = None if args.quiet else _bar(f"symsph {args.command}")
+
+        def answer():
+            _apply_cache_options(args)
+            return (_advise if args.command == "advise" else _codes_text)(args, progress)
+        status, text = guarded("symsph", answer)
+        if status is not None:
+            return status
+        print(text)
+        return 0
     if args.command in ("clear-cache", "cache"):
         def manage():
             if args.cache_dir:

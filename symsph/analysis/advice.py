@@ -1,0 +1,283 @@
+r"""Advice in a code's own units: one equation, one kernel, one ``h/dx``, one wave.
+
+:func:`advise` answers the question an SPH code's user brings: with this code's equation,
+kernel class and ``hdx = h_code/dx``, how wrong is the operator on a wave ``wavelength``
+particle spacings long, how does that error shrink, is the operator stable, what explicit
+time step does it allow, and what reaches a target error for less?
+
+* ``B = M - 1`` of the code's operator, split into the **continuum part** (the ``phi -> 0``
+  limit at this ``K = lambda/h``: it depends on ``lambda/h`` only) and the **lattice part**
+  (the rest: it depends on where the particles sit).
+* The derived orders: the lattice part falls like ``phi^p = (dx/h)^p`` at fixed ``lambda/h``
+  (``p`` of this ``1/phi``'s residue class when ``1/phi = s h_code/dx`` is an integer, the
+  generic order otherwise), the continuum part like ``(h/lambda)^q``.
+* Stability at this spacing (certified sign of ``M`` over every resolvable wave), the least
+  damped (or fastest growing) wave and ``M`` at the Nyquist wave ``2 dx``.
+* ``dt_max = C_code h_code^2 / nu`` for an explicit method, with ``C_code = C s^2 / factor``
+  (``C`` is symsph's coefficient in the support radius ``h = s h_code``); withheld (``None``)
+  when the operator is unstable, since no time step is then stable.
+* Alternatives: every (equation acting on the same field, kernel class, ``hdx`` on
+  :data:`HDX_GRID`) of the same code that is stable and reaches ``target`` at this wave,
+  cheapest first, one ``hdx`` (the cheapest) per equation and kernel.  Cost is neighbour
+  evaluations per particle per unit time at the same ``dx``: ``neighbours / dt_max =
+  neighbours nu / (C_code hdx^2 dx^2)``, reported in units of ``nu/dx^2``.
+
+>>> from symsph.analysis.advice import advise
+>>> a = advise("pysph", "wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, 20.0, alternatives=False)
+>>> a.stable, round(a.B, 6), a.dt_coefficient is not None
+(True, -0.005849, True)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..core import validate
+from ..core.integrators import method as check_method
+from . import codes as _codes
+from .dispersion import orders
+from .stability import dt_coefficient, fastest_wave, stability_margin
+
+__all__ = ["Advice", "Alternative", "advise", "HDX_GRID", "neighbours"]
+
+#: the ``h_code/dx`` searched for alternatives: 1.0, 1.05, ..., 3.0 (the range SPH codes use)
+HDX_GRID = tuple(round(1.0 + 0.05 * i, 2) for i in range(41))
+
+
+def neighbours(radius_scale, hdx):
+    """Neighbours per particle inside the support (``|x| < s h_code``) on a 1D lattice.
+
+    >>> neighbours(2, 1.3), neighbours(2, 1.5), neighbours(3, 1.0)
+    (4, 4, 4)
+    """
+    n = float(radius_scale) * hdx
+    inside = math.ceil(n - 1e-9) - 1           # j dx < n dx; a particle on the edge has W = 0
+    return 2 * max(inside, 0)
+
+
+@dataclass(frozen=True)
+class Alternative:
+    """A (equation, kernel, ``hdx``) that is stable and reaches the target at the wave."""
+
+    equation: str
+    kernel: str
+    hdx: float
+    B: float
+    neighbours: int
+    dt_coefficient: float
+    cost: float                 # neighbours / dt_max, in nu / dx^2
+    cost_ratio: float | None    # cost over the advised configuration's (None if it is unstable)
+    same_operator: tuple = ()   # other equations of the code with the same operator
+
+    def as_record(self):
+        return asdict(self) | {"same_operator": list(self.same_operator)}
+
+
+@dataclass(frozen=True)
+class Advice:
+    """What :func:`advise` found (plain data; :meth:`as_record` for JSON)."""
+
+    code: str
+    equation: str
+    kernel: str
+    hdx: float
+    wavelength: float           # in dx
+    K: float                    # lambda / h, h = the support radius
+    phi: float                  # dx / h
+    M: float
+    B: float
+    continuum_part: float
+    lattice_part: float
+    order_phi: int | None
+    order_phi_case: str
+    order_K: int | None
+    converges: bool
+    unconditional: bool
+    limit_bias: float           # B as phi -> 0 and then K -> oo (0 when the operator converges)
+    stable: bool
+    certified: bool
+    worst_wavelength: float     # in dx: the most negative M (stable: the least damped wave)
+    worst_M: float
+    M_nyquist: float
+    method: str
+    dt_coefficient: float | None    # C_code in dt_max = C_code h_code^2 / nu
+    neighbours: int
+    cost: float | None
+    target: float
+    alternatives: tuple = ()
+    notes: tuple = field(default=())
+
+    def as_record(self):
+        rec = asdict(self)
+        rec["alternatives"] = [a.as_record() for a in self.alternatives]
+        rec["notes"] = list(self.notes)
+        return rec
+
+
+def _order_case(o, radius_scale, hdx):
+    n = float(radius_scale) * hdx
+    N = round(n)
+    if abs(n - N) < 1e-9:
+        r = N % o.residue_modulus
+        order = o.order_phi_by_residue.get(r) if o.order_phi_by_residue else o.order_phi
+        case = f"1/phi = {N} (integer)" + (f", residue {r} mod {o.residue_modulus}" if o.residue_modulus > 1 else "")
+        return order, case
+    return o.order_phi_generic, f"1/phi = {n:g} (not an integer: the generic order)"
+
+
+def _multipliers(op, wavelength, hdx_values):
+    """The code's ``B`` at ``wavelength`` for each ``hdx`` (float evaluator, vectorised)."""
+    phis = 1.0 / (float(op.radius_scale) * np.asarray(hdx_values, dtype=float))
+    B = np.asarray(op.dispersion.error(wavelength * phis, phis), dtype=float)
+    return op.factor * (1.0 + B) - 1.0 if op.factor != 1 else B
+
+
+def _stable_dt(op, phi_value, method):
+    """``(stable, certified, C_code or None)`` of one operator at one spacing."""
+    if op.factor <= 0:
+        return False, True, None
+    margin = stability_margin(op.scheme, op.kernel, phi_value)
+    if margin.M_min < 0:
+        return False, margin.certified, None
+    C = dt_coefficient(op.scheme, op.kernel, phi_value, method)
+    return True, margin.certified, C * float(op.radius_scale) ** 2 / op.factor
+
+
+def _cost(n, C_code, hdx):
+    return math.inf if not C_code else n / (C_code * hdx ** 2)
+
+
+def _alternatives(op, wavelength, target, method, current_cost, params, count, progress):
+    entry = _codes.code(op.code)
+    # equations on the same field; the advised equation keeps the user's parameters, the
+    # others their defaults (the parameters that only set nu take a placeholder: M does not see them)
+    groups = {}
+    for name, eq in entry.equations.items():
+        if eq.acts_on != op.acts_on:
+            continue
+        values = dict(params) if name == op.equation else {}
+        if name != op.equation and "h" in eq.required:
+            continue                  # its M depends on a length unit the user has not given
+        values.update({r: 1.0 for r in eq.required if r not in values})
+        probe = _codes.operator(op.code, name, op.kernel_name, op.hdx, **values)
+        groups.setdefault((probe.scheme.name, probe.factor), []).append((name, values))
+    kernels = {}
+    for kname, ck in entry.kernels.items():
+        kernels.setdefault(repr(ck.symsph), kname)            # one class per kernel (aliases dropped)
+    blocks = [(members, kname) for members in groups.values() for kname in kernels.values()]
+    found = []
+    for i, (members, kname) in enumerate(blocks, 1):
+        name, values = members[0]
+        if progress:
+            progress(i, len(blocks), f"{name.split('.')[-1]} x {kname}")
+        rs = entry.kernels[kname].radius_scale
+        grid = [x for x in HDX_GRID if 1.0 / (float(rs) * x) <= 1]
+        probe = _codes.operator(op.code, name, kname, grid[0], **values)
+        B = _multipliers(probe, wavelength, grid)
+        best = None
+        for x, b in zip(grid, B):
+            if not abs(b) <= target:
+                continue
+            if name == op.equation and kname == op.kernel_name and x == op.hdx:
+                continue
+            cand = _codes.operator(op.code, name, kname, x, **values)
+            n = neighbours(rs, x)
+            stable, _, C_code = _stable_dt(cand, cand.phi, method)
+            if not stable:
+                continue
+            cost = _cost(n, C_code, x)
+            if best is None or cost < best.cost:
+                best = Alternative(name, kname, x, float(b), n, C_code, cost,
+                                   None if current_cost is None else cost / current_cost,
+                                   tuple(m for m, _ in members[1:]))
+        if best is not None:
+            found.append(best)
+    found.sort(key=lambda a: a.cost)
+    cheaper = [a for a in found if current_cost is None or a.cost <= current_cost]
+    return tuple((cheaper or found)[:count])
+
+
+def advise(code, equation, kernel, hdx, wavelength, target=None, method="rk4", params=None, alternatives=True,
+           count=5, progress=None):
+    """:class:`Advice` for ``code``'s ``equation`` (full path or unambiguous last parts) with
+    the code's kernel class ``kernel`` at ``hdx = h_code/dx`` on a wave ``wavelength`` particle
+    spacings long.  ``target``: the ``|B|`` the alternatives must reach (default: this
+    configuration's own ``|B|``, i.e. at least as accurate); ``method``: euler, rk2 or rk4;
+    ``params``: the equation's constructor arguments; ``progress(i, n, label)`` is called
+    per (equation, kernel) searched."""
+    equation = _codes.resolve_equation(code, equation)
+    params = dict(params or {})
+    check_method(method)
+    wl = validate.real(wavelength, "wavelength", lo=2.0)
+    if target is not None:
+        target = validate.real(target, "target", lo=0, lo_open=True)
+    eq = _codes.code(code).equations[equation]
+    values = dict(params)
+    # nu etc. only say what M divides by; h (the length unit of a scale-dependent term) changes M
+    values.update({r: 1.0 for r in eq.required if r not in values and r != "h"})
+    op = _codes.operator(code, equation, kernel, hdx, **values)
+    ph = op.phi
+    K = wl * ph
+    d = op.dispersion
+    f = op.factor
+    B_scheme = float(d.error(K, ph))
+    continuum = float(d.continuum_error(K))
+    M = f * (1.0 + B_scheme)
+    B = M - 1.0 if f != 1 else B_scheme
+    o = orders(op.scheme, op.kernel)
+    order_phi, case = _order_case(o, op.radius_scale, op.hdx)
+    converges = bool(o.converges) and f == 1
+    bias = float(f - 1) if f != 1 else (0.0 if o.converges else float(o.continuum_bias))
+    stable, certified, C_code = _stable_dt(op, ph, method)
+    if f > 0:
+        margin = stability_margin(op.scheme, op.kernel, ph)
+        worst_K, worst_M = margin.K_at_min, f * margin.M_min
+    else:
+        _, worst_K = fastest_wave(op.scheme, op.kernel, ph)
+        worst_M = f * float(d.multiplier(min(worst_K, 1e8), ph))
+    M_nyq = f * float(d.multiplier(2 * ph, ph))
+    n = neighbours(op.radius_scale, op.hdx)
+    cost = _cost(n, C_code, op.hdx) if stable else None
+    if target is None:
+        target = abs(B)
+    alts = _alternatives(op, wl, target, method, cost, params, count, progress) if alternatives else ()
+    return Advice(code, equation, kernel, op.hdx, wl, K, ph, M, B, f * continuum + (f - 1), f * (B_scheme - continuum),
+                  order_phi, case, o.order_K if converges else None, converges, bool(o.unconditional) and f == 1,
+                  bias, stable, certified, worst_K / ph, worst_M, M_nyq, method, C_code, n, cost, target, alts,
+                  op.notes)
+
+
+def format_advice(a):
+    """The text ``symsph advise`` prints."""
+    lines = [f"{a.code} {a.equation} with {a.kernel}, h/dx = {a.hdx:g}, wavelength {a.wavelength:g} dx "
+             f"(symsph: K = lambda/h = {a.K:.6g}, phi = dx/h = {a.phi:.6g}, h = support radius)",
+             f"  multiplier M = {a.M:.10g}: damping error B = M - 1 = {a.B:.4e}",
+             f"    continuum part (phi -> 0 at this lambda/h) {a.continuum_part:.4e}, lattice part {a.lattice_part:.4e}"]
+    if a.converges:
+        op = "not derived" if a.order_phi is None else f"(dx/h)^{a.order_phi}"
+        lines.append(f"  orders: lattice part ~ {op} [{a.order_phi_case}]; continuum part ~ (h/lambda)^{a.order_K}"
+                     + ("" if a.unconditional else " (conditional: phi must fall faster than 1/K)"))
+    else:
+        lines.append(f"  does not converge: B -> {a.limit_bias:.4g} as dx/h -> 0 and then lambda/h -> oo")
+    if a.stable:
+        lines.append(f"  stable at this spacing{'' if a.certified else ' (not certified)'}: smallest M on the wave "
+                     f"{a.worst_wavelength:.4g} dx (M = {a.worst_M:.4g}); shortest wave 2 dx has M = {a.M_nyquist:.4g}")
+        lines.append(f"  {a.method}: dt_max = {a.dt_coefficient:.4g} h^2/nu (h = the code's h); "
+                     f"{a.neighbours} neighbours, cost {a.cost:.4g} nu/dx^2 per particle")
+    else:
+        lines.append(f"  UNSTABLE at this spacing: the wave {a.worst_wavelength:.4g} dx has M = {a.worst_M:.4g} "
+                     "(grows); no time step is stable")
+    if a.alternatives:
+        lines.append(f"  reaching |B| <= {a.target:.3g} at this wave, cheapest first:")
+        for alt in a.alternatives:
+            ratio = "" if alt.cost_ratio is None else f" ({alt.cost_ratio:.3g}x the cost)"
+            lines.append(f"    {alt.equation} with {alt.kernel}, h/dx = {alt.hdx:g}: B = {alt.B:.3e}, "
+                         f"dt_max = {alt.dt_coefficient:.4g} h^2/nu, {alt.neighbours} neighbours{ratio}")
+    else:
+        lines.append(f"  no stable alternative on h/dx = {HDX_GRID[0]:g} ... {HDX_GRID[-1]:g} reaches |B| <= {a.target:.3g}")
+    for note in a.notes:
+        lines.append(f"  note: {note}")
+    return "\n".join(lines)
