@@ -53,11 +53,16 @@ def test_json_numbers_are_the_catalogues_and_alternatives_hold(capsys):
         assert alt["cost"] <= rec["cost"] and alt["cost_ratio"] == pytest.approx(alt["cost"] / rec["cost"])
     costs = [a["cost"] for a in rec["alternatives"]]
     assert costs == sorted(costs)
-    # the best h/dx of one (equation, kernel) is the cheapest on the grid that reaches the target
-    best = next(a for a in rec["alternatives"] if a["kernel"] == "WendlandQuinticC2_1D")
+    # the best h/dx of an (equation, kernel) is the cheapest on the grid that is stable and
+    # reaches the target
+    best = rec["alternatives"][0]
+    kw = {r: 1.0 for r in codes.PYSPH_EQUATIONS[best["equation"]].required}
     for x in HDX_GRID:
-        other = codes.pysph(best["equation"], "WendlandQuinticC2_1D", x, nu=1.0)
-        if abs(float(other.multiplier(20.0)) - 1) <= 0.01 and x != 1.3:
+        if 1 / (codes.PYSPH_KERNELS[best["kernel"]].radius_scale * x) > 1:
+            continue
+        other = codes.pysph(best["equation"], best["kernel"], x, **kw)
+        if abs(float(other.multiplier(20.0)) - 1) <= 0.01 and \
+                stability_margin(other.scheme, other.kernel, other.phi).M_min >= 0:
             assert _cost(other)[0] >= best["cost"] * (1 - 1e-12), x
 
 
@@ -136,6 +141,8 @@ def test_codes_check_prints_the_derived_findings(capsys):
     assert anti == {"wc.viscosity.ClearyArtificialViscosity", "surface_tension.ShadlooViscosity"}
     status, out, _ = _run(capsys, "codes", "--json")
     listed = json.loads(out)
-    assert status == 0 and len(listed) == sum(len(codes.code(c).equations) for c in codes.CODES)
+    from symsph.analysis.codes import SOUND_FORMS
+    assert status == 0 and len(listed) == sum(len(codes.code(c).equations) + len(SOUND_FORMS.get(c, {}))
+                                              for c in codes.CODES)
     status, _, err = _run(capsys, "codes", "--check", "--code", "pysph", "--kernel", "Spline", "--quiet")
     assert status == 2 and "unknown PySPH kernel" in err

@@ -157,10 +157,11 @@ TOLERANCE = 1e-12
 
 
 def test_every_catalogue_equation_has_its_loop_here():
-    # the three that hold a length unit or a mass have their loops in test_codes_other.py
+    # the six that hold a length unit or a mass, or apply a gradient twice: test_codes_other.py
     others = {"wc.viscosity.MonaghanSignalViscosityFluids", "surface_tension.ShadlooViscosity",
-              "gas_dynamics.basic.MPMAccelerations"}
-    assert set(LOOPS) | others == set(codes.PYSPH_EQUATIONS) and len(codes.PYSPH_EQUATIONS) == 15   # README
+              "gas_dynamics.basic.MPMAccelerations", "basic_equations.VelocityGradient2D.twice",
+              "wc.gtvf.VelocityGradient.twice", "gas_dynamics.gsph.GSPHGradients.twice"}
+    assert set(LOOPS) | others == set(codes.PYSPH_EQUATIONS) and len(codes.PYSPH_EQUATIONS) == 18   # README
     # seven kernel classes; the 2D/3D Wendland names are aliases of the *_1D classes
     classes = {k for k in codes.PYSPH_KERNELS if not (k + "_1D") in codes.PYSPH_KERNELS}
     assert len(classes) == 7

@@ -303,10 +303,13 @@ def test_bad_input_is_refused_in_one_line(call, message):
 
 def test_the_readme_counts_and_snippet():
     counts = {c: len(codes.code(c).equations) for c in codes.CODES}
-    assert counts == {"pysph": 15, "dualsphysics": 5, "sphinxsys": 3, "textbook": 3}     # the README's counts
+    assert counts == {"pysph": 18, "dualsphysics": 5, "sphinxsys": 3, "textbook": 3}     # the README's counts
     text = (Path(__file__).parent.parent / "README.md").read_text()
-    start = text.index("```python", text.index("### Real codes' operators")) + len("```python")
-    exec(compile(text[start:text.index("```", start)], "README", "exec"), {})
+    section = text[text.index("### Real codes' operators"):text.index("## Scenes")]
+    blocks = section.split("```python")[1:]
+    assert len(blocks) == 2                          # the operators' and the sound waves' snippets
+    for block in blocks:
+        exec(compile(block[:block.index("```")], "README", "exec"), {})
 
 
 def test_sphinxsys_linear_regulariser_biases_less_and_brookshaw_converges():
@@ -318,3 +321,78 @@ def test_sphinxsys_linear_regulariser_biases_less_and_brookshaw_converges():
     assert bias["ck"] < bias["inner"] < 0 and abs(bias["inner"]) < abs(bias["ck"])
     # without a regulariser the continuum limit is the kernel's: B ~ K^-2 -> 0
     assert abs(bias["diffusion"]) < 1e-12
+
+
+def _gradient_loop(u, X_all, dwdr, hc, dx, sign):
+    """PySPH's first-derivative loop on every particle of a periodic lattice:
+    basic_equations (sign +1): sum_b m_b/rho_b (-VIJ) DWIJ; gtvf (sign -1): sum_b V_b (u_a - u_b) DWIJ."""
+    n = u.size
+    out = np.zeros(n)
+    for a in range(n):
+        X = X_all[a]
+        r = np.abs(X)
+        keep = (r > 0) & (r < 2 * hc)
+        DWIJ = dwdr(r[keep], hc) * X[keep] / r[keep]
+        VIJ = u[a] - u[keep]
+        out[a] = np.sum(dx / 1.0 * (-VIJ) * DWIJ) if sign > 0 else np.sum(dx * VIJ * DWIJ)
+    return out
+
+
+@pytest.mark.parametrize("name, sign", [("basic_equations.VelocityGradient2D.twice", 1),
+                                        ("wc.gtvf.VelocityGradient.twice", -1),
+                                        ("gas_dynamics.gsph.GSPHGradients.twice", 1)])
+def test_gradient_applied_twice_is_the_codes_loop_twice(name, sign):
+    for kern in ("CubicSpline", "WendlandQuinticC2_1D"):
+        dwdr = KERNELS[("pysph", kern)][1]
+        for hdx, wl in ((1.3, 20.0), (2.1, 12.0)):
+            dx, hc = 1.0, hdx
+            n = int(wl) * 4
+            xs = np.arange(n) * dx
+            X_all = xs[:, None] - xs[None, :]
+            X_all = X_all - n * dx * np.round(X_all / (n * dx))
+            k = 2 * math.pi / wl
+            u = np.sin(k * xs + 0.7)
+            second = _gradient_loop(_gradient_loop(u, X_all, dwdr, hc, dx, sign), X_all, dwdr, hc, dx, sign)
+            measured = second[0] / (-k ** 2 * u[0])
+            op = codes.pysph(name, kern, hdx)
+            assert abs(op.multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (kern, hdx, wl)
+    assert codes.pysph("basic_equations.VelocityGradient2D.twice", "CubicSpline", 1.3).scheme.name == "nested"
+
+
+def test_two_gradients_leave_the_shortest_wave_undamped():
+    found = {(f.equation, f.kind) for f in codes.check("pysph", "CubicSpline", 1.3)}
+    undamped = {eq for eq, kind in found if kind == "undamped-nyquist"}
+    assert undamped == {"basic_equations.VelocityGradient2D.twice", "wc.gtvf.VelocityGradient.twice",
+                        "gas_dynamics.gsph.GSPHGradients.twice"}
+
+
+#: one of each distinct operator (regularisers r^2 + EPS, r^2 + 1e-4 h^2, r + 0.01 h, r + 0.01 h^2, none,
+#: two gradients) with the codes' kernels
+ACCURACY_CASES = [
+    ("pysph", "wc.viscosity.LaminarViscosity", "CubicSpline", {"nu": 1.0}),
+    ("pysph", "surface_tension.MomentumEquationViscosityMorris", "CubicSpline", {"nu": 1.0}),
+    ("pysph", "wc.viscosity.MonaghanSignalViscosityFluids", "CubicSpline", {"alpha": 1.0, "h": 0.01}),
+    ("pysph", "gas_dynamics.basic.MPMAccelerations", "QuinticSpline", {"h": 1.0}),
+    ("pysph", "wc.gtvf.VelocityGradient.twice", "WendlandQuinticC2_1D", {}),
+    ("sphinxsys", "fluid_dynamics.ViscousForceInner", "KernelWendlandC2", {"mu": 1.0}),
+    ("dualsphysics", "Laminar", "Wendland", {"visco": 1.0}),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("code, equation, kern, kw", ACCURACY_CASES)
+def test_float_multiplier_of_the_codes_operators_to_the_stated_accuracy(code, equation, kern, kw):
+    """Against the 40-digit lattice sums at random points (phi in [1e-3, 1], K from 2 phi to
+    1e8 times that) and on the integer lattices where a regulariser's pole near the origin
+    decides the evaluator's switch to its series (N = 256 ... 3000): M to 1e-12 |M| + 1e-14 and
+    B to 1e-9 |B| + 1e-14 (the README's bound for these operators; its absolute floor is
+    reached where M is ~1e-5 with a single neighbour, 1/phi just above 1)."""
+    d = codes.operator(code, equation, kern, 1.3, **kw).dispersion
+    rng = np.random.default_rng(20261217)
+    points = [(float(2 * ph * 10 ** rng.uniform(0, 8)), ph) for ph in 10 ** rng.uniform(-3, 0, 50)]
+    points += [(K, 1 / N) for N in (256, 300, 500, 1000, 3000) for K in (5.0, 100.0, 1e4)]
+    for K, ph in points:
+        M, B = d.multiplier(K, ph), d.error(K, ph)
+        M_ref, B_ref = float(d.multiplier(K, ph, precision=40)), float(d.error(K, ph, precision=40))
+        assert abs(M - M_ref) <= 1e-12 * abs(M_ref) + 1e-14, (K, ph, M, M_ref)
+        assert abs(B - B_ref) <= 1e-9 * abs(B_ref) + 1e-14, (K, ph, B, B_ref)

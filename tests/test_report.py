@@ -3,6 +3,7 @@
 import json
 import re
 import shutil
+import subprocess
 
 import pytest
 
@@ -13,10 +14,14 @@ from symsph.core.errors import SymsphError
 SUBSET = dict(schemes=["difference", "brookshaw"], kernels=["wendland_c2", "quartic_spline"])
 
 
+#: the progress lines of the module's build (typesetting and figure problems are reported there)
+PROGRESS = []
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    report.build_report(out, jobs=1, **SUBSET)
+    report.build_report(out, jobs=1, progress=PROGRESS.append, **SUBSET)
     return out
 
 
@@ -92,3 +97,47 @@ def test_failed_build_leaves_nothing_that_looks_complete(tmp_path, monkeypatch):
     with pytest.raises(SymsphError):
         report.build_report(tmp_path, jobs=1, pdf=False, schemes=["difference"], kernels=["wendland_c2"])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_every_legend_matches_its_plotted_series(built):
+    assert [line for line in PROGRESS if line.startswith("figure:")] == []
+
+
+def test_legend_problems_are_found():
+    from symsph.studies.figures import legend_problems, pyplot
+    plt = pyplot()
+    fig, (a, b) = plt.subplots(1, 2)
+    a.plot([1, 2], [1, 2], label="shown")
+    a.plot([1, 2], [2, 1], label="missing")
+    b.plot([1, 2], [1, 1], label="shown")              # the same series in the other panel
+    a.legend(handles=a.get_lines()[:1])
+    assert legend_problems(fig) == ["series 'missing' is in no legend"]
+    fig2, ax = plt.subplots()
+    ax.plot([1, 2], [1, 2], label="a")
+    ax.plot([1, 2], [1, 3], label="a")
+    ax.legend()
+    assert legend_problems(fig2) == ["legend lists 'a' twice"]
+    plt.close(fig)
+    plt.close(fig2)
+
+
+@pytest.mark.skipif(not (shutil.which("latexmk") or shutil.which("pdflatex")) or not shutil.which("pdftoppm"),
+                    reason="no TeX installation or no poppler-utils (.ci/run installs both)")
+def test_every_page_renders_and_nothing_is_overfull_or_missing(built, tmp_path):
+    """The log of the build: no table wider than the text, no character the fonts lack; and
+    every page of the PDF renders (pdftoppm) to a page with ink on it."""
+    log = (built / f"{report.REPORT_NAME}.log").read_text(errors="replace")
+    assert report.typesetting_problems(log) == []
+    assert [line for line in PROGRESS if line.startswith("typesetting:")] == []
+    pdf = built / f"{report.REPORT_NAME}.pdf"
+    info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout
+    pages = int(re.search(r"^Pages:\s+(\d+)", info, re.M).group(1))
+    subprocess.run(["pdftoppm", "-r", "30", "-gray", str(pdf), str(tmp_path / "page")], check=True)
+    rendered = sorted(tmp_path.glob("page*.pgm"))
+    assert len(rendered) == pages >= 5
+    for page in rendered:
+        data = page.read_bytes()
+        header = re.match(rb"P5\s+(\d+)\s+(\d+)\s+255\s", data)        # binary PGM
+        pixels = data[header.end():]
+        # some ink on every page: a few lines of text at 30 dpi are a few hundred grey pixels
+        assert sum(1 for p in pixels if p < 220) > 100, page.name

@@ -35,15 +35,19 @@ import sympy as sp
 
 from ..core import validate
 from ..core.errors import DomainError, SchemeError, UnknownNameError
+from ..definitions import systems as sy
 from ..core.symbols import q
 from ..definitions.kernels import Kernel, kernel as get_kernel
-from ..definitions.schemes import NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
+from ..definitions.schemes import SCHEMES, NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
+from ..definitions.schemes import scheme as get_scheme
 from .dispersion import dispersion
+from .sound import Wave
 
-__all__ = ["CodeOperator", "pysph", "dualsphysics", "sphinxsys", "textbook", "operator", "code",
+__all__ = ["CodeOperator", "pysph", "dualsphysics", "sphinxsys", "textbook", "sound", "operator", "code",
            "resolve_equation", "scale_free", "check", "Finding", "CHECK_LENGTHS", "CODES", "PYSPH_KERNELS", "PYSPH_EQUATIONS", "PYSPH_SOURCE",
            "DUALSPHYSICS_KERNELS", "DUALSPHYSICS_EQUATIONS", "DUALSPHYSICS_SOURCE", "SPHINXSYS_KERNELS",
-           "SPHINXSYS_EQUATIONS", "SPHINXSYS_SOURCE", "TEXTBOOK_KERNELS", "TEXTBOOK_EQUATIONS"]
+           "SPHINXSYS_EQUATIONS", "SPHINXSYS_SOURCE", "TEXTBOOK_KERNELS", "TEXTBOOK_EQUATIONS", "CodeSound",
+           "SOUND_FORMS"]
 
 #: the PySPH sources the entries were read from (pypr/pysph at this commit)
 PYSPH_SOURCE = "pypr/pysph a57e6534aff39018f18e30066252ac1a8ca8ae50"
@@ -141,14 +145,27 @@ def _kernel_scaled(summand, c):
 
 
 def scale_free(summand):
-    """True when a rate/nu summand scales like ``1/length^2`` (a Laplacian over a diffusivity),
-    i.e. it has no absolute length in it; decided from the declared formula.
+    """True when a rate/nu summand (or a :class:`NeighbourSum` chain, the product of its
+    stages) scales like ``1/length^2`` (a Laplacian over a diffusivity), i.e. it has no
+    absolute length in it; decided from the declared formula.
 
     >>> scale_free(_morris(2, (h / 20) ** 2)), scale_free(_brookshaw_like(1, (h / 2) ** 2 / 100))
     (True, False)
     """
     s = sp.Symbol("s", positive=True)
-    return sp.simplify(_kernel_scaled(summand, s) * s ** 2 / summand) == 1
+    stages = [ns.summand for ns in summand.chain] if isinstance(summand, NeighbourSum) else [summand]
+    ratio = sp.Mul(*[_kernel_scaled(e, s) / e for e in stages])
+    return sp.simplify(ratio * s ** 2) == 1
+
+
+def _gradient(sign=1):
+    """PySPH's first-derivative sums, ``sign * sum_b V_b (u_b - u_a) grad W_ab``."""
+    return NeighbourSum(sign * dx * (u_b - u_a) * dW(1))
+
+
+def _gradient_twice(sign=1):
+    inner = _gradient(sign)
+    return NeighbourSum(inner.summand, operand=inner)
 
 
 def _at_length(summand, h_value):
@@ -241,6 +258,24 @@ PYSPH_EQUATIONS = {
         ("no 1/m_d (a force, not an acceleration) and the sign of a -grad W term: M = -4 m, m the particle "
          "mass in the code's unit",),
         lambda p: -4 * _number(p["m"])),
+    "basic_equations.VelocityGradient2D.twice": _Equation(
+        lambda p, rs: _gradient_twice(), "1 (the second derivative two gradients make)", {}, (),
+        "pysph/sph/basic_equations.py, VelocityGradient2D.loop: d_v00 += m_s/rho_s (-VIJ[0]) DWIJ[0], i.e. "
+        "sum_b V_b (u_b - u_a) grad W; applied to its own output",
+        ("two SPH gradients make symsph's nested Laplacian: M >= 0 by structure, M = 0 at the Nyquist wave "
+         "(the 2 dx wave is not damped at all)",)),
+    "wc.gtvf.VelocityGradient.twice": _Equation(
+        # Vj (uhat_i - uhat_j) DWIJ = -sum V (u_b - u_a) grad W: minus the gradient; twice, the signs cancel
+        lambda p, rs: _gradient_twice(-1), "1 (the second derivative two gradients make)", {}, (),
+        "pysph/sph/wc/gtvf.py, VelocityGradient.loop: d_gradvhat += Vj uhatij DWIJ, uhatij = d_uhat - s_uhat "
+        "(minus basic_equations' gradient); applied to its own output",
+        ("its sign is opposite to basic_equations.VelocityGradient2D's; applied twice the signs cancel and "
+         "it is the nested Laplacian",)),
+    "gas_dynamics.gsph.GSPHGradients.twice": _Equation(
+        lambda p, rs: _gradient_twice(), "1 (the second derivative two gradients make)", {}, (),
+        "pysph/sph/gas_dynamics/gsph.py, GSPHGradients.loop: sum_b m_b/rho_b (f_b - f_a) DWI; applied to its "
+        "own output",
+        ("the field is any of p, u, v, w; DWI uses h_a, equal to HIJ on a uniform lattice",), 1, "any"),
     "gas_dynamics.basic.MPMAccelerations": _Equation(
         lambda p, rs: _brookshaw_like(1, sp.Rational(1, 100) * (h / rs) ** 2),
         "1 (d_del2e is used as the Laplacian of e, in the alpha2 switch only)", {}, ("h",),
@@ -500,6 +535,12 @@ def operator(code_name, equation, kernel, hdx, **params):
     rs = ck.radius_scale
     summand = eq.summand(values, rs)
     free = scale_free(summand)
+    if isinstance(summand, NeighbourSum):
+        # an operator applied twice: a built-in scheme when it is one (shared evaluator and cache)
+        sch = Scheme(f"code:{' o '.join(sp.sstr(ns.summand) for ns in summand.chain)}", summand,
+                     description=eq.source, reference=f"{entry.source}: {eq.source.split(',')[0]}")
+        sch = next((b for b in map(get_scheme, SCHEMES) if b.content_key == sch.content_key), sch)
+        return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free)
     if not free:
         if "h" not in values:
             raise SchemeError(f"{equation} depends on the length unit: give the smoothing length h in the "
@@ -509,6 +550,11 @@ def operator(code_name, equation, kernel, hdx, **params):
     # named by content: equations that are the same operator share one evaluator and cache
     sch = Scheme(f"code:{sp.sstr(summand)}", NeighbourSum(summand), description=eq.source,
                  reference=f"{entry.source}: {eq.source.split(',')[0]}")
+    return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free)
+
+
+def _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free):
+    rs = ck.radius_scale
     kern = get_kernel(ck.symsph)
     notes = tuple(n for n in (ck.note,) if n) + eq.notes
     factor = eq.factor(values) if callable(eq.factor) else eq.factor
@@ -550,7 +596,8 @@ class Finding:
 
     code: str
     equation: str
-    kind: str        # "anti-diffusive", "scaled", "length-unit", "bias", "unstable", "same-operator"
+    kind: str        # "anti-diffusive", "scaled", "length-unit", "bias", "undamped-nyquist", "unstable",
+    #                  "same-operator"
     text: str
     value: float | None = None
 
@@ -612,6 +659,11 @@ def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
         if abs(bias) > 1e-6 and not M_long < 0:
             found.append(Finding(code_name, name, "bias",
                                  f"does not converge: B -> {bias:.3g} as dx/h -> 0 and then lambda/h -> oo", bias))
+        M_nyquist = float(op.multiplier(2.0))
+        if abs(M_nyquist) <= 1e-12 * abs(M_long):
+            found.append(Finding(code_name, name, "undamped-nyquist",
+                                 f"the 2 dx wave is not damped: M = {M_nyquist:.2g} there (grid-scale noise stays)",
+                                 M_nyquist))
         if op.factor > 0:
             margin = stability_margin(op.scheme, op.kernel, op.phi)
             if margin.M_min < 0:
@@ -626,3 +678,175 @@ def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
                                      "the same operator as " + ", ".join(others) + " on a uniform lattice"))
     order = {n: i for i, n in enumerate(names)}
     return sorted(found, key=lambda f: order[f.equation])
+
+
+# ---- the codes' sound-wave equations --------------------------------------------------------
+#
+# A code's weakly compressible scheme (its density, the momentum equation's pressure
+# gradient, its artificial viscosity, a density diffusion) is declared as a compressible
+# system (symsph.definitions.systems) from the code's formula, in the code's own h, and
+# linearised like the built-in formulations (symsph.sound): omega/(c k), the phase-speed and
+# damping errors, stability.  The equation of state is the linearisation of the codes' Tait
+# law, P = c^2 (rho - rho_0) (no background pressure); the code's c0 is the unit of speed.
+# Switches are left out and said so: artificial viscosities act on approaching pairs only
+# (v_ab . x_ab < 0), which is not linear; the linearised term acts on every pair, an upper
+# bound on the switched term's damping.
+
+def _pysph_system(rs, summation, with_viscosity):
+    """PySPH's WCSPH (``wc/basic.py``): ``ContinuityEquation`` or ``SummationDensity``,
+    ``MomentumEquation`` (pressure ``p_a/rho_a^2 + p_b/rho_b^2``, Monaghan's viscosity with
+    ``HIJ`` and ``EPS = 0.01 HIJ^2``; its ``beta`` term is quadratic in the velocity)."""
+    pressure = sy.Term(-sy.m * (sy.P_a / sy.rho_a ** 2 + sy.P_b / sy.rho_b ** 2) * dW(1), name="pressure:pysph")
+    momentum = [pressure]
+    pde_nu, effective = sp.Integer(0), ""
+    if with_viscosity:
+        momentum.append(sy.monaghan_term(sp.Rational(1, rs) if isinstance(rs, int) else 1 / sp.nsimplify(rs),
+                                         sp.Rational(1, 100)))
+        pde_nu, effective = sy.EFFECTIVE, "viscosity:monaghan"
+    density = "summation" if summation else "continuity"
+    continuity = () if summation else (sy.Term(sy.m * (sy.v_a - sy.v_b) * dW(1), name="density:pysph"),)
+    name = f"pysph:{density}/{'monaghan' if with_viscosity else 'inviscid'}/rs={rs}"
+    return sy.System(name, density, tuple(momentum), continuity, sy.Pde(pde_nu, 0, effective), description=name)
+
+
+def _dualsphysics_system(rs):
+    """DualSPHysics (``JSphCpu.cpp``, ``InteractionForcesFluid``): continuity
+    ``rho_a sum m_b/rho_b v_ab . grad W``, pressure ``(p_a + p_b)/(rho_a rho_b)``, the
+    artificial viscosity (ViscoTreatment 1) with ``h`` and ``Eta2 = (0.1 h)^2``, and
+    Molteni & Colagrossi's density diffusion ``DDTkh c (rho_a/rho_b - 1)/(r^2 + Eta2)
+    r . grad W m_b`` with ``DDTkh = 2 h delta`` (``D`` carries ``delta``)."""
+    hc = h / rs                                            # DualSPHysics's h
+    eta2 = (hc / 10) ** 2
+    pressure = sy.Term(-sy.m * (sy.P_a + sy.P_b) / (sy.rho_a * sy.rho_b) * dW(1), name="pressure:dualsphysics")
+    viscosity = sy.monaghan_term(sp.Rational(1, rs), sp.Rational(1, 100))
+    continuity = sy.Term(sy.rho_a * sy.m / sy.rho_b * (sy.v_a - sy.v_b) * dW(1), name="density:dualsphysics")
+    ddt = sy.Term(2 * hc * sy.D * sy.c * (sy.rho_a / sy.rho_b - 1) * x_ab * dW(1) * sy.m / (x_ab ** 2 + eta2),
+                  name="diffusion:dualsphysics-ddt")
+    name = f"dualsphysics:artificial+ddt/rs={rs}"
+    # the PDE's diffusivity: the DDT term tends to h_code delta c rho_xx, i.e. D = delta / rs in c h
+    return sy.System(name, "continuity", (pressure, viscosity), (continuity, ddt),
+                     sy.Pde(sy.EFFECTIVE, sy.D / rs, "viscosity:monaghan"), description=name)
+
+
+@dataclass(frozen=True)
+class _SoundForm:
+    system: object          # callable (radius scale) -> System
+    parameters: dict        # the code's parameter -> (symsph symbol or None, default)
+    source: str
+    notes: tuple = ()
+    kernels: tuple | None = None      # the kernels it is declared for (None: every kernel of the code)
+
+
+#: code -> form -> declaration
+SOUND_FORMS = {
+    "pysph": {
+        "basic_equations.ContinuityEquation+wc.basic.MomentumEquation": _SoundForm(
+            lambda rs: _pysph_system(rs, summation=False, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
+            "pysph/sph/basic_equations.py, ContinuityEquation.loop (d_arho += m_s VIJ.DWIJ), and "
+            "pysph/sph/wc/basic.py, MomentumEquation.loop "
+            "(-m_s (p_d/rho_d^2 + p_s/rho_s^2 + piij) DWIJ, piij = (-alpha cij muij + beta muij^2)/RHOIJ, "
+            "muij = HIJ VIJ.XIJ/(R2IJ + EPS) if VIJ.XIJ < 0; tensile_correction off, its default), TaitEOS",
+            ("the artificial viscosity's switch VIJ.XIJ < 0 is left out (not linear); its beta term is quadratic "
+             "in the velocity and vanishes on a linear wave",)),
+        "basic_equations.SummationDensity+wc.basic.MomentumEquation": _SoundForm(
+            lambda rs: _pysph_system(rs, summation=True, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
+            "pysph/sph/basic_equations.py, SummationDensity.loop (d_rho += m_s WIJ, self included), and "
+            "pysph/sph/wc/basic.py, MomentumEquation.loop, TaitEOS",
+            ("the artificial viscosity's switch VIJ.XIJ < 0 is left out (not linear)",
+             "linearised about the lattice's own summation density rho_hat, with TaitEOS's rho0 = rho_hat (with "
+             "rho0 = m/dx instead, Tait's law adds a background pressure c^2 (rho_hat - rho0))")),
+    },
+    "dualsphysics": {
+        "Artificial+DDT": _SoundForm(
+            _dualsphysics_system, {"alpha": (sy.alpha, 0.01), "delta": (sy.D, 0.1)},
+            "src/source/JSphCpu.cpp, InteractionForcesFluid: ar += m_b (v_ab . grad W) rho_a/rho_b + DDT, "
+            "ace -= m_b (p_a + p_b)/(rho_a rho_b) grad W + pi_visc grad W (ViscoTreatment 1, DensityDT 1)",
+            ("the artificial viscosity's switch dot < 0 is left out (not linear)",
+             "no gravity: the Fourtakas variant (DensityDT 2) is this same term",
+             "the Wendland kernel only: with the cubic spline DualSPHysics adds a tensile correction switched "
+             "by the sign of the pressure (not linear)"), ("Wendland",)),
+    },
+}
+
+
+@dataclass(frozen=True)
+class CodeSound:
+    """A code's sound-wave equations with one kernel at one ``h_code/dx``: the symsph
+    :class:`~symsph.analysis.sound.Wave` and the conversion to the code's units."""
+
+    code: str
+    form: str
+    kernel_name: str
+    hdx: float
+    params: dict
+    wave: Wave
+    radius_scale: object
+    source: str
+    notes: tuple = field(default=())
+
+    @property
+    def phi(self):
+        return 1.0 / (float(self.radius_scale) * self.hdx)
+
+    def K_phi(self, wavelength_over_dx):
+        wl = validate.real(wavelength_over_dx, "wavelength_over_dx", lo=2.0)
+        return wl * self.phi, self.phi
+
+    def omega(self, wavelength_over_dx, precision=None):
+        """``omega/(c k)`` of the forward wave ``wavelength_over_dx`` spacings long."""
+        K, ph = self.K_phi(wavelength_over_dx)
+        return self.wave.omega(K, ph, precision=precision)
+
+    def phase_speed_error(self, wavelength_over_dx):
+        K, ph = self.K_phi(wavelength_over_dx)
+        return self.wave.phase_speed_error(K, ph)
+
+    def damping_error(self, wavelength_over_dx):
+        K, ph = self.K_phi(wavelength_over_dx)
+        return self.wave.damping_error(K, ph)
+
+
+_memo: dict = {}
+
+
+def sound(code_name, form, kernel, hdx, **params):
+    """The sound-wave equations ``form`` of ``code`` (:data:`SOUND_FORMS`) with the code's
+    kernel class ``kernel`` at the code's ``hdx``; ``params`` the code's coefficients
+    (``alpha``: artificial viscosity; ``delta``: DualSPHysics's ``DensityDTvalue``).
+
+    >>> s = sound("dualsphysics", "Artificial+DDT", "Wendland", hdx=1.3, alpha=0.01, delta=0.1)
+    >>> s.K_phi(20.0)[1] == 1 / 2.6
+    True
+    >>> w = complex(s.omega(20.0))          # a wave 20 dx long: 6 % slow, damped
+    >>> round(w.real, 4), round(w.imag, 4)
+    (0.9393, -0.0201)
+    """
+    entry = code(code_name)
+    forms = SOUND_FORMS.get(code_name, {})
+    if form not in forms:
+        raise UnknownNameError(f"{entry.label} sound form", form, tuple(forms))
+    if kernel not in entry.kernels:
+        raise UnknownNameError(f"{entry.label} kernel", kernel, tuple(entry.kernels))
+    decl, ck = forms[form], entry.kernels[kernel]
+    if decl.kernels is not None and kernel not in decl.kernels:
+        raise SchemeError(f"{code_name} {form} is declared for the kernels {', '.join(decl.kernels)} only: "
+                          f"{decl.notes[-1]}")
+    hdx = validate.real(hdx, "hdx", lo=0, lo_open=True)
+    if 1.0 / (float(ck.radius_scale) * hdx) > 1:
+        raise DomainError(f"hdx = {hdx:g} with {kernel} (support {ck.radius_scale} h) leaves fewer than "
+                          "one neighbour per support radius on each side")
+    unknown = sorted(set(params) - set(decl.parameters))
+    if unknown:
+        raise SchemeError(f"{code_name} {form} takes no parameter {unknown[0]!r}; its parameters: "
+                          f"{', '.join(sorted(decl.parameters)) or 'none'}")
+    values = {name: validate.real(params.get(name, default), name, lo=0, hi=1e6)
+              for name, (_, default) in decl.parameters.items()}
+    kern = get_kernel(ck.symsph)
+    system = decl.system(ck.radius_scale)
+    symbols = {sym: _number(values[name]) for name, (sym, _) in decl.parameters.items() if sym is not None}
+    symbols[sy.beta] = sp.Integer(0)           # Tait's law about rho_0: no background pressure
+    key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in symbols.items())))
+    if key not in _memo:
+        _memo[key] = Wave(system, kern, symbols)
+    notes = tuple(n for n in (ck.note,) if n) + decl.notes
+    return CodeSound(code_name, form, kernel, float(hdx), values, _memo[key], ck.radius_scale, decl.source, notes)

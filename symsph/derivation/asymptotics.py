@@ -342,6 +342,15 @@ class ConcreteMultiplier:
         return all(s.polynomial for s in self.sums)
 
 
+def _on_half_line(expr):
+    """``expr`` with ``|q| = q``: the pieces live on ``q >= 0`` (a regulariser ``r + eps h`` is
+    declared with ``Abs(x_ab)``; left in, its derivative ``sign(q)`` would be 0 at ``q = 0``)."""
+    if not expr.has(sp.Abs):
+        return expr
+    q_nonneg = sp.Symbol(q.name, nonnegative=True)
+    return expr.xreplace({q: q_nonneg}).xreplace({q_nonneg: q})
+
+
 def concretise(multiplier, kern: Kernel):
     """Substitute a kernel into a :class:`~symsph.lattice.LatticeMultiplier`."""
     sums = []
@@ -350,7 +359,7 @@ def concretise(multiplier, kern: Kernel):
         for term in decompose(ls.integrand):
             pieces = []
             for a, b, e in kern.pieces:
-                r = lattice.concrete_integrand(term.radial, e)
+                r = _on_half_line(lattice.concrete_integrand(term.radial, e))
                 r = sp.cancel(r) if kern.is_polynomial else r
                 pieces.append((a, b, sp.expand(r) if r.is_polynomial(q) else r))
             terms.append(ConcreteTerm(term.prefactor, term.kind, term.nu, tuple(pieces)))

@@ -46,6 +46,7 @@ from .small import N_SHORT, N_SMALL, SmallLattices
 from .trigpoly import LatticePolynomial
 from ..definitions._integrals import derivatives_at, integral_or_number
 from ..core import bernoulli, validate
+from ..core.errors import DomainError
 from ..core.geometry import lattice_of, lattices, offsets as lattice_offsets
 from ..core.symbols import K, kappa, phi, q
 
@@ -58,6 +59,8 @@ N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros 
 THETA_E = 2 * math.pi / 3  # short waves: closed E-form (or direct sums) above this k dx
 N_SHORT_DIRECT = 8       # ... direct sums only for tiny N: at short waves a direct sum of
                          # N oscillating terms loses ~N eps |terms|/|M|, the E-form does not
+N_DIRECT_MAX = 2_000_000  # longest direct sum a float evaluation does (singularities near the lattice)
+_DIRECT_ELEMENTS = 4_000_000   # values held at once by a direct sum (points x terms)
 _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
 _EPS = np.finfo(float).eps
 
@@ -382,7 +385,10 @@ class Evaluator:
         self._origin_half_fns = [_Polynomial(h0, (K,)) for h0 in half_origin]
         self._m0_low, self._m0_coeffs = self._m0_minus_one_series(I_s, m0)
         dists = [td.singular_distance for ts in self.terms for td in ts if not td.polynomial]
-        self.N_em = min(256, max(16, int(math.ceil(7.0 / min(dists))))) if dists else 0
+        # the series needs exp(-2 pi d N) below ~1e-19: N >= 7/d.  A regulariser's pole close
+        # to the origin (Morris's 1e-4 h^2, r + 0.01 h^2) puts N_em in the thousands: direct
+        # sums up to there (chunked), refused beyond N_DIRECT_MAX (DomainError at evaluation)
+        self.N_em = max(16, int(math.ceil(7.0 / min(dists)))) if dists else 0
         # the E-form's asymptotic m-series for non-polynomial pieces needs kappa d >= 40
         self.N_short_nonpoly = int(math.ceil(40.0 / (THETA_E * min(dists)))) if dists else 0
         # small integer lattices: exact long-wave series and short direct sums (plain tables)
@@ -498,6 +504,24 @@ class Evaluator:
                                      td.direct_coeffs, td.direct_deg, out)
             total += out
         rest = [td for td in ts if not td.polynomial]
+        if rest and N.size:
+            n_max = int(N.max())
+            if n_max > N_DIRECT_MAX:
+                raise DomainError(f"the float evaluator would need direct sums of {n_max} terms at phi = "
+                                  f"{float(ph[np.argmax(N)]):.3g} (a singularity {1 / self.N_em * 7:.2g} h from the "
+                                  f"lattice: the series needs N >= {self.N_em}); use precision= for this point")
+            rows = max(1, _DIRECT_ELEMENTS // max(n_max, 1))
+            if ph.size > rows:                # bounded memory: points in chunks
+                for start in range(0, ph.size, rows):
+                    sl = slice(start, start + rows)
+                    total[sl] += self._direct_rest(rest, Kv[sl], ph[sl], N[sl])
+                return total
+            total += self._direct_rest(rest, Kv, ph, N)
+        return total
+
+    def _direct_rest(self, rest, Kv, ph, N):
+        """The non-polynomial terms' direct sums (``len(ph) x max(N)`` values at once)."""
+        total = np.zeros(ph.shape)
         if rest:
             n_max = int(N.max()) if N.size else 0
             jj = np.arange(1, n_max + 1, dtype=float)

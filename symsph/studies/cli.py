@@ -3,7 +3,7 @@
     derive-orders                               # the full table
     derive-orders --scheme brookshaw --kernel wendland_c4 --json
     derive-orders --sound [--formulation NAME] [--kernel NAME] [--json]
-    symsph run SCENE.toml --out DIR
+    symsph run SCENE.toml --out DIR [--scheduler local | tcp://host:8786]
     symsph advise --code pysph --kernel WendlandQuinticC2 --hdx 1.3 --equation LaminarViscosity --wavelength 20
     symsph codes [--code NAME] [--check [--kernel K] [--hdx H]] [--json]
     symsph cache --info | --prune [--max-mb MB] | --clear
@@ -293,9 +293,15 @@ def _codes_text(args, progress):
             rows.append({"code": n, "equation": eq_name, "acts_on": eq.acts_on, "nu": eq.coefficient,
                          "parameters": sorted(set(eq.defaults) | set(eq.required)), "source": eq.source,
                          "kernels": list(entry.kernels)})
+        from ..analysis.codes import SOUND_FORMS
+        for form_name, form in SOUND_FORMS.get(n, {}).items():
+            rows.append({"code": n, "equation": form_name, "acts_on": "sound wave", "nu": "",
+                         "parameters": sorted(form.parameters), "source": form.source,
+                         "kernels": list(form.kernels or entry.kernels)})
     if args.json:
         return json.dumps(rows, indent=1)
-    return "\n".join(f"{r['code']:12s} {r['equation']:50s} {r['acts_on']:11s} nu = {r['nu']}" for r in rows)
+    return "\n".join(f"{r['code']:12s} {r['equation']:60s} {r['acts_on']:11s}"
+                     + (f" nu = {r['nu']}" if r["nu"] else f" ({', '.join(r['parameters'])})") for r in rows)
 
 
 def symsph_main(argv=None):
@@ -306,6 +312,8 @@ def symsph_main(argv=None):
     run.add_argument("scene")
     run.add_argument("--out", help="output folder (default: scene-output/<scene name>)")
     run.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1)
+    run.add_argument("--scheduler", help="run the blocks on Dask: 'local' (a LocalCluster of --jobs workers) or a "
+                                         "scheduler address such as tcp://host:8786 (pip install 'symsph[distributed]')")
     _cache_options(run)
     run.add_argument("--quiet", action="store_true")
     run.add_argument("--steps", action="store_true", help="print the steps that ran and those from the cache")
@@ -377,7 +385,7 @@ def symsph_main(argv=None):
 
     def work():
         _apply_cache_options(args)
-        return run_scene(args.scene, args.out, jobs=args.jobs, progress=progress)
+        return run_scene(args.scene, args.out, jobs=args.jobs, progress=progress, scheduler=args.scheduler)
     status, result = guarded("symsph", work)
     if status is not None:
         return status

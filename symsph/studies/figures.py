@@ -4,7 +4,33 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["scene_figure", "pyplot"]
+__all__ = ["scene_figure", "pyplot", "legend_problems"]
+
+
+def legend_problems(fig):
+    """What a reader of ``fig``'s legends would miss or misread: a labelled series whose
+    label is in no legend of the figure, a legend entry that names no plotted series, a
+    label listed twice in one legend, and a figure with labelled series but no legend.
+    (Series a legend should skip are unlabelled, or labelled with a leading ``_``.)"""
+    series = {}
+    for ax in fig.axes:
+        for artist in ax.get_legend_handles_labels()[0]:
+            series.setdefault(artist.get_label(), []).append(ax)
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    legends += list(getattr(fig, "legends", []))
+    shown = []
+    problems = []
+    for leg in legends:
+        texts = [t.get_text() for t in leg.get_texts()]
+        for text in sorted({t for t in texts if texts.count(t) > 1}):
+            problems.append(f"legend lists {text!r} twice")
+        shown.extend(texts)
+    if series and not legends:
+        problems.append(f"{len(series)} labelled series and no legend")
+    elif legends:
+        problems += [f"series {label!r} is in no legend" for label in series if label not in shown]
+        problems += [f"legend entry {text!r} names no series" for text in dict.fromkeys(shown) if text not in series]
+    return problems
 
 
 def pyplot():

@@ -91,10 +91,13 @@ class _Figures:
         self.plt = plt
         self.folder = folder
         self.names = []
+        self.problems = []         # legend entries that do not match the plotted series
         plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "savefig.dpi": 150,
                              "pdf.fonttype": 42, "svg.hashsalt": "symsph"})
 
     def save(self, fig, name):
+        from .figures import legend_problems
+        self.problems.extend(f"{name}: {p}" for p in legend_problems(fig))
         path = self.folder / f"{name}.pdf"
         fig.savefig(path, metadata={"CreationDate": None, "ModDate": None, "Producer": "symsph",
                                     "Creator": "symsph"}, bbox_inches="tight")
@@ -151,7 +154,7 @@ def _section_seed_figures(figs, data, orders_by):
         curves = data[scene_name]["curve.json"]["results"]
         fig, ax = figs.plt.subplots(figsize=(5.2, 3.8))
         notes = []
-        for (label, c), color in zip(curves.items(), ("C0", "C3", "C2", "C1")):
+        for i, ((label, c), color) in enumerate(zip(curves.items(), ("C0", "C3", "C2", "C1"))):
             s, k = label.split("/")
             Kv = c["K"]
             phis, B = np.array(c["phi"]), np.array(c["B"])
@@ -160,9 +163,13 @@ def _section_seed_figures(figs, data, orders_by):
             rec = orders_by.get((s, k)) or orders(s, k).as_record()
             lead = _leading_curve(rec["leading_term"], Kv, Ns)
             ax.loglog(phis, np.abs(B), "o", ms=3, color=color, label=f"{s}, {k}: $|B|$")
-            ax.loglog(phis, np.abs(B - B0), "-", lw=0.8, color=color, alpha=0.6, label="$|B - B_0|$ (lattice part)")
-            ax.loglog(phis, lead, "--", lw=1.2, color=color, label=f"derived leading term, order {rec['order_phi']}")
-            ax.axhline(abs(B0), color=color, lw=0.6, ls=":")
+            # the line styles are explained once (first pair); the colours name the pairs
+            ax.loglog(phis, np.abs(B - B0), "-", lw=0.8, color=color, alpha=0.6,
+                      label="$|B - B_0|$ (lattice part)" if i == 0 else "_lattice part")
+            ax.loglog(phis, lead, "--", lw=1.2, color=color, label=f"{s}, {k}: derived leading term, order "
+                                                                    f"{rec['order_phi']}")
+            ax.axhline(abs(B0), color=color, lw=0.6, ls=":",
+                       label=r"$|B_0|$ (continuum error, $\phi\to0$)" if i == 0 else "_continuum error")
             sel = Ns >= 40
             fit = np.polyfit(np.log(phis[sel]), np.log(np.abs(B - B0)[sel]), 1)[0]
             notes.append((s, k, rec, B0, fit, Kv))
@@ -221,7 +228,13 @@ def _condition_latex(cond):
     if not cond:
         return "no"
     if cond.startswith("does not converge"):
-        return r"no (bias as $K\to\infty$)"
+        # the record says why: a bias, a limit that grows like a power of K, or M = 0
+        grows = re.search(r"grows like K\*\*(\d+)", cond)
+        if grows:
+            return rf"no ($M_0\sim K^{{{grows.group(1)}}}$)"
+        if "bias" in cond:
+            return r"no (bias as $K\to\infty$)"
+        return r"no (\texttt{" + _tex_escape(cond.split(": ", 1)[-1]) + "})" if ": " in cond else "no"
     lhs, arrow, rhs = cond.partition("->")
     try:
         text = sp.latex(sp.sympify(lhs.strip()))
@@ -366,7 +379,7 @@ def _section_stability(figs, data, records, schemes):
                    r"unstable integer lattices and the failing $\phi$ intervals that contain non-integer spacings "
                    r"(ends bracketed to $10^{-3}$; lower end 0 when the continuum condition fails).}"
                    r"\label{tab:stability}")
-        out.append(r"\begin{tabular}{llp{0.36\textwidth}p{0.3\textwidth}r}\hline scheme & kernel & unstable "
+        out.append(r"\begin{tabular}{llp{0.31\textwidth}p{0.26\textwidth}r}\hline scheme & kernel & unstable "
                    r"$N$ & failing $\phi$ intervals & certified \\ \hline")
         for r in scanned:
             if r["stable"]:
@@ -545,6 +558,46 @@ def _section_claims(records, schemes):
 
 
 # ---- the build --------------------------------------------------------------------------
+_OVERFULL = re.compile(r"^Overfull \\hbox \(([\d.]+)pt too wide\) in (paragraph|alignment) at lines (\d+)--(\d+)")
+_MISSING = re.compile(r"^Missing character: There is no (.+?) in font (.+?)!")
+
+
+def _table_lines(tex_text):
+    """The line numbers (1-based) inside ``tabular`` environments of a ``.tex`` source."""
+    inside, depth = set(), 0
+    for number, line in enumerate(tex_text.splitlines(), 1):
+        depth += line.count(r"\begin{tabular}")
+        if depth > 0:
+            inside.add(number)
+        depth -= line.count(r"\end{tabular}")
+    return inside
+
+
+def typesetting_problems(log_text, tex_text="", tolerance_pt=1.0):
+    r"""The problems a reader sees, from a LaTeX log (and its ``.tex``, to tell tables from
+    prose): lines wider than the text by more than ``tolerance_pt`` (``Overfull \hbox``; a
+    table's too-wide row or whole table is reported "in alignment" or "in paragraph" at
+    lines inside its ``tabular``) and characters the fonts do not have (``Missing
+    character``, printed as nothing).  One line each.
+
+    >>> typesetting_problems("Overfull \\hbox (12.5pt too wide) in alignment at lines 40--52\n"
+    ...                      "Missing character: There is no ^^bf in font cmr10!\n")
+    ['table at lines 40--52 is 12.5pt too wide', 'missing character ^^bf in font cmr10']
+    """
+    tables = _table_lines(tex_text)
+    out = []
+    for line in log_text.splitlines():
+        m = _OVERFULL.match(line)
+        if m and float(m.group(1)) > tolerance_pt:
+            a, b = int(m.group(3)), int(m.group(4))
+            what = "table" if m.group(2) == "alignment" or tables & set(range(a, b + 1)) else "paragraph"
+            out.append(f"{what} at lines {a}--{b} is {m.group(1)}pt too wide")
+        m = _MISSING.match(line)
+        if m:
+            out.append(f"missing character {m.group(1)} in font {m.group(2)}")
+    return out
+
+
 def _compile(folder, progress):
     tex = f"{REPORT_NAME}.tex"
     if shutil.which("latexmk"):
@@ -620,6 +673,7 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
         from .. import __version__
         head = (r"\documentclass[10pt]{article}" "\n"
                 r"\usepackage[margin=2cm]{geometry}\usepackage{amsmath,amssymb,graphicx}" "\n"
+                r"\tracinglostchars=1\emergencystretch=2em" "\n"   # lost characters logged; no prose overfull
                 r"\title{symsph: dispersion analysis of SPH Laplacians and sound waves}" "\n"
                 rf"\author{{generated by symsph {__version__} with SymPy {sp.__version__}}}" "\n"
                 r"\date{}" "\n" r"\begin{document}\maketitle" "\n"
@@ -631,11 +685,19 @@ def build_report(out="reports", schemes=None, kernels=None, jobs=1, pdf=True, pr
         tex = head + "\n\n".join(parts) + "\n\\end{document}\n"
         (build / f"{REPORT_NAME}.tex").write_text(tex)
         (build / "orders.json").write_text(json.dumps(records, indent=1) + "\n")
+        for problem in figs.problems:
+            progress(f"figure: {problem}")
         pdf_path = _compile(build, progress) if pdf else None
-        # move into place: figures and data first, the PDF, the .tex last
-        names = list(figs.names) + ["orders.json"] + ([pdf_path.name] if pdf_path else []) + [f"{REPORT_NAME}.tex"]
-        if pdf_path is None and (out / f"{REPORT_NAME}.pdf").exists():
-            (out / f"{REPORT_NAME}.pdf").unlink()       # a stale PDF would not match the new .tex
+        log = build / f"{REPORT_NAME}.log"
+        if pdf_path is not None and log.exists():
+            for problem in typesetting_problems(log.read_text(errors="replace"), tex):
+                progress(f"typesetting: {problem}")
+        # move into place: figures and data first, the PDF and its log, the .tex last
+        names = list(figs.names) + ["orders.json"] + ([pdf_path.name] if pdf_path else []) \
+            + ([log.name] if pdf_path is not None and log.exists() else []) + [f"{REPORT_NAME}.tex"]
+        for stale in (f"{REPORT_NAME}.pdf", f"{REPORT_NAME}.log"):
+            if pdf_path is None and (out / stale).exists():
+                (out / stale).unlink()       # a stale PDF (or its log) would not match the new .tex
         written = []
         for name in names:
             os.replace(build / name, out / name)

@@ -68,7 +68,9 @@ def section_sound(figs, data):
     out.append(r"{\footnotesize\begin{itemize}")
     for name in CATALOGUE:
         P, blocks = _relation_latex(name)
-        out.append(r"\item \texttt{" + esc(name) + r"}: $" + P + r"=0$; " + "; ".join(f"${b}$" for b in blocks))
+        # one block per line: the inline formulas cannot break inside
+        out.append(r"\item \texttt{" + esc(name) + r"}: $" + P + r"=0$;" + "".join(
+            r"\newline " + f"${b}$" + (";" if i < len(blocks) - 1 else "") for i, b in enumerate(blocks)))
     out.append(r"\end{itemize}}")
     # -- orders and stability
     if "08_sound_orders" in data:
@@ -127,8 +129,8 @@ def section_sound(figs, data):
                    + _num(DT_SPACING) + r"$ (-- where a mode grows: no step is stable).")
         out.append(r"\begin{table}[ht]\centering\scriptsize\caption{Stability of the sound waves.}"
                    r"\label{tab:sound-stability}")
-        out.append(r"\begin{tabular}{llllrr}\hline formulation & kernel & continuum & lattice & max. growth "
-                   r"$\mathrm{Im}\,\omega\,h/c$ & $\Delta t_\mathrm{RK4}$ \\ \hline")
+        out.append(r"\begin{tabular}{lllp{0.17\textwidth}rr}\hline formulation & kernel & continuum & lattice & "
+                   r"\shortstack{max. growth\\$\mathrm{Im}\,\omega\,h/c$} & $\Delta t_\mathrm{RK4}$ \\ \hline")
         for r in records:
             st = r.get("stability")
             if st is None:

@@ -867,11 +867,13 @@ class SceneResult:
     seconds: float = 0.0
 
 
-def run_scene(scene, out=None, jobs=1, progress=None):
+def run_scene(scene, out=None, jobs=1, progress=None, scheduler=None):
     """Run a scene (a path or a loaded :class:`Scene`); returns :class:`SceneResult`.
 
     The disk cache follows :mod:`symsph.core.cache`'s settings (``--cache-dir``,
-    ``--no-cache``); blocks run in at most ``jobs`` worker processes."""
+    ``--no-cache``); blocks run in at most ``jobs`` worker processes, or on a Dask cluster
+    (``scheduler``: ``"local"`` or an address, see :func:`symsph.studies.parallel.run_blocks`);
+    the output files are the same either way."""
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     validate.integer(jobs, "jobs", lo=1)
@@ -889,7 +891,7 @@ def run_scene(scene, out=None, jobs=1, progress=None):
             for s, k in pairs]
     work += [(_cached_sound_block, (scene.path, f, k, scene.outputs), ("sound", f, k)) for f, k in sound_pairs]
     results = run_blocks(_dispatch, [(fn, args) for fn, args, _ in work], jobs=jobs, progress=progress,
-                         label=lambda b: (f"{b[1][1]} x {b[1][2]}" if b[1][1] is not None else f"models x {b[1][2]}"))
+                         scheduler=scheduler, label=lambda b: (f"{b[1][1]} x {b[1][2]}" if b[1][1] is not None else f"models x {b[1][2]}"))
     blocks, sound_blocks, steps, hits = {}, {}, [], []
     lap_index = [i for i, o in enumerate(lap_outputs) if o is not None]
     for (_, _, (family, a, b)), (data, ran, cached) in zip(work, results):
