@@ -21,7 +21,8 @@ def _run(capsys, *argv):
 
 def _cost(op, method="rk4"):
     C = dt_coefficient(op.scheme, op.kernel, op.phi, method) * op.radius_scale ** 2 / op.factor
-    return neighbours(op.radius_scale, op.hdx) / (C * op.hdx ** 2), C
+    passes = len(op.scheme.operator.chain)            # a gradient applied twice: two passes
+    return neighbours(op.radius_scale, op.hdx, passes) / (C * op.hdx ** 2), C
 
 
 @pytest.mark.slow
@@ -146,3 +147,63 @@ def test_codes_check_prints_the_derived_findings(capsys):
                                               for c in codes.CODES)
     status, _, err = _run(capsys, "codes", "--check", "--code", "pysph", "--kernel", "Spline", "--quiet")
     assert status == 2 and "unknown PySPH kernel" in err
+
+
+@pytest.mark.slow
+def test_sound_advice_numbers_are_the_waves_and_alternatives_hold(capsys):
+    status, out, err = _run(capsys, "advise", "--code", "dualsphysics", "--kernel", "Wendland", "--hdx", "1.3",
+                            "--sound", "Artificial+DDT", "--wavelength", "40", "--param", "alpha=0.01", "--json")
+    assert status == 0 and "[" in err
+    rec = json.loads(out)
+    assert {"phase_error", "damping_error", "stable", "dt_coefficient", "alternatives"} <= set(rec)
+    s = codes.sound("dualsphysics", "Artificial+DDT", "Wendland", 1.3, alpha=0.01)
+    K, ph = s.K_phi(40.0)
+    assert rec["phase_error"] == s.phase_speed_error(40.0) and rec["damping_error"] == s.damping_error(40.0)
+    assert complex(rec["omega_re"], rec["omega_im"]) == complex(s.omega(40.0))
+    exact = complex(s.wave.exact(K))
+    assert rec["continuum_phase_error"] == pytest.approx(complex(s.wave.continuum_omega(K)).real / exact.real - 1,
+                                                         abs=1e-15)
+    assert rec["stable"] and s.wave.lattice_stability(ph).verdict == "stable" and s.wave.max_growth(ph)[0] <= 0
+    # the code's h: dt c / h_code = (dt c / h) s, s = 2
+    assert rec["dt_coefficient"] == pytest.approx(2 * s.wave.dt_max(ph), rel=1e-12)
+    assert rec["cost"] == pytest.approx(rec["neighbours"] / (rec["dt_coefficient"] * 1.3), rel=1e-12)
+    assert rec["target"] == abs(rec["phase_error"]) and rec["alternatives"]
+    # the README's reading: -4.3 %, mostly the lattice's; h/dx = 1.5 halves it for less cost
+    assert round(100 * rec["phase_error"], 1) == -4.3
+    assert abs(rec["lattice_phase_error"]) > abs(rec["continuum_phase_error"])
+    first = rec["alternatives"][0]
+    assert first["hdx"] == 1.5 and abs(first["phase_error"]) <= 0.5 * abs(rec["phase_error"])
+    assert first["cost_ratio"] < 1
+    for alt in rec["alternatives"]:
+        other = codes.sound("dualsphysics", "Artificial+DDT", alt["kernel"], alt["hdx"], alpha=0.01)
+        assert alt["phase_error"] == pytest.approx(other.phase_speed_error(40.0), abs=1e-15)
+        assert abs(alt["phase_error"]) <= rec["target"]
+        assert other.wave.lattice_stability(other.phi).verdict == "stable"
+        assert alt["dt_coefficient"] == pytest.approx(2 * other.wave.dt_max(other.phi), rel=1e-12)
+        assert alt["cost"] == pytest.approx(alt["neighbours"] / (alt["dt_coefficient"] * alt["hdx"]), rel=1e-12)
+        assert alt["cost"] <= rec["cost"]
+
+
+def test_sound_advice_refuses_bad_input_in_one_line(capsys):
+    for argv, message in (
+            (["--sound", "Laminar"], "unknown DualSPHysics sound form"),
+            (["--kernel", "Cubic"], "Wendland only"),
+            (["--hdx", "0"], "hdx must be > 0"),
+            (["--wavelength", "1"], "wavelength must be >= 2"),
+            (["--param", "nu=1"], "takes no parameter 'nu'")):
+        base = {"--code": "dualsphysics", "--kernel": "Wendland", "--hdx": "1.3", "--sound": "Artificial+DDT",
+                "--wavelength": "20"}
+        extra = []
+        for i in range(0, len(argv), 2):
+            if argv[i] in base:
+                base[argv[i]] = argv[i + 1]
+            else:
+                extra += argv[i:i + 2]
+        status, out, err = _run(capsys, "advise", *[a for kv in base.items() for a in kv], *extra,
+                                "--no-alternatives", "--quiet")
+        lines = err.strip().splitlines()
+        assert status == 2 and out == "" and len(lines) == 1 and message in lines[0], (argv, err)
+    with pytest.raises(SystemExit) as stop:         # argparse's own one-line error
+        symsph_main(["advise", "--code", "pysph", "--kernel", "CubicSpline", "--hdx", "1.3", "--wavelength", "20"])
+    assert stop.value.code == 2
+    assert "one of the arguments --equation --sound is required" in capsys.readouterr().err

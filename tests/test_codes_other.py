@@ -396,3 +396,55 @@ def test_float_multiplier_of_the_codes_operators_to_the_stated_accuracy(code, eq
         M_ref, B_ref = float(d.multiplier(K, ph, precision=40)), float(d.error(K, ph, precision=40))
         assert abs(M - M_ref) <= 1e-12 * abs(M_ref) + 1e-14, (K, ph, M, M_ref)
         assert abs(B - B_ref) <= 1e-9 * abs(B_ref) + 1e-14, (K, ph, B, B_ref)
+
+
+def test_the_same_operator_findings_of_the_readme():
+    found = {(f.equation, f.kind): f.text for f in codes.check("pysph", "CubicSpline", 1.3)}
+    same = found[("wc.viscosity.LaminarViscosity", "same-operator")]
+    for eq in ("wc.transport_velocity.MomentumEquationViscosity", "wc.gtvf.MomentumEquationViscosity",
+               "wc.pcisph.MomentumEquationViscosity", "iisph.ViscosityAcceleration",
+               "surface_tension.MomentumEquationViscosityAdami", "wc.edac.EDACEquation",
+               "gas_dynamics.basic.ADKEAccelerations"):
+        assert eq in same, eq
+    twice = found[("basic_equations.VelocityGradient2D.twice", "same-operator")]
+    assert "wc.gtvf.VelocityGradient.twice" in twice and "gas_dynamics.gsph.GSPHGradients.twice" in twice
+    ds = {(f.equation, f.kind): f.text for f in codes.check("dualsphysics", "Wendland", 1.3)}
+    for eq in ("LaminarSPS", "Artificial", "DDT.Molteni", "DDT.Fourtakas"):
+        assert eq in ds[("Laminar", "same-operator")], eq
+    # across codes: the same declared operator (the kernels are the codes' own)
+    laminar = codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0).scheme.name
+    assert codes.dualsphysics("Laminar", "Cubic", 1.3, visco=1.0).scheme.name == laminar
+    assert codes.sphinxsys("fluid_dynamics.ViscousForceCK", "KernelCubicBSpline", 1.3, mu=1.0).scheme.name == laminar
+    assert codes.textbook("morris1997", "cubic_spline", 1.3, mu=1.0).scheme.name == laminar
+    # MomentumEquationDeltaSPH is 3 times LaminarViscosity in 1D, as LaminarViscosityDeltaSPH
+    delta = codes.pysph("wc.basic.MomentumEquationDeltaSPH", "CubicSpline", 1.3, c0=1.0)
+    base = codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0)
+    for wl in (7.0, 40.0, 1e4):
+        assert delta.multiplier(wl) == pytest.approx(3 * base.multiplier(wl), rel=1e-13)
+
+
+def test_d_del2e_is_half_brookshaw_when_the_length_unit_is_small():
+    # with h = 1e-5 in the code's unit, r + 0.01 h^2 is r to 1e-7 relative: W'/r, half of 2 W'/r
+    mpm = codes.pysph("gas_dynamics.basic.MPMAccelerations", "CubicSpline", 1.3, h=1e-5)
+    brookshaw = codes.textbook("espanol_revenga2003", "cubic_spline", 1.3, eta=1.0)     # 5/4 Brookshaw
+    for wl in (7.0, 40.0, 1e4):
+        assert mpm.multiplier(wl) == pytest.approx(0.5 * brookshaw.multiplier(wl) / 1.25, rel=1e-6)
+
+
+def test_where_the_float_evaluator_switches_to_its_series():
+    """A regulariser's pole at distance d (support radii) from the lattice: direct sums up to
+    N = 7/d (the README's 1400 for Morris's form, 1.4e5 for MonaghanSignalViscosityFluids at
+    h = 0.01; 2100 for support-3 kernels)."""
+    def n_em(op):
+        return op.dispersion.evaluator.N_em
+    assert n_em(codes.pysph("surface_tension.MomentumEquationViscosityMorris", "CubicSpline", 1.3, nu=1.0)) == 1400
+    assert n_em(codes.pysph("surface_tension.MomentumEquationViscosityMorris", "QuinticSpline", 1.3, nu=1.0)) == 2100
+    assert n_em(codes.pysph("wc.viscosity.MonaghanSignalViscosityFluids", "CubicSpline", 1.3, alpha=1.0,
+                            h=0.01)) == 140000
+
+
+def test_a_summand_with_an_extra_h_is_refused_with_the_way_to_declare_it():
+    from symsph.definitions.schemes import NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
+    bad = Scheme("av_times_h", NeighbourSum(h * 2 * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab ** 2 + (h / 20) ** 2)))
+    with pytest.raises(symsph.SchemeError, match=r"scales as h\^-1 \(declare a rate over its diffusivity"):
+        symsph.dispersion(bad, "cubic_spline").multiplier(20.0, 0.1)

@@ -40,7 +40,7 @@ from ..core.symbols import q
 from ..definitions.kernels import Kernel, kernel as get_kernel
 from ..definitions.schemes import SCHEMES, NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
 from ..definitions.schemes import scheme as get_scheme
-from .dispersion import dispersion
+from .dispersion import dispersion, orders
 from .sound import Wave
 
 __all__ = ["CodeOperator", "pysph", "dualsphysics", "sphinxsys", "textbook", "sound", "operator", "code",
@@ -156,6 +156,19 @@ def scale_free(summand):
     stages = [ns.summand for ns in summand.chain] if isinstance(summand, NeighbourSum) else [summand]
     ratio = sp.Mul(*[_kernel_scaled(e, s) / e for e in stages])
     return sp.simplify(ratio * s ** 2) == 1
+
+
+def _canonical_chain(ns):
+    """The chain with an even number of stage signs moved out: ``(-G)(-G) = G G``, so equal
+    operators get equal declarations (and share a built-in's evaluator)."""
+    stages = list(ns.chain)
+    flips = [st.summand.could_extract_minus_sign() for st in stages]
+    if sum(flips) % 2 or not any(flips):
+        return ns
+    inner = None
+    for st, flip in zip(stages, flips):
+        inner = NeighbourSum(-st.summand if flip else st.summand, self_term=st.self_term, operand=inner)
+    return inner
 
 
 def _gradient(sign=1):
@@ -531,11 +544,14 @@ def operator(code_name, equation, kernel, hdx, **params):
         raise SchemeError(f"{equation} needs 'h', the smoothing length in the code's length unit (its formula "
                           "depends on the unit)")
     if missing:
-        raise SchemeError(f"{equation} needs {missing[0]!r} (its {eq.coefficient.split(' ')[0]} sets nu)")
+        role = ("it scales the operator" if _factor_takes(eq, missing[0])
+                else f"its {eq.coefficient.split(' ')[0]} sets nu")
+        raise SchemeError(f"{equation} needs {missing[0]!r} ({role})")
     rs = ck.radius_scale
     summand = eq.summand(values, rs)
     free = scale_free(summand)
     if isinstance(summand, NeighbourSum):
+        summand = _canonical_chain(summand)
         # an operator applied twice: a built-in scheme when it is one (shared evaluator and cache)
         sch = Scheme(f"code:{' o '.join(sp.sstr(ns.summand) for ns in summand.chain)}", summand,
                      description=eq.source, reference=f"{entry.source}: {eq.source.split(',')[0]}")
@@ -551,6 +567,14 @@ def operator(code_name, equation, kernel, hdx, **params):
     sch = Scheme(f"code:{sp.sstr(summand)}", NeighbourSum(summand), description=eq.source,
                  reference=f"{entry.source}: {eq.source.split(',')[0]}")
     return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free)
+
+
+def _factor_takes(eq, name):
+    """Whether the equation's factor changes with its parameter ``name`` (Shadloo's ``-4 m``)."""
+    if not callable(eq.factor):
+        return False
+    base = {**eq.defaults, **{r: 1.0 for r in eq.required}}
+    return eq.factor(base) != eq.factor({**base, name: 2.0})
 
 
 def _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free):
@@ -635,9 +659,7 @@ def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
         op = _probe(code_name, name, kernel, hdx)
         eq = entry.equations[name]
         # a factor that takes a parameter (Shadloo's -4 m) is its own operator, not a coincidence at m = 1
-        own = callable(eq.factor) and any(
-            eq.factor({**eq.defaults, **{r: 1.0 for r in eq.required}, p: 2.0})
-            != eq.factor({**eq.defaults, **{r: 1.0 for r in eq.required}}) for p in eq.required)
+        own = any(_factor_takes(eq, p) for p in eq.required)
         groups.setdefault((op.scheme.name, op.factor, name if own else None), []).append(name)
         M_long = float(op.multiplier(long_wavelength))
         if M_long < 0:
@@ -692,7 +714,7 @@ def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
 # (v_ab . x_ab < 0), which is not linear; the linearised term acts on every pair, an upper
 # bound on the switched term's damping.
 
-def _pysph_system(rs, summation, with_viscosity):
+def _pysph_system(rs, kern, summation, with_viscosity):
     """PySPH's WCSPH (``wc/basic.py``): ``ContinuityEquation`` or ``SummationDensity``,
     ``MomentumEquation`` (pressure ``p_a/rho_a^2 + p_b/rho_b^2``, Monaghan's viscosity with
     ``HIJ`` and ``EPS = 0.01 HIJ^2``; its ``beta`` term is quadratic in the velocity)."""
@@ -709,12 +731,17 @@ def _pysph_system(rs, summation, with_viscosity):
     return sy.System(name, density, tuple(momentum), continuity, sy.Pde(pde_nu, 0, effective), description=name)
 
 
-def _dualsphysics_system(rs):
+def _dualsphysics_system(rs, kern):
     """DualSPHysics (``JSphCpu.cpp``, ``InteractionForcesFluid``): continuity
     ``rho_a sum m_b/rho_b v_ab . grad W``, pressure ``(p_a + p_b)/(rho_a rho_b)``, the
     artificial viscosity (ViscoTreatment 1) with ``h`` and ``Eta2 = (0.1 h)^2``, and
     Molteni & Colagrossi's density diffusion ``DDTkh c (rho_a/rho_b - 1)/(r^2 + Eta2)
-    r . grad W m_b`` with ``DDTkh = 2 h delta`` (``D`` carries ``delta``)."""
+    r . grad W m_b`` with ``DDTkh = 2 h delta`` (``D`` carries ``delta``).
+
+    The PDE's coefficients are each term's own long-wave limit: the artificial viscosity's
+    (derived from the relation) and the DDT's, ``(delta / rs)(1 + b_0)`` in ``c h`` with
+    ``b_0`` the continuum bias of its regularised Laplacian (the same operator as the
+    catalogue's ``DDT.Molteni``), so that neither absorbs the other's bias."""
     hc = h / rs                                            # DualSPHysics's h
     eta2 = (hc / 10) ** 2
     pressure = sy.Term(-sy.m * (sy.P_a + sy.P_b) / (sy.rho_a * sy.rho_b) * dW(1), name="pressure:dualsphysics")
@@ -723,14 +750,17 @@ def _dualsphysics_system(rs):
     ddt = sy.Term(2 * hc * sy.D * sy.c * (sy.rho_a / sy.rho_b - 1) * x_ab * dW(1) * sy.m / (x_ab ** 2 + eta2),
                   name="diffusion:dualsphysics-ddt")
     name = f"dualsphysics:artificial+ddt/rs={rs}"
-    # the PDE's diffusivity: the DDT term tends to h_code delta c rho_xx, i.e. D = delta / rs in c h
+    # the DDT term tends to h_code delta c (1 + b_0) rho_xx: D = (delta / rs)(1 + b_0) in c h
+    laplacian = operator("dualsphysics", "DDT.Molteni", next(n for n, ck in DUALSPHYSICS_KERNELS.items()
+                                                             if get_kernel(ck.symsph) == kern), 1.0, c0=1.0)
+    bias = orders(laplacian.scheme, laplacian.kernel).continuum_bias or 0
     return sy.System(name, "continuity", (pressure, viscosity), (continuity, ddt),
-                     sy.Pde(sy.EFFECTIVE, sy.D / rs, "viscosity:monaghan"), description=name)
+                     sy.Pde(sy.EFFECTIVE, sy.D / rs * (1 + bias), "viscosity:monaghan"), description=name)
 
 
 @dataclass(frozen=True)
 class _SoundForm:
-    system: object          # callable (radius scale) -> System
+    system: object          # callable (radius scale, Kernel) -> System
     parameters: dict        # the code's parameter -> (symsph symbol or None, default)
     source: str
     notes: tuple = ()
@@ -741,7 +771,7 @@ class _SoundForm:
 SOUND_FORMS = {
     "pysph": {
         "basic_equations.ContinuityEquation+wc.basic.MomentumEquation": _SoundForm(
-            lambda rs: _pysph_system(rs, summation=False, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
+            lambda rs, kern: _pysph_system(rs, kern, summation=False, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
             "pysph/sph/basic_equations.py, ContinuityEquation.loop (d_arho += m_s VIJ.DWIJ), and "
             "pysph/sph/wc/basic.py, MomentumEquation.loop "
             "(-m_s (p_d/rho_d^2 + p_s/rho_s^2 + piij) DWIJ, piij = (-alpha cij muij + beta muij^2)/RHOIJ, "
@@ -749,7 +779,7 @@ SOUND_FORMS = {
             ("the artificial viscosity's switch VIJ.XIJ < 0 is left out (not linear); its beta term is quadratic "
              "in the velocity and vanishes on a linear wave",)),
         "basic_equations.SummationDensity+wc.basic.MomentumEquation": _SoundForm(
-            lambda rs: _pysph_system(rs, summation=True, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
+            lambda rs, kern: _pysph_system(rs, kern, summation=True, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
             "pysph/sph/basic_equations.py, SummationDensity.loop (d_rho += m_s WIJ, self included), and "
             "pysph/sph/wc/basic.py, MomentumEquation.loop, TaitEOS",
             ("the artificial viscosity's switch VIJ.XIJ < 0 is left out (not linear)",
@@ -842,7 +872,7 @@ def sound(code_name, form, kernel, hdx, **params):
     values = {name: validate.real(params.get(name, default), name, lo=0, hi=1e6)
               for name, (_, default) in decl.parameters.items()}
     kern = get_kernel(ck.symsph)
-    system = decl.system(ck.radius_scale)
+    system = decl.system(ck.radius_scale, kern)
     symbols = {sym: _number(values[name]) for name, (sym, _) in decl.parameters.items() if sym is not None}
     symbols[sy.beta] = sp.Integer(0)           # Tait's law about rho_0: no background pressure
     key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in symbols.items())))

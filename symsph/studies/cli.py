@@ -5,6 +5,7 @@
     derive-orders --sound [--formulation NAME] [--kernel NAME] [--json]
     symsph run SCENE.toml --out DIR [--scheduler local | tcp://host:8786]
     symsph advise --code pysph --kernel WendlandQuinticC2 --hdx 1.3 --equation LaminarViscosity --wavelength 20
+    symsph advise --code dualsphysics --kernel Wendland --hdx 1.3 --sound Artificial+DDT --wavelength 20
     symsph codes [--code NAME] [--check [--kernel K] [--hdx H]] [--json]
     symsph cache --info | --prune [--max-mb MB] | --clear
 
@@ -20,7 +21,6 @@ import os
 import sys
 
 from ..core import cache
-from ..core.errors import SymsphError
 from ..core.integrators import METHODS
 from ..definitions.kernels import KERNELS, kernel
 from ..definitions.schemes import SCHEMES, scheme
@@ -266,7 +266,12 @@ def _bar(prog):
 
 
 def _advise(args, progress):
-    from ..analysis.advice import advise, format_advice
+    from ..analysis.advice import advise, advise_sound, format_advice, format_sound_advice
+    if args.sound:
+        a = advise_sound(args.code, args.sound, args.kernel, args.hdx, args.wavelength, target=args.target,
+                         method=args.method, params=dict(args.param or ()), alternatives=not args.no_alternatives,
+                         count=args.count, progress=progress)
+        return json.dumps(a.as_record(), indent=1) if args.json else format_sound_advice(a)
     a = advise(args.code, args.equation, args.kernel, args.hdx, args.wavelength, target=args.target,
                method=args.method, params=dict(args.param or ()), alternatives=not args.no_alternatives,
                count=args.count, progress=progress)
@@ -332,9 +337,12 @@ def symsph_main(argv=None):
     adv.add_argument("--code", required=True, help="pysph, dualsphysics, sphinxsys or textbook")
     adv.add_argument("--kernel", required=True, help="the code's kernel class (e.g. WendlandQuinticC2)")
     adv.add_argument("--hdx", required=True, type=_number, help="the code's h/dx")
-    adv.add_argument("--equation", required=True, help="the equation (full path or unambiguous last parts)")
+    which = adv.add_mutually_exclusive_group(required=True)
+    which.add_argument("--equation", help="a viscosity or diffusion equation (full path or unambiguous last parts)")
+    which.add_argument("--sound", metavar="FORM", help="the code's sound-wave equations (symsph codes lists them)")
     adv.add_argument("--wavelength", required=True, type=_number, help="the wave's length in particle spacings (>= 2)")
-    adv.add_argument("--target", type=_number, help="|B| the alternatives must reach (default: this |B|)")
+    adv.add_argument("--target", type=_number, help="|B| (with --sound: |phase error|) the alternatives must "
+                                                    "reach (default: this configuration's)")
     adv.add_argument("--method", default="rk4", help="explicit method for dt_max: euler, rk2, rk4")
     adv.add_argument("--param", action="append", type=_param, metavar="NAME=VALUE",
                      help="an equation parameter (e.g. eta=0.01; h=... for length-unit dependent terms)")

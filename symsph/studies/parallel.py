@@ -10,7 +10,9 @@ expensive first, which keeps both cores busy to the end.
 dependency ``symsph[distributed]``): ``"local"`` starts a ``LocalCluster`` of ``jobs``
 single-threaded worker processes for the call, any other value is a scheduler's address
 (``tcp://host:8786``).  Each block runs with the caller's disk-cache settings, so workers
-share the content-keyed cache through a folder they can all reach (``--cache-dir``).
+share the content-keyed cache through a folder they can all reach (``--cache-dir``).  On
+an interrupt the pending blocks are cancelled; on a remote cluster a block already running
+finishes on its worker (its result is dropped).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import logging
 import os
 import signal
 import uuid
+from pathlib import Path
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from ..core import cache
@@ -37,11 +40,13 @@ def _init_worker(cache_dir, use_cache):
     cache.set_enabled(use_cache)
 
 
-def _remote(function, block, cache_dir, use_cache):
-    """One block on a Dask worker, with the caller's cache settings."""
-    if cache_dir:
-        cache.set_cache_dir(cache_dir)
+def _remote(function, block, cache_dir, use_cache, max_mb):
+    """One block on a Dask worker, with the caller's cache settings (a long-lived worker
+    keeps nothing from an earlier run: ``None`` restores the default folder)."""
+    cache.set_cache_dir(cache_dir)
     cache.set_enabled(use_cache)
+    if max_mb is not None:
+        os.environ["SYMSPH_CACHE_MAX_MB"] = max_mb
     return function(*block)
 
 
@@ -63,7 +68,10 @@ def _dask_client(scheduler, workers):
 
 
 def _run_dask(function, blocks, scheduler, workers, progress, order, label):
-    settings = (cache._settings["dir"] or os.environ.get("SYMSPH_CACHE_DIR"), cache.enabled())
+    folder = cache._settings["dir"] or os.environ.get("SYMSPH_CACHE_DIR")
+    # an absolute path: a remote worker resolves a relative one in its own working folder
+    settings = (str(Path(folder).resolve()) if folder else None, cache.enabled(),
+                os.environ.get("SYMSPH_CACHE_MAX_MB"))
     client, cluster = _dask_client(scheduler, workers)
     from dask.distributed import as_completed
     results = [None] * len(blocks)
@@ -71,8 +79,9 @@ def _run_dask(function, blocks, scheduler, workers, progress, order, label):
     try:
         # pure=False: a block is run once per call, never served from Dask's own memo
         run = uuid.uuid4().hex
-        futures = [client.submit(_remote, function, blocks[i], *settings, pure=False, key=f"symsph-{run}-{i}")
-                   for i in order]
+        # most expensive first, as in the local pool: Dask runs higher priorities first
+        futures = [client.submit(_remote, function, blocks[i], *settings, pure=False, key=f"symsph-{run}-{i}",
+                                 priority=len(order) - rank) for rank, i in enumerate(order)]
         index = {f.key: i for f, i in zip(futures, order)}
         for done_count, fut in enumerate(as_completed(futures), 1):
             i = index[fut.key]

@@ -558,7 +558,8 @@ def _section_claims(records, schemes):
 
 
 # ---- the build --------------------------------------------------------------------------
-_OVERFULL = re.compile(r"^Overfull \\hbox \(([\d.]+)pt too wide\) in (paragraph|alignment) at lines (\d+)--(\d+)")
+_OVERFULL = re.compile(r"^Overfull \\hbox \(([\d.]+)pt too wide\) (?:in (paragraph|alignment) at lines (\d+)--(\d+)"
+                       r"|detected at line (\d+))")
 _MISSING = re.compile(r"^Missing character: There is no (.+?) in font (.+?)!")
 
 
@@ -589,8 +590,9 @@ def typesetting_problems(log_text, tex_text="", tolerance_pt=1.0):
     for line in log_text.splitlines():
         m = _OVERFULL.match(line)
         if m and float(m.group(1)) > tolerance_pt:
-            a, b = int(m.group(3)), int(m.group(4))
-            what = "table" if m.group(2) == "alignment" or tables & set(range(a, b + 1)) else "paragraph"
+            a, b = (int(m.group(3)), int(m.group(4))) if m.group(3) else (int(m.group(5)), int(m.group(5)))
+            what = "table" if m.group(2) == "alignment" or tables & set(range(a, b + 1)) else \
+                ("paragraph" if m.group(2) else "box")
             out.append(f"{what} at lines {a}--{b} is {m.group(1)}pt too wide")
         m = _MISSING.match(line)
         if m:
