@@ -122,21 +122,31 @@ class Advice:
     notes: tuple = field(default=())
 
     def as_record(self):
-        rec = asdict(self)
-        rec["alternatives"] = [a.as_record() for a in self.alternatives]
-        rec["notes"] = list(self.notes)
-        return rec
+        return _record(self)
+
+
+def _record(advice):
+    """An advice as JSON-ready plain data (alternatives as records, notes as a list)."""
+    rec = asdict(advice)
+    rec["alternatives"] = [a.as_record() for a in advice.alternatives]
+    rec["notes"] = list(advice.notes)
+    return rec
+
+
+def _lattice_N(radius_scale, hdx):
+    """``1/phi = s hdx`` when it is an integer (the residue orders apply), else ``None``."""
+    n = float(radius_scale) * hdx
+    return round(n) if abs(n - round(n)) < 1e-9 else None
 
 
 def _order_case(o, radius_scale, hdx):
-    n = float(radius_scale) * hdx
-    N = round(n)
-    if abs(n - N) < 1e-9:
+    N = _lattice_N(radius_scale, hdx)
+    if N is not None:
         r = N % o.residue_modulus
         order = o.order_phi_by_residue.get(r) if o.order_phi_by_residue else o.order_phi
         case = f"1/phi = {N} (integer)" + (f", residue {r} mod {o.residue_modulus}" if o.residue_modulus > 1 else "")
         return order, case
-    return o.order_phi_generic, f"1/phi = {n:g} (not an integer: the generic order)"
+    return o.order_phi_generic, f"1/phi = {float(radius_scale) * hdx:g} (not an integer: the generic order)"
 
 
 def _multipliers(op, wavelength, hdx_values):
@@ -356,21 +366,18 @@ class SoundAdvice:
     notes: tuple = field(default=())
 
     def as_record(self):
-        rec = asdict(self)
-        rec["alternatives"] = [a.as_record() for a in self.alternatives]
-        rec["notes"] = list(self.notes)
-        return rec
+        return _record(self)
 
 
 def _sound_orders(o, radius_scale, hdx):
-    n = float(radius_scale) * hdx
-    N = round(n)
-    if abs(n - N) < 1e-9:
+    N = _lattice_N(radius_scale, hdx)
+    if N is not None:
         r_phase = N % max(len(o.order_phi_phase_by_residue or {0: 0}), 1)
         phase = (o.order_phi_phase_by_residue or {}).get(r_phase, o.order_phi_phase)
         damping = (o.order_phi_damping_by_residue or {}).get(r_phase, o.order_phi_damping)
         return phase, damping, f"1/phi = {N} (integer)"
-    return o.order_phi_generic, o.order_phi_generic, f"1/phi = {n:g} (not an integer: the generic order)"
+    return o.order_phi_generic, o.order_phi_generic, \
+        f"1/phi = {float(radius_scale) * hdx:g} (not an integer: the generic order)"
 
 
 def _sound_stable_dt(s, method, samples):

@@ -224,6 +224,15 @@ def _leading_latex(text):
     return r"\begin{tabular}[t]{@{}l@{}}" + r" \\ ".join(cases) + r"\end{tabular}"
 
 
+def _condition_math(cond):
+    """A convergence condition ``expr -> 0`` as LaTeX math, or the record's words."""
+    lhs, arrow, _ = cond.partition("->")
+    try:
+        return sp.latex(sp.sympify(lhs.strip())) + r"\to0" if arrow else r"\text{" + _tex_escape(cond) + "}"
+    except (sp.SympifyError, SyntaxError, TypeError):
+        return r"\text{" + _tex_escape(cond) + "}"
+
+
 def _condition_latex(cond):
     if not cond:
         return "no"
@@ -351,6 +360,11 @@ def _section_stability(figs, data, records, schemes):
         words, latex = continuum_condition(s)
         out.append(rf"\item {_tex_escape(s)}: {_tex_escape(words)}, ${latex}$.")
     out.append(r"\end{itemize}")
+    out.append(r"Each is an integral operator with a bounded kernel ($\cos\kappa q$ or $1-\cos\kappa q$ on "
+               r"$[0,1]$), i.e. a Fredholm operator of the first kind, applied to a function built from the "
+               r"kernel ($w$, or $-w'(q)/q$), whose image must be nonnegative for every $\kappa$: this is our "
+               r"reading of the journal abstract's necessary condition, and the derivation gives it for each "
+               r"scheme from its own multiplier (the tests check it against the lattice sums as $\phi\to0$).")
     if "06_stability_maps" in data:
         results = data["06_stability_maps"]["sign.json"]["results"]
         for kern in dict.fromkeys(label.split("/")[1] for label in results):
@@ -525,13 +539,21 @@ def _section_claims(records, schemes):
     by = {(r["scheme"], r["kernel"]): r for r in records}
     out = [r"\section{The derived results against the seed's claims}", r"\begin{enumerate}"]
     for s in schemes:
-        rows = [r for (sc, _), r in by.items() if sc == s and isinstance(r["smoothness"], int)]
-        if not rows:
+        every = [r for (sc, _), r in by.items() if sc == s and isinstance(r["smoothness"], int)]
+        # a kernel cut where it is not zero (the truncated Gaussians) jumps there: C^-1, no
+        # smoothness for an order to equal; said apart, not counted as a failure of the claim
+        cut = [r for r in every if r["smoothness"] < 0]
+        rows = [r for r in every if r["smoothness"] >= 0]
+        if not every:
             continue
         match = [r for r in rows if r["order_phi"] == r["smoothness"]]
         differ = [r for r in rows if r["order_phi"] != r["smoothness"]]
         text = (rf"\item \emph{{Order in $\phi$ equals the kernel's smoothness}} ({_tex_escape(s)}): holds for "
-                rf"{len(match)} of {len(rows)} finite-smoothness kernels")
+                rf"{len(match)} of the {len(rows)} kernels with a smoothness $C^s$, $s\ge0$")
+        if cut:
+            text += ("; the truncated " + ", ".join(rf"\texttt{{{_tex_escape(r['kernel'])}}}" for r in cut)
+                     + (r" is" if len(cut) == 1 else r" are") + r" $C^{-1}$ ($w(1)\ne0$: a jump where cut), order "
+                     + ", ".join(dict.fromkeys(str(r["order_phi"]) for r in cut)))
         if differ:
             text += ("; differs for " + ", ".join(
                 rf"\texttt{{{_tex_escape(r['kernel'])}}} ($C^{{{r['smoothness']}}}$, order {r['order_phi']}"
@@ -539,9 +561,21 @@ def _section_claims(records, schemes):
                 + (" and more" if len(differ) > 6 else ""))
         out.append(text + ".")
     uncond = sorted({s for (s, k), r in by.items() if r["unconditional"] and k in ("wendland_c2", "wendland_c4")})
-    out.append(r"\item \emph{Two of the four schemes converge independently of $K$ and $\phi$}: with the Wendland "
-               rf"kernels the derivation finds {len(uncond)} unconditional ({', '.join(map(_tex_escape, uncond))})"
-               + (r"; the derivation wins where this differs from the seed." if len(uncond) != 2 else "."))
+    text = (r"\item \emph{Two of the four schemes converge independently of $K$ and $\phi$}: with the Wendland "
+            rf"kernels the derivation finds {len(uncond)} unconditional ({', '.join(map(_tex_escape, uncond))})")
+    if len(uncond) != 2:
+        text += (r". The seed singles out its schemes (1) and (2), difference and brookshaw, and does not "
+                 r"discuss the others; with the four operators as declared in the first section (nested: the "
+                 r"SPH gradient, in difference form, of the SPH gradient) the derivation finds nested "
+                 r"unconditional too (its multiplier is the square of the gradient's, as the stability "
+                 r"section shows). The derivation wins where this differs from the seed")
+        conditional = sorted({(s, r.get("condition")) for (s, k), r in by.items()
+                              if k in ("wendland_c2", "wendland_c4") and s in schemes and not r["unconditional"]
+                              and r.get("condition")})
+        if conditional:
+            text += "; conditional: " + ", ".join(rf"{_tex_escape(s)} (${_condition_math(c)}$)"
+                                                  for s, c in conditional)
+    out.append(text + ".")
     for name in SEED_FORMULAS:
         diff = seed_agreement(name)
         out.append(rf"\item \emph{{The seed's dispersion relation of the {_tex_escape(name)} scheme}}: derived "
