@@ -141,3 +141,10 @@ def test_every_page_renders_and_nothing_is_overfull_or_missing(built, tmp_path):
         pixels = data[header.end():]
         # some ink on every page: a few lines of text at 30 dpi are a few hundred grey pixels
         assert sum(1 for p in pixels if p < 220) > 100, page.name
+
+
+def test_a_residue_with_a_higher_order_is_listed_not_dropped(built):
+    """difference x quartic spline: phi^3 for N = 1..4 (mod 5) and phi^4 for N = 0 (mod 5); the
+    leading-term table names the residue whose order is higher instead of omitting it."""
+    tex = (built / f"{report.REPORT_NAME}.tex").read_text()
+    assert r"$N\equiv0\ (\mathrm{mod}\ 5)$: higher order ($\phi^{4}$)" in tex

@@ -197,8 +197,9 @@ def _short_latex(e, limit=160):
     return text if len(text) <= limit else None
 
 
-def _leading_latex(text):
-    """The large-K leading term in LaTeX; residue cases of ``N`` on separate lines."""
+def _leading_latex(text, order_by_residue=None):
+    """The large-K leading term in LaTeX; residue cases of ``N`` on separate lines (a residue
+    whose leading order is higher says so, with that order when the record has it)."""
     from ..core.symbols import K as Ksym, N as Nsym, phi as phisym
     expr = sp.sympify(text, locals={"K": Ksym, "N": Nsym, "phi": phisym})
     pw = [f for f in sp.Mul.make_args(expr) if isinstance(f, sp.Piecewise)]
@@ -207,18 +208,30 @@ def _leading_latex(text):
         return "$" + t + "$" if t else r"(see \texttt{orders.json})"
     rest = sp.Mul(*[f for f in sp.Mul.make_args(expr) if not isinstance(f, sp.Piecewise)])
     cases = []
+    covered, modulus = set(), len(order_by_residue or {}) or None
     for value, cond in pw[0].args:
-        if value is sp.nan or (value.is_number and value.has(sp.nan)):
-            continue          # residues whose leading order is higher are not listed
+        higher = value is sp.nan or (value.is_number and value.has(sp.nan))
         if cond is sp.true:
+            # SymPy's catch-all: the residues no condition above names (their order is higher)
+            missing = [r for r in (order_by_residue or {}) if r not in covered]
+            if higher:
+                if missing:
+                    orders = sorted({order_by_residue[r] for r in missing if order_by_residue[r] is not None})
+                    cases.append(rf"$N\equiv{','.join(missing)}\ (\mathrm{{mod}}\ {modulus})$: higher order"
+                                 + (f" ($\\phi^{{{','.join(map(str, orders))}}}$)" if orders else ""))
+                continue
             label = "otherwise"
         else:
             parts = cond.args if isinstance(cond, sp.Or) else (cond,)
             try:
                 modulus = parts[0].lhs.args[1]
+                covered.update(str(c.rhs) for c in parts)
                 label = rf"$N\equiv{','.join(str(c.rhs) for c in parts)}\ (\mathrm{{mod}}\ {modulus})$"
             except (AttributeError, IndexError):
                 label = "$" + sp.latex(cond) + "$"
+        if higher:
+            cases.append(label + ": higher order")
+            continue
         t = _short_latex(rest * value)
         cases.append(label + ": " + ("$" + t + "$" if t else r"(see \texttt{orders.json})"))
     return r"\begin{tabular}[t]{@{}l@{}}" + r" \\ ".join(cases) + r"\end{tabular}"
@@ -281,11 +294,13 @@ def _orders_table(records):
                        f"{r['order_K']} & {conv} & {stable} & {C} \\\\")
         out.append(r"\hline\end{tabular}\end{table}")
         out.append(r"\begin{table}[ht]\centering\footnotesize")
-        out.append(r"\caption{Leading terms of $M-M_0$ for \texttt{" + _tex_escape(s) +
-                   r"} (integer $1/\phi$, as $K\to\infty$).}")
+        out.append(r"\caption{Leading term in $\phi$ of $M-M_0$ for \texttt{" + _tex_escape(s) +
+                   r"} (integer $1/\phi$), its coefficient in its large-$K$ form; a residue of $N$ whose "
+                   r"leading order is higher is listed with that order.}")
         out.append(r"\begin{tabular}{ll}\hline kernel & leading term \\ \hline")
         for r in rows:
-            out.append(f"\\texttt{{{_tex_escape(r['kernel'])}}} & {_leading_latex(r['leading_term_large_K'])} \\\\")
+            out.append(f"\\texttt{{{_tex_escape(r['kernel'])}}} & "
+                       f"{_leading_latex(r['leading_term_large_K'], r.get('order_phi_by_residue'))} \\\\")
         out.append(r"\hline\end{tabular}\end{table}")
         out.append(r"\clearpage")
     return "\n".join(out)
@@ -307,19 +322,31 @@ def _panel_figure(figs, panels, draw, name):
 def _section_error_maps(figs, data):
     out = [r"\section{Error maps and the cheapest resolution}"]
     if "04_error_maps" in data:
-        out.append(r"$\log_{10}|B|$ over $(K,\phi)$ (scene \texttt{04\_error\_maps}), with contours at "
-                   r"$10^{-2},10^{-4},10^{-6}$; white: unresolvable, $K<2\phi$.")
+        out.append(r"$\log_{10}|B|$ over $(K,\phi)$ (scene \texttt{04\_error\_maps}), with labelled contours "
+                   r"at $|B|=10^{-2},10^{-4},10^{-6}$; grey: unresolvable, $K<2\phi$. The colour range is the "
+                   r"data's. The stripes along $\phi$ are the lattice error's dependence on where the support's "
+                   r"edge falls between particles: at non-integer $1/\phi$ the error follows the generic order "
+                   r"$p_g$, on integer lattices the residue orders $p$ (Table~1).")
         results = data["04_error_maps"]["map.json"]["results"]
         kernels = list(dict.fromkeys(label.split("/")[1] for label in results))
+
+        def log_b(r):
+            B = np.array([[np.nan if v is None else v for v in row] for row in r["B"]], dtype=float)
+            return np.log10(np.maximum(np.abs(B), 1e-17))
         for kern in kernels:
             panels = [(label, r) for label, r in results.items() if label.endswith("/" + kern)]
+            values = np.concatenate([log_b(r)[np.isfinite(log_b(r))] for _, r in panels])
+            lo, hi = (float(np.floor(values.min())), float(np.ceil(values.max()))) if values.size else (-12.0, 0.0)
 
-            def draw(ax, r):
-                B = np.array([[np.nan if v is None else v for v in row] for row in r["B"]], dtype=float)
-                L = np.log10(np.maximum(np.abs(B), 1e-17))
-                im = ax.pcolormesh(r["K"], r["phi"], L, shading="auto", cmap="viridis", vmin=-12, vmax=0,
+            def draw(ax, r, lo=lo, hi=hi):
+                L = log_b(r)
+                ax.set_facecolor("0.8")                 # NaN cells (K < 2 phi) show the background
+                im = ax.pcolormesh(r["K"], r["phi"], L, shading="auto", cmap="viridis", vmin=lo, vmax=max(hi, lo + 1),
                                    rasterized=True)
-                ax.contour(r["K"], r["phi"], L, levels=[-6, -4, -2], colors="w", linewidths=0.6)
+                levels = [v for v in (-6, -4, -2) if lo < v < hi]
+                if levels:
+                    cs = ax.contour(r["K"], r["phi"], L, levels=levels, colors="k", linewidths=0.6)
+                    ax.clabel(cs, fmt=lambda v: f"$10^{{{int(v)}}}$", fontsize=5, inline=True)
                 return im
             fig, axes, im = _panel_figure(figs, panels, draw, kern)
             fig.colorbar(im, ax=list(axes[0]), label=r"$\log_{10}|B|$", shrink=0.9)
