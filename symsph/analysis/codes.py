@@ -231,7 +231,9 @@ PYSPH_EQUATIONS = {
         {"dim": 1, "alpha": 1.0, "rho0": 1.0}, ("c0",),
         "pysph/sph/wc/basic.py, MomentumEquationDeltaSPH.loop: alpha h c0 rho0 (u_ds . x)/(x^2 + EPS) W' "
         "m_s/(rho_s rho_d) (the viscous term only: the pressure is MomentumEquation's)",
-        ("in 1D it is 3 nu u_xx for nu = alpha h c0/6, as LaminarViscosityDeltaSPH",),
+        ("in 1D it is 3 nu u_xx for nu = alpha h c0/6, as LaminarViscosityDeltaSPH",
+         "dim is not a constructor argument of this class: it says which d-dimensional viscosity "
+         "alpha h c0/(2 (dim + 2)) the term is compared with"),
         lambda p: sp.Integer(int(p["dim"]) + 2)),
     "wc.viscosity.ClearyArtificialViscosity": _Equation(
         # factor eta = 16 (mu/2)/rho^2 with mu = alpha h c rho/8: -alpha h c sum dx u x W'/(x^2+EPS),
@@ -240,7 +242,8 @@ PYSPH_EQUATIONS = {
         "alpha h c / 8 (mu/rho, PySPH's mu = alpha h c rho / 8)", {"dim": 1, "alpha": 1.0}, ("c0",),
         "pysph/sph/wc/viscosity.py, ClearyArtificialViscosity.loop: -m_s factor mu_d mu_s/(rho_d rho_s "
         "(mu_d + mu_s)) (u_ds . x)/(x^2 + EPS) W', factor 16 (20 in 3D), no u.x < 0 switch",
-        ("anti-diffusive on a uniform lattice as written: M is -4 times LaminarViscosity's",),
+        ("anti-diffusive on a uniform lattice as written: M is -4 times LaminarViscosity's",
+         "c0 stands for the particle arrays' sound speed d_cs, s_cs (the constructor takes dim and alpha)"),
         lambda p: -sp.Rational(20 if int(p["dim"]) == 3 else 16, 4)),
     "wc.edac.EDACEquation": _Equation(
         lambda p, rs: _morris(2, _eps(rs)), "nu (the pressure diffusivity)", {}, ("nu",),
