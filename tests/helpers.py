@@ -99,3 +99,23 @@ def loglog_slope(xs, ys):
     lx = np.log([float(v) for v in xs])
     ly = np.log([abs(float(v)) for v in ys])
     return float(np.polyfit(lx, ly, 1)[0])
+
+
+#: a small scene with two schemes, two kernels and two outputs: the parallel and distributed
+#: runs compare their files with a serial run of it
+PARALLEL_SCENE = """
+[select]
+schemes = ["difference", "brookshaw"]
+kernels = ["wendland_c2", "cubic_spline"]
+[[output]]
+kind = "cheapest"
+K = [10.0, 50.0]
+target = 1e-3
+N_max = 100
+file = "cheap.json"
+[[output]]
+kind = "error_map"
+K = {min = 1.0, max = 100.0, points = 12}
+phi = {min = 0.05, max = 0.5, points = 8}
+file = "map.json"
+"""

@@ -12,6 +12,8 @@ from symsph.studies import scenes
 from symsph.studies.cli import symsph_main
 from symsph.studies.scenes import SceneError, load_scene, run_scene
 
+from helpers import PARALLEL_SCENE
+
 DERIVATIONS = Path(__file__).resolve().parent.parent / "derivations"
 
 
@@ -176,22 +178,7 @@ def test_missing_scene_file(tmp_path, capsys):
 
 
 def test_parallel_run_is_identical_to_serial(tmp_path, no_disk_cache):
-    text = """
-        [select]
-        schemes = ["difference", "brookshaw"]
-        kernels = ["wendland_c2", "cubic_spline"]
-        [[output]]
-        kind = "cheapest"
-        K = [10.0, 50.0]
-        target = 1e-3
-        N_max = 100
-        file = "cheap.json"
-        [[output]]
-        kind = "error_map"
-        K = {min = 1.0, max = 100.0, points = 12}
-        phi = {min = 0.05, max = 0.5, points = 8}
-        file = "map.json"
-    """
+    text = PARALLEL_SCENE
     path = write(tmp_path, text)
     serial = run_scene(path, tmp_path / "serial", jobs=1)
     parallel = run_scene(path, tmp_path / "parallel", jobs=2)

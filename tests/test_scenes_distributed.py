@@ -9,22 +9,9 @@ from symsph.core import cache
 from symsph.studies.cli import symsph_main
 from symsph.studies.scenes import run_scene
 
-SCENE = """
-[select]
-schemes = ["difference", "brookshaw"]
-kernels = ["wendland_c2", "cubic_spline"]
-[[output]]
-kind = "cheapest"
-K = [10.0, 50.0]
-target = 1e-3
-N_max = 100
-file = "cheap.json"
-[[output]]
-kind = "error_map"
-K = {min = 1.0, max = 100.0, points = 12}
-phi = {min = 0.05, max = 0.5, points = 8}
-file = "map.json"
-"""
+from helpers import PARALLEL_SCENE
+
+SCENE = PARALLEL_SCENE
 
 
 @pytest.mark.slow
