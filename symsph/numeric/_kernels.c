@@ -482,6 +482,184 @@ void symsph_lattice_correction_integer(int64_t npts, const double *Ks, const dou
     }
 }
 
+/* Double-double arithmetic (error-free transformations; exact with -ffp-contract=off). */
+typedef struct { double hi, lo; } dd;
+
+static inline void two_prod(double a, double b, double *hi, double *lo)
+{
+    const double split = 134217729.0;          /* 2^27 + 1 (Dekker) */
+    double p = a * b;
+    double ta = split * a, ah = ta - (ta - a), al = a - ah;
+    double tb = split * b, bh = tb - (tb - b), bl = b - bh;
+    *hi = p;
+    *lo = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+}
+
+static inline dd dd_norm(double a, double b)
+{
+    double s = a + b;
+    dd r = {s, b - (s - a)};
+    return r;
+}
+
+static inline dd dd_add(dd a, dd b)
+{
+    double s = a.hi + b.hi, bb = s - a.hi;
+    double e = (a.hi - (s - bb)) + (b.hi - bb);
+    return dd_norm(s, e + a.lo + b.lo);
+}
+
+static inline dd dd_mul(dd a, dd b)
+{
+    double p, e;
+    two_prod(a.hi, b.hi, &p, &e);
+    return dd_norm(p, e + (a.hi * b.lo + a.lo * b.hi));
+}
+
+static inline dd dd_of(double a) { dd r = {a, 0.0}; return r; }
+static inline dd dd_neg(dd a) { dd r = {-a.hi, -a.lo}; return r; }
+
+/* x = ceil(t) - t and u = 1 - x for t = p/(s phi) in double-double: a knot close to a lattice
+ * point has x (or u) tiny, and its rounding in 1/phi would be all of it. */
+static inline void offset_dd(double phi, int64_t p, int64_t s, dd *x, dd *u)
+{
+    double P_hi, P_lo, m_hi, m_lo;
+    two_prod((double)s, phi, &P_hi, &P_lo);     /* s phi exactly */
+    double t_hi = (double)p / P_hi;
+    two_prod(t_hi, P_hi, &m_hi, &m_lo);
+    double t_lo = (((double)p - m_hi) - m_lo - t_hi * P_lo) / P_hi;
+    double c = ceil(t_hi);
+    if (c == t_hi && t_lo > 0.0) c += 1.0;        /* t just above an integer rounded onto it */
+    *x = dd_add(dd_of(c - t_hi), dd_of(-t_lo));
+    *u = dd_add(dd_of(t_hi - (c - 1.0)), dd_of(t_lo));
+}
+
+/* Long waves (omega = nu 2 pi/K <= OMEGA_LONG): D from the moment series
+ *   D = -A sum_p t_p omega^p sum_n phi^(n+1) sum_b beta_(n+1)(x_b) [g_p^(n)]_b,
+ * beta_k = B_k(x)/k!, g_p = q^p r piecewise polynomial, t_p = tsign[p]/p! from T's Taylor
+ * series.  Each power of omega is summed over the breakpoints first.  On integer lattices
+ * G[rho, p, n] is that sum, exact and rounded once.  Elsewhere the part at reference offsets
+ * y_b in {0, 1/2} is exact (E0[pattern, p, n], double-double) and the rest, sum_b H[p, b, n]
+ * (beta_(n+1)(x_b) - beta_(n+1)(y_b)), comes from Bernoulli polynomials shifted to y_b, all in
+ * double-double: near a lattice whose knots sit on lattice or half-lattice points the sum over
+ * the knots cancels to low orders in the distance, and double precision would lose exactly
+ * those digits.  Jabs[p, n] = sum_b |H| max|beta_(n+1)| bounds the p-th term; the series stops
+ * when that bound is below 1e-20 of what has been summed and falling.  coef[0, j] = B_j/j!,
+ * coef[1, j] = B_j(1/2)/j! (double-double pairs, j < POLY_ORDERS). */
+void symsph_moment_correction(int64_t npts, const double *Ks, const double *phis, const uint8_t *on_int,
+                              const int64_t *rho, const double *offsets, double nu, double pre_a, double pre_s,
+                              int64_t np_, const int64_t *plist, const double *tsign, int64_t nb,
+                              const int64_t *bp_p, const int64_t *bp_s, int64_t nn, const double *H,
+                              int64_t n_pat, const double *E0, const double *Jabs, int64_t n_rho, const double *G,
+                              const double *coef, double *out)
+{
+    double phpow[NMAX + 2], xpow[POLY_ORDERS + 1], fc[FOURIER_N + 1], fs[FOURIER_N + 1];
+    double f0c[FOURIER_N + 1], f0s[FOURIER_N + 1], f5c[FOURIER_N + 1], f5s[FOURIER_N + 1];
+    dd dbeta[8][NMAX + 2], zpow[POLY_ORDERS + 1], php[NMAX + 2], inv[POLY_ORDERS + 1];
+    if (nn > NMAX || nb > 8) {
+        for (int64_t i = 0; i < npts; i++) out[i] = NAN;
+        return;
+    }
+    fourier_table(0.0, f0c, f0s);
+    fourier_table(0.5, f5c, f5s);
+    for (int j = 1; j <= POLY_ORDERS; j++) {      /* 1/j in double-double */
+        double h = 1.0 / (double)j, p, e;
+        two_prod(h, (double)j, &p, &e);
+        inv[j] = dd_norm(h, ((1.0 - p) - e) / (double)j);
+    }
+    const int64_t half_stride = (int64_t)np_ * nn;
+    for (int64_t i = 0; i < npts; i++) {
+        double Kv = Ks[i], ph = phis[i];
+        double omega = nu * TWO_PI / Kv, A = pre_a * int_power(Kv, pre_s);
+        int table = on_int[i] && n_rho > 0;
+        double pw = ph;
+        for (int64_t n = 0; n < nn; n++) { phpow[n] = pw; pw *= ph; }
+        int64_t pattern = 0;
+        if (!table) {
+            php[0] = dd_of(ph);
+            for (int64_t n = 1; n < nn; n++) php[n] = dd_mul(php[n - 1], dd_of(ph));
+            for (int64_t b = 0; b < nb; b++) {
+                double x0 = offsets[i * nb + b];
+                if (x0 == 0.0) {                 /* on a lattice point (the geometry's rule) */
+                    for (int64_t n = 0; n < nn; n++) dbeta[b][n] = dd_of(0.0);
+                    continue;
+                }
+                dd x, u;
+                offset_dd(ph, bp_p[b], bp_s[b], &x, &u);
+                /* reference offset y_b: 1/2 for a knot near a half-lattice point (when E0 has the
+                   patterns), else 0 (or 1: the same for k >= 2) */
+                int half = n_pat > 1 && fabs(x.hi - 0.5) < fmin(x.hi, u.hi);
+                int near_one = !half && x.hi > 0.5;
+                dd z = half ? dd_add(x, dd_of(-0.5)) : near_one ? u : x;
+                if (half) pattern |= (int64_t)1 << b;
+                const double *cf = coef + (half ? 2 * POLY_ORDERS : 0);
+                zpow[0] = dd_of(1.0);
+                for (int j = 1; j <= POLY_ORDERS; j++) zpow[j] = dd_mul(dd_mul(zpow[j - 1], z), inv[j]);
+                int fourier_ready = 0;
+                for (int64_t n = 0; n < nn; n++) {
+                    int k = (int)n + 1;
+                    dd v;
+                    if (k == 1) {
+                        v = half ? z : x;                /* B_1(x) - B_1(y) */
+                    } else if (k < POLY_ORDERS) {
+                        /* B_k(y + z) - B_k(y) = sum_{j<k} C(k, j) B_j(y) z^(k-j): no cancellation */
+                        v = dd_of(0.0);
+                        for (int j = 0; j < k; j++) {
+                            dd c = {cf[2 * j], cf[2 * j + 1]};
+                            v = dd_add(v, dd_mul(c, zpow[k - j]));
+                        }
+                        if (near_one && k % 2) v = dd_neg(v);   /* B_k(1 - u) = (-1)^k B_k(u) */
+                    } else {                             /* phi^k is far below rounding here */
+                        if (!fourier_ready) { fourier_table(x.hi, fc, fs); fourier_ready = 1; }
+                        x_powers(x.hi, xpow);
+                        v = dd_of(bernoulli_scaled(k, xpow, fc, fs) - (half ? bernoulli_scaled(k, xpow, f5c, f5s)
+                                                                             : bernoulli_scaled(k, xpow, f0c, f0s)));
+                    }
+                    dbeta[b][n] = v;
+                }
+            }
+        }
+        double acc = 0.0, acc_abs = 0.0, w = 1.0, prev_bound = INFINITY;
+        int64_t p_done = 0;
+        for (int64_t ip = 0; ip < np_; ip++) {
+            int64_t p = plist[ip];
+            for (; p_done < p; p_done++) w *= omega * INV[p_done + 1];     /* omega^p / p! */
+            double inner = 0.0, bound = 0.0;
+            const double *Jrow = Jabs + ip * nn;
+            if (table) {
+                const double *Grow = G + (rho[i] * np_ + ip) * nn;
+                for (int64_t n = 0; n < nn; n++) {
+                    if (Grow[n] != 0.0) inner += phpow[n] * Grow[n];
+                    bound += phpow[n] * Jrow[n];
+                }
+            } else {
+                const double *Erow = E0 + 2 * (pattern * half_stride + ip * nn);
+                dd total = dd_of(0.0);
+                for (int64_t n = 0; n < nn; n++) {
+                    if (Jrow[n] == 0.0) continue;
+                    dd sum = {Erow[2 * n], Erow[2 * n + 1]};
+                    for (int64_t b = 0; b < nb; b++) {
+                        const double *h = H + 2 * ((ip * nb + b) * nn + n);
+                        if (h[0] != 0.0) {
+                            dd hv = {h[0], h[1]};
+                            sum = dd_add(sum, dd_mul(dbeta[b][n], hv));
+                        }
+                    }
+                    total = dd_add(total, dd_mul(php[n], sum));
+                    bound += phpow[n] * Jrow[n];
+                }
+                inner = total.hi + total.lo;
+            }
+            double term = tsign[ip] * w * inner, tb = fabs(tsign[ip]) * w * bound;
+            acc += term;
+            acc_abs += fabs(term);
+            if (acc_abs > 0.0 && tb <= 1e-20 * acc_abs && tb <= 0.5 * prev_bound) break;
+            prev_bound = tb;
+        }
+        out[i] = -A * acc;
+    }
+}
+
 /* Small integer lattices (1/phi = N <= N_SMALL): per point either the exact even series of
  * B = M - 1 in theta = k dx (long waves, theta <= theta_switch[t]) or direct sums (short waves).
  *

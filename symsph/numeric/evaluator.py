@@ -20,6 +20,16 @@ Every lattice sum is ``L = I(kappa) + D(K, phi) - phi F(0+)/2``:
   ``K^2`` times a sum that can cancel exactly between breakpoints; on integer
   lattices it is taken from exact per-residue tables.
 
+* At long waves (``omega = nu kappa <= OMEGA_LONG``), where every ``g_p = q^p r`` with
+  ``t_p != 0`` in ``T(y) = sum_p t_p y^p`` is piecewise polynomial (the polynomial kernels,
+  Brookshaw's ``w'/q`` times ``sin^2`` included), ``D`` is the moment series
+  ``-A sum_p t_p omega^p sum_n phi^(n+1) sum_b B_{n+1}(x_b)/(n+1)! [g_p^(n)]_b``, exact for
+  each ``p``.  Each power of ``omega`` is summed over the breakpoints before it meets floating
+  point: exactly on integer lattices, and as exact sums at lattice or half-lattice reference
+  offsets plus double-double shifted Bernoulli polynomials elsewhere.  The knots'
+  cancellations (the lattice part of a ``_ho4`` kernel is ``1e-16`` of its terms at
+  ``K = 1e8``) then cost no digits.
+
 ``B`` is ``(M_0 - 1) + [E(phi, I + D - phi F0/2) - E(0, I)]`` with the bracket
 expanded symbolically, and ``M_0 - 1`` is taken from its exact Taylor series in
 ``kappa`` below the switch, so the cancellation between ``M`` and 1 never happens
@@ -59,6 +69,8 @@ N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros 
 THETA_E = 2 * math.pi / 3  # short waves: closed E-form (or direct sums) above this k dx
 N_SHORT_DIRECT = 8       # ... direct sums only for tiny N: at short waves a direct sum of
                          # N oscillating terms loses ~N eps |terms|/|M|, the E-form does not
+OMEGA_LONG = 0.5         # long waves (omega = nu 2 pi/K below this): the moment series for D
+P_LONG = 30              # ... its highest power of omega: (1/2)^30/30! ~ 4e-42
 N_DIRECT_MAX = 2_000_000  # longest direct sum a float evaluation does (singularities near the lattice)
 _DIRECT_ELEMENTS = 4_000_000   # values held at once by a direct sum (points x terms)
 _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
@@ -143,6 +155,7 @@ class _TermData:
         self._integer_tables(jumps, bps, modulus)
         self.pcoef = cc.derivative_polynomials(self.jumps.shape[1])
         self._direct_data(term)
+        self._moment_data(term, bps, modulus)
 
     @property
     def piece_fns(self):
@@ -235,6 +248,94 @@ class _TermData:
                     table[rho, ib, k] = float(bernoulli.polynomial(k, x) / k)
         return table
 
+    def _moment_data(self, term, bps, modulus):
+        """Tables of the long-wave moment series of ``D`` (``symsph_moment_correction``).
+
+        ``F = r T(omega q) = sum_p t_p omega^p g_p`` with ``g_p = q^p r``.  Where every ``g_p``
+        with ``t_p != 0`` is a polynomial on each piece (polynomial ``r``, or Brookshaw's
+        ``w'/q`` times ``sin^2``), Euler--Maclaurin is exact for each ``g_p``, and summing the
+        breakpoints per power of ``omega`` first -- exactly, on integer lattices -- keeps the
+        cancellations between breakpoints out of floating point: ``B`` stays relative to
+        itself where it is far below the lattice terms (``_ho4`` kernels, knots on the lattice).
+        """
+        self.moment_ready = False
+        p0, step = {"one": (0, 1), "cos": (0, 2), "sin": (1, 2), "sin2": (2, 2)}[self.kind]
+        plist = [0] if self.kind == "one" else list(range(p0, P_LONG + 1, step))
+        base = []                     # exact coefficients of q^p0 r on each piece, lowest first
+        for a, b, r in term.pieces:
+            g = sp.cancel(sp.expand(q ** p0 * r)) if r != 0 else sp.Integer(0)
+            if not g.is_polynomial(q):
+                return
+            coeffs = sp.Poly(g, q).all_coeffs()[::-1] if g != 0 else [sp.Integer(0)]
+            if not all(c.is_Rational for c in coeffs):
+                return
+            base.append((sp.Rational(a), sp.Rational(b), [Fraction(int(c.p), int(c.q)) for c in coeffs]))
+        brs = [sp.Rational(b) for b in bps]
+        nn = max(len(c) for _, _, c in base) + plist[-1] - p0
+        if nn > cc.NMAX or len(brs) > 8:
+            return
+
+        def derivatives(coeffs, x):
+            """``[g^(n)(x)]`` for n < nn (exact)."""
+            out = []
+            for n in range(nn):
+                total = Fraction(0)
+                for k in range(n, len(coeffs)):
+                    if coeffs[k]:
+                        total += coeffs[k] * (math.factorial(k) // math.factorial(k - n)) * x ** (k - n)
+                out.append(total)
+            return out
+
+        H = [[[Fraction(0)] * nn for _ in brs] for _ in plist]
+        for ip, p in enumerate(plist):
+            shift = p - p0
+            for a, b, coeffs in base:
+                gp = [Fraction(0)] * shift + coeffs
+                fa, fb = Fraction(int(a.p), int(a.q)), Fraction(int(b.p), int(b.q))
+                da, db = derivatives(gp, fa), derivatives(gp, fb)
+                ia, ib = brs.index(a), brs.index(b)
+                for n in range(nn):
+                    H[ip][ia][n] += da[n]          # right limit at the piece's left end
+                    H[ip][ib][n] -= db[n]          # left limit at its right end
+            H[ip][brs.index(0)][0] = Fraction(0)   # -phi F(0+)/2 is outside D (see L = I + D - phi F0/2)
+        # max |B_k(x)|/k! on [0, 1]: 1/2 for k = 1, 2 zeta(k)/(2 pi)^k above
+        bmax = [0.5] + [2.0 * float(sp.zeta(k)) / (2 * math.pi) ** k for k in range(2, nn + 2)]
+        self.moment_plist = np.array(plist, dtype=np.int64)
+        sign = {"one": lambda p: 1, "cos": lambda p: (-1) ** (p // 2), "sin": lambda p: (-1) ** ((p - 1) // 2),
+                "sin2": lambda p: -(-1) ** (p // 2) / 2}[self.kind]
+        self.moment_tsign = np.array([float(sign(p)) for p in plist])
+        self.moment_H = np.array([[[cc.dd_pair(v) for v in row] for row in Hp] for Hp in H])
+        self.moment_Jabs = np.array([[sum(abs(float(H[ip][ib][n])) for ib in range(len(brs))) * bmax[n]
+                                      for n in range(nn)] for ip in range(len(plist))])
+        G = np.zeros((modulus, len(plist), nn))
+        scaled = {}
+        for rho in range(modulus):
+            n_rep = rho + modulus
+            for ib, b in enumerate(brs):
+                x = _offset(b, n_rep) if b != 0 else Fraction(0)
+                for n in range(nn):
+                    key = (n + 1, x)
+                    if key not in scaled:
+                        scaled[key] = bernoulli.polynomial(n + 1, x) / math.factorial(n + 1)
+            for ip in range(len(plist)):
+                for n in range(nn):
+                    total = Fraction(0)
+                    for ib, b in enumerate(brs):
+                        if H[ip][ib][n]:
+                            x = _offset(b, rho + modulus) if b != 0 else Fraction(0)
+                            total += scaled[(n + 1, x)] * H[ip][ib][n]
+                    G[rho, ip, n] = float(total)
+        self.moment_G = G
+        # exact sums at reference offsets: bit b of the pattern puts knot b at 1/2, else at 0
+        # (patterns only for up to 5 breakpoints: 32 tables)
+        n_pat = 2 ** len(brs) if len(brs) <= 5 else 1
+        ref = {y: [bernoulli.polynomial(n + 1, y) / math.factorial(n + 1) for n in range(nn)]
+               for y in (Fraction(0), Fraction(1, 2))}
+        self.moment_E0 = np.array([[[cc.dd_pair(sum((H[ip][ib][n] * ref[Fraction(1, 2) if pat >> ib & 1 else Fraction(0)][n]
+                                                     for ib in range(len(brs))), Fraction(0)))
+                                     for n in range(nn)] for ip in range(len(plist))] for pat in range(n_pat)])
+        self.moment_ready = True
+
     def _taylor(self, term):
         """Exact coefficients of ``int r T(nu kappa q) dq`` in powers of ``kappa``."""
         nu, coeffs = term.nu, []
@@ -311,11 +412,22 @@ class _TermData:
 
 
 def _piece_data(r, end):
-    """Plain data for one piece: Taylor coefficients about ``end`` (polynomials) or the
-    expression (anything else)."""
+    """Plain data for one piece: Taylor coefficients about ``end`` (polynomials, and numerator
+    and denominator of rational functions) or the expression (anything else).
+
+    Expanding about the piece's right end keeps a kernel's ``(1 - q)^n`` as exact zeros: in
+    monomials, ``w'(q)/q`` near the support's end is a cancellation of O(1) coefficients down
+    to ``(1 - q)^n`` (a single neighbour at ``q = 0.96`` lost 6 digits)."""
+    t = sp.Symbol("t")
+
+    def about_end(poly):
+        return np.array([_float(c) for c in sp.Poly(sp.expand(poly.subs(q, end - t)), t).all_coeffs()])
+
     if r.is_polynomial(q):
-        t = sp.Symbol("t")
-        return ("poly", float(end), np.array([_float(c) for c in sp.Poly(sp.expand(r.subs(q, end - t)), t).all_coeffs()]))
+        return ("poly", float(end), about_end(r))
+    num, den = sp.fraction(sp.cancel(r))
+    if num.is_polynomial(q) and den.is_polynomial(q) and not (num.free_symbols | den.free_symbols) - {q}:
+        return ("rational", float(end), (about_end(num), about_end(den)))
     return ("expr", r, None)
 
 
@@ -323,6 +435,9 @@ def _piece_function(data):
     kind, a, b = data
     if kind == "poly":
         return lambda x: np.polyval(b, a - np.asarray(x, dtype=float))
+    if kind == "rational":
+        num, den = b
+        return lambda x: np.polyval(num, a - np.asarray(x, dtype=float)) / np.polyval(den, a - np.asarray(x, dtype=float))
     return sp.lambdify(q, a, "numpy")
 
 
@@ -575,8 +690,13 @@ class Evaluator:
         for i, ts in enumerate(self.terms):
             polynomial = all(td.polynomial for td in ts)
             d = np.full_like(ph, np.nan)
-            small_n = (N < self.N_em) & ~short if not polynomial else np.zeros_like(short)
-            series = ~short & ~small_n
+            longwave = np.zeros_like(short)
+            if all(getattr(td, "moment_ready", False) for td in ts):
+                longwave = 2 * np.pi * max(td.nu for td in ts) / Kv <= OMEGA_LONG
+                if longwave.any():
+                    d[longwave] = sum(self._term_moment(td, Kv[longwave], ph[longwave]) for td in ts)
+            small_n = (N < self.N_em) & ~short & ~longwave if not polynomial else np.zeros_like(short)
+            series = ~short & ~small_n & ~longwave
             if series.any():
                 d[series] = sum(self._term_correction(td, Kv[series], ph[series]) for td in ts)
             if small_n.any():
@@ -595,6 +715,13 @@ class Evaluator:
                     Ls[eform] = sum(self._term_eform(td, Kv[eform], ph[eform]) for td in ts)
             L_short.append(Ls)
         return I, D, short, L_short
+
+    def _term_moment(self, td, Kv, ph):
+        out = np.empty_like(Kv)
+        _, on, rho, offs = self._geometry(ph)
+        cc.moment_correction(Kv, ph, on, rho, offs, td.nu, td.pre_a, td.pre_s, td.moment_plist, td.moment_tsign,
+                             td.bp_p, td.bp_s, td.moment_H, td.moment_E0, td.moment_Jabs, td.moment_G, out)
+        return out
 
     def _term_eform(self, td, Kv, ph):
         out = np.empty_like(Kv)

@@ -30,7 +30,7 @@ import numpy as np
 from ..core.errors import SymsphError
 
 __all__ = ["library", "lattice_correction", "continuum_polynomial", "series_in_kappa", "direct_sum_polynomial",
-           "lattice_sum_eform", "lattice_correction_integer", "small_lattice", "derivative_polynomials", "POLY_ORDERS", "NMAX",
+           "lattice_sum_eform", "lattice_correction_integer", "moment_correction", "small_lattice", "derivative_polynomials", "POLY_ORDERS", "NMAX",
            "COMPILE_FLAGS"]
 
 POLY_ORDERS = 25
@@ -60,6 +60,8 @@ _SIGNATURES = {
                                  _dbl, _dbl, _i64, _i64, _D, _i64, _D, _D],
     "symsph_lattice_correction_integer": [_i64, _D, _D, _I, _int, _dbl, _dbl, _dbl, _i64, _I, _I, _i64, _i64,
                                           _i64, _D, _D, _D, _I, _U, _i64, _i64, _D, _i64, _D],
+    "symsph_moment_correction": [_i64, _D, _D, _U, _I, _D, _dbl, _dbl, _dbl, _i64, _I, _D, _i64, _I, _I, _i64,
+                                 _D, _i64, _D, _D, _i64, _D, _D, _D],
     "symsph_small_lattice": [_i64, _D, _D, _I, _i64, _i64, _i64, _D, _D, _I, _I, _I, _I, _D, _I, _I, _D, _i64, _I,
                              _D, _I, _D, _D],
 }
@@ -234,6 +236,43 @@ def lattice_correction_integer(Ks, phis, rho, kind, nu, pre_a, pre_s, bp_p, bp_s
         Ks.size, _ptr(Ks), _ptr(phis), _ptr(rho), int(kind), float(nu), float(pre_a), float(pre_s), bp_p.size,
         _ptr(bp_p), _ptr(bp_s), int(angle_den), C0.shape[2], Cc.shape[3], _ptr(C0), _ptr(Cc), _ptr(Cs),
         _ptr(col_top), _ptr(col_nonzero), zf_rows, zf_cols, _ptr(zf), int(M_all), _ptr(out))
+
+
+_DD = None
+
+
+def dd_pair(value):
+    """``(hi, lo)`` with ``hi + lo`` equal to the ``Fraction`` ``value`` to ~1e-32 relative."""
+    hi = float(value)
+    return hi, float(Fraction(value) - Fraction(hi))
+
+
+def _dd_coefficients():
+    """``B_j/j!`` and ``B_j(1/2)/j!`` (``j < POLY_ORDERS``) as double-double pairs, exactly rounded."""
+    global _DD
+    if _DD is None:
+        from ..core import bernoulli
+        rows = []
+        for y in (Fraction(0), Fraction(1, 2)):
+            rows.append([dd_pair(bernoulli.polynomial(j, y) / math.factorial(j)) for j in range(POLY_ORDERS)])
+        _DD = np.ascontiguousarray(np.array(rows, dtype=np.float64))
+    return _DD
+
+
+def moment_correction(Ks, phis, on_int, rho, offsets, nu, pre_a, pre_s, plist, tsign, bp_p, bp_s, H, E0, Jabs,
+                      G, out):
+    """Long-wave ``D`` from the moment series (jumps ``H[p, b, n]`` and their exact sums at
+    reference offsets ``E0[pattern, p, n]`` as double-double pairs (last axis), bounds ``Jabs[p, n]``, integer-lattice sums ``G[rho, p, n]``; see
+    ``symsph_moment_correction``)."""
+    Ks, phis, on_int, rho, offsets = _f(Ks), _f(phis), _u(on_int), _i(rho), _f(offsets)
+    plist, tsign, H, E0, Jabs, G = _i(plist), _f(tsign), _f(H), _f(E0), _f(Jabs), _f(G)
+    bp_p, bp_s = _i(bp_p), _i(bp_s)
+    if H.shape[2] > NMAX or H.shape[1] > 8 or H.shape[3] != 2 or E0.shape[3] != 2:
+        raise SymsphError("the moment series supports at most 8 breakpoints and NMAX orders")
+    library().symsph_moment_correction(
+        Ks.size, _ptr(Ks), _ptr(phis), _ptr(on_int), _ptr(rho), _ptr(offsets), float(nu), float(pre_a),
+        float(pre_s), plist.size, _ptr(plist), _ptr(tsign), H.shape[1], _ptr(bp_p), _ptr(bp_s), H.shape[2],
+        _ptr(H), E0.shape[0], _ptr(E0), _ptr(Jabs), G.shape[0], _ptr(G), _ptr(_dd_coefficients()), _ptr(out))
 
 
 def small_lattice(Ks, phis, table, tables, direct_max_table, M_out, B_out):
