@@ -148,3 +148,16 @@ def test_a_residue_with_a_higher_order_is_listed_not_dropped(built):
     leading-term table names the residue whose order is higher instead of omitting it."""
     tex = (built / f"{report.REPORT_NAME}.tex").read_text()
     assert r"$N\equiv0\ (\mathrm{mod}\ 5)$: higher order ($\phi^{4}$)" in tex
+
+
+def test_nyquist_table_separates_zero_rounding_and_damping():
+    """The shortest wave's damping: exact zeros read 0, values below the scan's resolution are not
+    given a sign they do not have, real damping is printed."""
+    records = [{"scheme": "nested", "kernel": "wendland_c4", "M_nyquist_by_N": [0.0] * 3 + [0.0] + [-1.2e-39] * 96},
+               {"scheme": "brookshaw", "kernel": "wendland_c4", "M_nyquist_by_N": [0.5] * 3 + [0.17] + [2.8e-4] * 96}]
+    tex = report._nyquist_table(records)
+    row = next(line for line in tex.splitlines() if line.startswith(r"\texttt{Wc4}"))
+    cells = [c.strip() for c in row.rstrip("\\ ").split("&")[1:]]
+    assert cells[0] == "0" and cells[1] == "$<10^{-13}$", cells
+    assert cells[2] == "$0.17$" and cells[3].startswith("$2.8"), cells
+    assert report._nyquist_table([{"scheme": "nested", "kernel": "x"}]) == ""

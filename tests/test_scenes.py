@@ -236,3 +236,38 @@ def test_clear_cache_command(tmp_path, capsys):
 def test_example_scenes_run(tmp_path, name):
     result = run_scene(DERIVATIONS / name, tmp_path, jobs=2)
     assert result.files and all(p.stat().st_size > 50 for p in result.files)
+
+
+def test_stability_map_carries_the_damping(tmp_path, no_disk_cache):
+    """A stability map holds log10 |M| next to the sign: a stable operator's map still shows where
+    short waves are barely damped (nested: M = 0 at the Nyquist wave)."""
+    import json
+
+    import numpy as np
+
+    result = run_scene(out=tmp_path / "out", scene=write(tmp_path, """
+        [select]
+        schemes = ["nested", "difference"]
+        kernels = ["wendland_c4_ho4"]
+        [[output]]
+        kind = "stability_map"
+        K = {min = 0.02, max = 100.0, points = 12}
+        phi = {min = 0.01, max = 1.0, points = 9}
+        file = "map.json"
+    """))
+    data = json.loads(next(p for p in result.files if p.suffix == ".json").read_text())["results"]
+    for label, r in data.items():
+        scheme, kern = label.split("/")
+        d = symsph.dispersion(scheme, kern)
+        for i, ph in enumerate(r["phi"]):
+            for j, Kv in enumerate(r["K"]):
+                value = r["log10_abs_M"][i][j]
+                if Kv < 2 * ph:
+                    assert value is None and r["sign"][i][j] == 0
+                    continue
+                M = float(d.multiplier(Kv, ph))
+                assert value == pytest.approx(np.log10(max(abs(M), 1e-300)), abs=1e-3)   # stored to 3 decimals
+                assert r["sign"][i][j] == (-1 if M < -1e-13 else 1)
+    # nested's shortest resolvable waves are barely damped; difference with this kernel grows somewhere
+    assert min(v for row in data["nested/wendland_c4_ho4"]["log10_abs_M"] for v in row if v is not None) < -6
+    assert any(v == -1 for row in data["difference/wendland_c4_ho4"]["sign"] for v in row)

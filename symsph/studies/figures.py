@@ -63,16 +63,16 @@ def scene_figure(kind, params, payload):
     n = len(payload)
     fig, axes = plt.subplots(1, n, figsize=(2.8 * n, 2.6), squeeze=False)
     if kind == "stability_map":
+        lo, hi = damping_range(payload.values())
+        im = None
         for ax, (label, r) in zip(axes[0], payload.items()):
-            sign = np.array(r["sign"], dtype=float)
-            sign[sign == 0] = np.nan
-            ax.pcolormesh(r["K"], r["phi"], sign, shading="auto", cmap="coolwarm_r", vmin=-1.5, vmax=1.5,
-                          rasterized=True)
+            im = draw_damping_map(ax, r, lo, hi)
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_title(label, fontsize=7)
             ax.set_xlabel("$K$")
         axes[0][0].set_ylabel(r"$\phi$")
+        fig.colorbar(im, ax=list(axes[0]), label=r"$\log_{10}M$ ($M\geq0$)")
         return fig
     im = None
     for ax, (label, r) in zip(axes[0], payload.items()):
@@ -86,6 +86,37 @@ def scene_figure(kind, params, payload):
     axes[0][0].set_ylabel(r"$\phi$")
     fig.colorbar(im, ax=list(axes[0]), label=r"$\log_{10}|B|$")
     return fig
+
+
+DAMPING_FLOOR = -8.0     # log10 M below this is drawn as the floor colour (M = 0 exactly included)
+
+
+def damping_range(maps):
+    """``(lo, hi)`` of ``log10 M`` over the stable cells of stability maps, clipped at DAMPING_FLOOR."""
+    values = []
+    for r in maps:
+        L = np.array([[np.nan if v is None else v for v in row] for row in r["log10_abs_M"]], dtype=float)
+        values.append(L[(np.array(r["sign"]) > 0) & np.isfinite(L)])
+    values = np.concatenate(values) if values else np.array([])
+    if not values.size:
+        return DAMPING_FLOOR, 0.0
+    return max(DAMPING_FLOOR, float(np.floor(values.min()))), float(np.ceil(values.max()))
+
+
+def draw_damping_map(ax, r, lo, hi):
+    """One stability map: ``log10 M`` where ``M >= 0`` (how strongly the mode is damped relative to
+    the exact operator), red where ``M < 0`` (tensile-unstable), grey where unresolvable."""
+    from matplotlib.colors import ListedColormap
+    sign = np.array(r["sign"])
+    L = np.array([[np.nan if v is None else v for v in row] for row in r["log10_abs_M"]], dtype=float)
+    ax.set_facecolor("0.8")
+    stable = np.where(sign > 0, np.clip(L, lo, hi), np.nan)
+    im = ax.pcolormesh(r["K"], r["phi"], stable, shading="auto", cmap="viridis", vmin=lo, vmax=max(hi, lo + 1),
+                       rasterized=True)
+    if (sign < 0).any():
+        ax.pcolormesh(r["K"], r["phi"], np.where(sign < 0, 1.0, np.nan), shading="auto",
+                      cmap=ListedColormap(["tab:red"]), vmin=0, vmax=2, rasterized=True)
+    return im
 
 
 def _signed_loglog(ax, x, y, style, label):

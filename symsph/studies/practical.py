@@ -21,12 +21,13 @@ PRACTICAL_FLOW = dict(U=0.5, nu=0.1, t_end=0.1)
 def practical_orders(kernels=("wendland_c4", "wendland_c4_ho4"), schemes=SCHEMES, quick=False, progress=None):
     """Orders in practice for each (scheme, kernel), next to the derived ones (plain data).
 
-    Order in ``1/K`` at ``phi = 1/32`` (``K = 4, 8, 16``), order in ``phi`` at ``K = 16``
-    (``n = 64 ... 512``, self-convergence), and the error with random initial disorder of
-    0.1 and 0.3 ``dx`` at ``K = 16``, ``n = 256``.  ``quick`` drops the finest runs.
+    Order in ``1/K`` at ``phi = 1/32`` (``K = 4 ... 32``: four resolutions), order in ``phi`` at
+    ``K = 16`` (``n = 64 ... 1024``, self-convergence: four differences), and the error with
+    random initial disorder of 0.1 and 0.3 ``dx`` at ``K = 16``, ``n = 256``.  ``quick`` drops the
+    finest runs (two resolutions in ``K``, two differences in ``phi``).
     """
-    Ks = [4, 8] if quick else [4, 8, 16]
-    ns = [64, 128, 256] if quick else [64, 128, 256, 512]
+    Ks = [4, 8] if quick else [4, 8, 16, 32]
+    ns = [64, 128, 256] if quick else [64, 128, 256, 512, 1024]
     flow = PRACTICAL_FLOW
     rows = []
     start = time.perf_counter()

@@ -81,7 +81,7 @@ def section_sound(figs, data):
                    r"$p_\phi$: the lattice part at fixed $K$ for integer $1/\phi$ (per residue of $N=1/\phi$ where "
                    r"it depends on it), $p_g$ for generic $1/\phi$. Each order is checked in the tests against the "
                    r"slope of 50-digit roots. Refused: the exact analysis is not available (reasons below).")
-        out.append(r"\begin{table}[ht]\centering\scriptsize\caption{Orders of the sound-wave errors.}"
+        out.append(r"\begin{table}[htbp]\centering\scriptsize\caption{Orders of the sound-wave errors.}"
                    r"\label{tab:sound-orders}")
         out.append(r"\begin{tabular}{llllllll}\hline formulation & kernel & $p_K$ phase & $p_K$ damp. & "
                    r"$p_\phi$ phase & $p_\phi$ damp. & $p_g$ & convergence \\ \hline")
@@ -110,7 +110,7 @@ def section_sound(figs, data):
         leads = [(r["formulation"], r["kernel"], r["leading_K_phase"], r["leading_K_damping"]) for r in records
                  if "refused" not in r and r["kernel"] == "wendland_c4"]
         if leads:
-            out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Leading continuum terms, Wendland C4 "
+            out.append(r"\begin{table}[htbp]\centering\footnotesize\caption{Leading continuum terms, Wendland C4 "
                        r"(phase; damping).}\begin{tabular}{lll}\hline formulation & phase & damping \\ \hline")
             for f, _, ph, dm in leads:
                 tex = [("--" if e is None else "$" + sp.latex(readable_floats(sp.sympify(e))) + "$") for e in (ph, dm)]
@@ -127,7 +127,7 @@ def section_sound(figs, data):
                    r"$ of its own scale. Spacings: $1/\phi=" + ", ".join(f"{1 / p:g}" for p in STABILITY_SPACINGS)
                    + r"$. $\Delta t_\mathrm{RK4}$: the largest stable RK4 step $\Delta t\,c/h$ at $\phi="
                    + _num(DT_SPACING) + r"$ (-- where a mode grows: no step is stable).")
-        out.append(r"\begin{table}[ht]\centering\scriptsize\caption{Stability of the sound waves.}"
+        out.append(r"\begin{table}[htbp]\centering\scriptsize\caption{Stability of the sound waves.}"
                    r"\label{tab:sound-stability}")
         out.append(r"\begin{tabular}{lllp{0.17\textwidth}rr}\hline formulation & kernel & continuum & lattice & "
                    r"\shortstack{max. growth\\$\mathrm{Im}\,\omega\,h/c$} & $\Delta t_\mathrm{RK4}$ \\ \hline")
@@ -164,7 +164,7 @@ def section_sound(figs, data):
         ax.set_xlabel(r"$h/\Delta x = 1/\phi$")
         ax.invert_yaxis()
         fname = figs.save(fig, "sound_stability_map")
-        out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + fname + r"}"
+        out.append(r"\begin{figure}[htbp]\centering\includegraphics[width=\textwidth]{" + fname + r"}"
                    r"\caption{Certified lattice verdicts (scene \texttt{11\_sound\_stability}): green stable, red "
                    r"unstable (marker area grows with the growth rate $\mathrm{Im}\,\omega\,h/c$), grey crosses "
                    r"undecided. The truncated Gaussian with background pressure grows at the shortest waves once "
@@ -180,7 +180,7 @@ def section_sound(figs, data):
             payload = {k.rsplit("/", 1)[0]: v for k, v in res["results"].items()}
             fig = scene_figure("sound_curve", res["params"], payload)
             name = figs.save(fig, "sound_" + fname_json.split(".")[0])
-            out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + name + r"}"
+            out.append(r"\begin{figure}[htbp]\centering\includegraphics[width=\textwidth]{" + name + r"}"
                        r"\caption{Phase-speed and damping errors " + caption + r", Wendland C4 (scene "
                        r"\texttt{09\_sound\_curves}); filled markers: positive, open: negative, so a dip of the "
                        r"modulus is a sign change.}\end{figure}")
@@ -192,7 +192,7 @@ def section_sound(figs, data):
                        r"complex frequency from one step per field with the integrator's error removed. "
                        r"$\Omega$: the derived root from 40-digit lattice sums. The tests require "
                        r"$10^{-8}$ for every formulation.")
-            out.append(r"\begin{table}[ht]\centering\scriptsize\caption{Measured against derived $\Omega$.}")
+            out.append(r"\begin{table}[htbp]\centering\scriptsize\caption{Measured against derived $\Omega$.}")
             out.append(r"\begin{tabular}{lrrrlr}\hline formulation & $K$ & $\phi$ & particles & "
                        r"$\Omega_\mathrm{sim}$ & rel. diff. \\ \hline")
             for label, runs in sim["results"].items():
@@ -217,7 +217,7 @@ def section_sound(figs, data):
                    r"the linear theory's prediction of that error from the derived lattice roots and the PDE's roots "
                    r"(scene \texttt{12\_sound\_finite\_amplitude}). Slope: the order in $1/K$ between neighbouring "
                    r"rows (the derived $p_K$ of the phase error is 2).")
-        out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Finite-amplitude error against the "
+        out.append(r"\begin{table}[htbp]\centering\footnotesize\caption{Finite-amplitude error against the "
                    r"nonlinear reference.}\begin{tabular}{lrrrrrrr}\hline formulation & $K$ & $\phi$ & particles & "
                    r"error & linear prediction & ratio $-1$ & slope \\ \hline")
         for label, runs in res["results"].items():
@@ -248,7 +248,7 @@ def section_sound(figs, data):
                    r"(the mass and momentum equations exchange the same operator), so they tie everywhere.")
         for Kv in (p["K"] if isinstance(p["K"], list) else [p["K"]]):
             rows = [r for r in cheap["results"] if r["K"] == Kv]
-            out.append(r"\begin{table}[ht]\centering\scriptsize\caption{Fewest neighbours for $|B|\le"
+            out.append(r"\begin{table}[htbp]\centering\scriptsize\caption{Fewest neighbours for $|B|\le"
                        + _num(p["target"]) + rf"$ at $K={Kv:g}$.}}")
             out.append(r"\begin{tabular}{llrrrrl}\hline model & kernel & $N$ & neighbours & $B$ & phase error & "
                        r"coefficient \\ \hline")
@@ -265,7 +265,7 @@ def section_sound(figs, data):
         spur = d["spurious.json"]
         fig = scene_figure("sound_spurious", spur["params"], spur["results"])
         name = figs.save(fig, "sound_spurious")
-        out.append(r"\begin{figure}[ht]\centering\includegraphics[width=\textwidth]{" + name + r"}"
+        out.append(r"\begin{figure}[htbp]\centering\includegraphics[width=\textwidth]{" + name + r"}"
                    r"\caption{Damping that shock-capturing terms put on a sound wave that physically is undamped: "
                    r"logarithmic decrement per period $-2\pi\,\mathrm{Im}\,\omega/\mathrm{Re}\,\omega$ of Monaghan's "
                    r"viscosity ($\alpha=" + _num(spur["params"].get("alpha", 1.0)) + r"$) and delta-SPH "
@@ -283,7 +283,7 @@ def section_sound(figs, data):
                 rows.append(f"{esc(m['model'])} & \\texttt{{{esc(kern)}}} & ${_num(m['nu_eff'], 4)}$ & "
                             f"${Ks[j]:.3g}$ & ${_num(m['decrement'][-1][j], 3)}$ \\\\")
         if rows:
-            out.append(r"\begin{table}[ht]\centering\footnotesize\caption{Spurious damping per period near "
+            out.append(r"\begin{table}[htbp]\centering\footnotesize\caption{Spurious damping per period near "
                        r"$K=20$, $\phi=" + _num(spur["params"]["phi"][-1]) + r"$.}\begin{tabular}{llrrr}\hline "
                        r"model & kernel & $\nu_\mathrm{eff}/(ch)$ & $K$ & decrement \\ \hline")
             out.extend(rows)

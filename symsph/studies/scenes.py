@@ -9,7 +9,7 @@ kind          steps it runs (per scheme x kernel)
 orders        lattice, expansion (+ stability with stability = true)
 adr_curve     lattice, evaluator                 (never the expansion)
 error_map     lattice, evaluator
-stability_map lattice, evaluator                 (sign of M over (K, phi))
+stability_map lattice, evaluator                 (sign and log10 |M| over (K, phi))
 cheapest      lattice, evaluator
 stability     lattice, stability
 simulation    lattice, evaluator, simulation     (K, phi or points = [[K, phi], ...])
@@ -577,7 +577,12 @@ def _compute(out, scheme, kobj, d):
         ok = KK >= 2 * PP
         M = d.multiplier(KK[ok], PP[ok])
         sign[ok] = np.where(M < -TOLERANCE, -1, 1)
-        return {"K": Ks.tolist(), "phi": phis.tolist(), "sign": sign.tolist()}
+        # log10 |M| (3 decimals; exact zeros at -300): how strongly each mode is damped relative
+        # to the exact operator, so a stable map still says where short waves are barely damped
+        log_m = np.full(KK.shape, np.nan)
+        log_m[ok] = np.round(np.log10(np.maximum(np.abs(M), 1e-300)), 3)
+        return {"K": Ks.tolist(), "phi": phis.tolist(), "sign": sign.tolist(),
+                "log10_abs_M": [[None if np.isnan(v) else float(v) for v in row] for row in log_m]}
     raise AssertionError(out.kind)
 
 
