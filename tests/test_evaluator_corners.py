@@ -37,7 +37,9 @@ def _sample(scheme, kern):
     # lattice when 60 | N) and on spacings within 1e-3 and 1e-7 of them and of half-lattices
     special = [1 / 60, 1 / 120, 1 / 15, 1 / 20, 1 / 300,
                1 / (15 * (1 + 1e-3)), 1 / (60 * (1 - 1e-7)), 2 / (15 * (1 + 1e-4)), 2 / 75.0, 1 / 7.5,
-               1 / 3 * (1 + 1e-6), 0.0363523608923544]
+               1 / 3 * (1 + 1e-6), 0.0363523608923544,
+               # a single neighbour near the support's end, |M| ~ 1e-4 (w'(q)/q ~ (1 - q)^4 there)
+               0.9614627949151157, 0.9605159165426036]
     for ph in special:
         for Kv in (1e4, 1e6, 1e8):
             phi = np.append(phi, ph)

@@ -8,7 +8,7 @@ import pytest
 import symsph
 from symsph.core.errors import DomainError
 
-KERNELS = ["wendland_c2", "wendland_c6", "cubic_spline", "quartic_spline", "gaussian", "wendland_c4_ho4"]
+KERNELS = list(symsph.KERNELS)       # every built-in kernel
 
 
 def _domain_sample(rng, n):
@@ -42,10 +42,10 @@ def test_finite_everywhere(scheme, kern):
 def test_random_agreement_with_mpmath(scheme):
     """Float evaluators against 40-digit lattice sums at random points, phi >= 2e-3 (reference cost)."""
     rng = np.random.default_rng(zlib.crc32(scheme.encode()))
-    for kern in ("wendland_c4", "cubic_spline", "wendland_c2_ho4"):
+    for kern in KERNELS:
         d = symsph.dispersion(scheme, kern)
-        phi = np.exp(rng.uniform(np.log(2e-3), 0, 25))
-        phi = np.where(rng.random(25) < 0.5, 1.0 / np.round(1 / phi), phi)
+        phi = np.exp(rng.uniform(np.log(2e-3), 0, 10))
+        phi = np.where(rng.random(10) < 0.5, 1.0 / np.round(1 / phi), phi)
         K = np.exp(rng.uniform(np.log(2 * phi), np.log(1e8)))
         M, B = d.multiplier(K, phi), d.error(K, phi)
         for Kv, ph, m, b in zip(K, phi, M, B):

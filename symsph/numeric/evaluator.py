@@ -70,7 +70,7 @@ THETA_E = 2 * math.pi / 3  # short waves: closed E-form (or direct sums) above t
 N_SHORT_DIRECT = 8       # ... direct sums only for tiny N: at short waves a direct sum of
                          # N oscillating terms loses ~N eps |terms|/|M|, the E-form does not
 OMEGA_LONG = 0.5         # long waves (omega = nu 2 pi/K below this): the moment series for D
-P_LONG = 30              # ... its highest power of omega: (1/2)^30/30! ~ 4e-42
+P_LONG = 24              # ... its highest power of omega: (1/2)^24/24! ~ 1e-31 (tables: build cost)
 N_DIRECT_MAX = 2_000_000  # longest direct sum a float evaluation does (singularities near the lattice)
 _DIRECT_ELEMENTS = 4_000_000   # values held at once by a direct sum (points x terms)
 _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
@@ -275,28 +275,35 @@ class _TermData:
         if nn > cc.NMAX or len(brs) > 8:
             return
 
-        def derivatives(coeffs, x):
-            """``[g^(n)(x)]`` for n < nn (exact)."""
-            out = []
-            for n in range(nn):
-                total = Fraction(0)
-                for k in range(n, len(coeffs)):
-                    if coeffs[k]:
-                        total += coeffs[k] * (math.factorial(k) // math.factorial(k - n)) * x ** (k - n)
-                out.append(total)
+        def taylor_at(coeffs, x):
+            """Taylor coefficients of ``sum_k c_k q^k`` about ``q = x`` (exact)."""
+            out = [Fraction(0)] * len(coeffs)
+            for k, c in enumerate(coeffs):
+                if c:
+                    power = Fraction(1)
+                    for j in range(k, -1, -1):      # C(k, j) x^(k-j) t^j
+                        out[j] += c * math.comb(k, j) * power
+                        power *= x
             return out
 
         H = [[[Fraction(0)] * nn for _ in brs] for _ in plist]
-        for ip, p in enumerate(plist):
-            shift = p - p0
-            for a, b, coeffs in base:
-                gp = [Fraction(0)] * shift + coeffs
-                fa, fb = Fraction(int(a.p), int(a.q)), Fraction(int(b.p), int(b.q))
-                da, db = derivatives(gp, fa), derivatives(gp, fb)
-                ia, ib = brs.index(a), brs.index(b)
-                for n in range(nn):
-                    H[ip][ia][n] += da[n]          # right limit at the piece's left end
-                    H[ip][ib][n] -= db[n]          # left limit at its right end
+        factorial = [math.factorial(n) for n in range(nn)]
+        for a, b, coeffs in base:
+            ends = []
+            for x, sign in ((a, 1), (b, -1)):     # right limit at the left end, left limit at the right end
+                fx = Fraction(int(x.p), int(x.q))
+                ends.append((brs.index(x), sign, fx, taylor_at(coeffs, fx)))
+            for ib, sign, fx, taylor in ends:
+                shift = 0
+                for ip, p in enumerate(plist):
+                    while shift < p - p0:           # g_p = q^(p - p0) (q^p0 r): multiply by q = x + t
+                        taylor = [fx * taylor[0]] + [fx * taylor[j] + taylor[j - 1] for j in range(1, len(taylor))] \
+                            + [taylor[-1]]
+                        shift += 1
+                    for n in range(min(nn, len(taylor))):
+                        if taylor[n]:
+                            H[ip][ib][n] += sign * taylor[n] * factorial[n]
+        for ip in range(len(plist)):
             H[ip][brs.index(0)][0] = Fraction(0)   # -phi F(0+)/2 is outside D (see L = I + D - phi F0/2)
         # max |B_k(x)|/k! on [0, 1]: 1/2 for k = 1, 2 zeta(k)/(2 pi)^k above
         bmax = [0.5] + [2.0 * float(sp.zeta(k)) / (2 * math.pi) ** k for k in range(2, nn + 2)]
@@ -331,9 +338,15 @@ class _TermData:
         n_pat = 2 ** len(brs) if len(brs) <= 5 else 1
         ref = {y: [bernoulli.polynomial(n + 1, y) / math.factorial(n + 1) for n in range(nn)]
                for y in (Fraction(0), Fraction(1, 2))}
-        self.moment_E0 = np.array([[[cc.dd_pair(sum((H[ip][ib][n] * ref[Fraction(1, 2) if pat >> ib & 1 else Fraction(0)][n]
-                                                     for ib in range(len(brs))), Fraction(0)))
-                                     for n in range(nn)] for ip in range(len(plist))] for pat in range(n_pat)])
+        rng_p, rng_n, half, zero = range(len(plist)), range(nn), ref[Fraction(1, 2)], ref[Fraction(0)]
+        exact = [[[sum((H[ip][ib][n] * zero[n] for ib in range(len(brs)) if H[ip][ib][n]), Fraction(0))
+                   for n in rng_n] for ip in rng_p]]
+        for pat in range(1, n_pat):               # pattern = a smaller one plus its lowest knot at 1/2
+            ib = (pat & -pat).bit_length() - 1
+            prev = exact[pat & (pat - 1)]
+            exact.append([[prev[ip][n] + H[ip][ib][n] * (half[n] - zero[n]) if H[ip][ib][n] else prev[ip][n]
+                           for n in rng_n] for ip in rng_p])
+        self.moment_E0 = np.array([[[cc.dd_pair(v) for v in row] for row in tab] for tab in exact])
         self.moment_ready = True
 
     def _taylor(self, term):
