@@ -304,7 +304,6 @@ def _orders_table(records):
             out.append(f"\\texttt{{{_tex_escape(r['kernel'])}}} & "
                        f"{_leading_latex(r['leading_term_large_K'], r.get('order_phi_by_residue'))} \\\\")
         out.append(r"\hline\end{tabular}\end{table}")
-    out.append(r"\clearpage")
     return "\n".join(out)
 
 
@@ -406,7 +405,6 @@ def _section_error_maps(figs, data):
             cells = ["--" if r["N"] is None else str(r["N"]) for r in rows]
             out.append(f"{_tex_escape(s)} & \\texttt{{{_tex_escape(k)}}} & " + " & ".join(cells) + r" \\")
         out.append(r"\hline\end{tabular}\end{table}")
-    out.append(r"\clearpage")
     return "\n".join(out)
 
 
@@ -479,7 +477,6 @@ def _section_stability(figs, data, records, schemes):
                                                                  or "none")
                + r". Schemes that become unstable with a high-order (\_ho4) kernel: "
                + (", ".join(map(_tex_escape, ho4_unstable)) or "none") + ".")
-    out.append(r"\clearpage")
     return "\n".join(out)
 
 

@@ -143,7 +143,7 @@ def section_sound(figs, data):
                 lattice += f" ($h/\\Delta x\\in[{min(Ns):g},{max(Ns):g}]$: {len(Ns)} of {len(st['spacings'])})"
             out.append(f"{esc(r['formulation'])} & \\texttt{{{esc(r['kernel'])}}} & {st['continuum']} & {lattice} & "
                        f"{_num(st['max_growth']) if st['unstable_spacings'] else '--'} & {_num(st['dt_rk4'], 4)} \\\\")
-        out.append(r"\hline\end{tabular}\end{table}\clearpage")
+        out.append(r"\hline\end{tabular}\end{table}")
     if "11_sound_stability" in data:
         res = data["11_sound_stability"]["stability.json"]["results"]
         fig, ax = figs.plt.subplots(figsize=(7.0, 0.28 * len(res) + 1.0))
@@ -159,8 +159,18 @@ def section_sound(figs, data):
                 size = 8 if sp_["verdict"] != "unstable" else 8 + 60 * min(sp_["growth"], 1.0)
                 ax.scatter([N], [row], s=size, color=colour, marker="o" if sp_["verdict"] != "undecided" else "x")
         ax.set_yticks(range(len(labels)))
-        ax.set_yticklabels([esc(x).replace(r"\_", "_") for x in labels], fontsize=5.5)
+        ax.set_yticklabels([esc(x).replace(r"\_", "_") for x in labels], fontsize=6.5)
         ax.set_xscale("log")
+        # plain numbers at a few spacings: log-axis minor labels (3x10^0 4x10^0 ...) run together
+        from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator
+        Ns = [1 / sp_["phi"] for r in res.values() if "spacings" in r for sp_ in r["spacings"]]
+        if Ns:
+            ticks = [t for t in (1, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30, 40, 60, 100, 200, 500, 1000)
+                     if min(Ns) / 1.05 <= t <= max(Ns) * 1.05]
+            ax.xaxis.set_major_locator(FixedLocator(ticks))
+            ax.set_xticklabels([f"{t:g}" for t in ticks], fontsize=7)
+            ax.xaxis.set_minor_locator(NullLocator())
+            ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(r"$h/\Delta x = 1/\phi$")
         ax.invert_yaxis()
         fname = figs.save(fig, "sound_stability_map")
@@ -288,5 +298,4 @@ def section_sound(figs, data):
                        r"model & kernel & $\nu_\mathrm{eff}/(ch)$ & $K$ & decrement \\ \hline")
             out.extend(rows)
             out.append(r"\hline\end{tabular}\end{table}")
-    out.append(r"\clearpage")
     return "\n".join(out)
