@@ -21,9 +21,10 @@ from symsph.core.geometry import lattices
 # The tolerance.  Long waves: each power of omega of the moment series is summed exactly over
 # the breakpoints (integer lattices) or in double-double from exact reference sums, then rounded
 # once, so the error there is a few ulps of the parts (measured <= 1e-13).  The largest errors
-# measured anywhere are ~6e-12 of the parts, at moderate K (the Euler-Maclaurin and exact small-
-# lattice series, e.g. brookshaw x wendland_c4_ho4 at K = 3.8 on N = 15) and for the Gaussians'
-# non-polynomial pieces (1e-12); 2e-11 is that with a factor of 3.
+# measured anywhere are ~6e-12 of the parts, at moderate K: the continuum part just above
+# kappa = 4 where its Taylor series hands over to integration by parts (4e-12 for
+# wendland_c4_ho4), the exact small-lattice series (brookshaw x wendland_c4_ho4 at K = 3.8 on
+# N = 15), and the Gaussians' non-polynomial pieces (1e-12); 2e-11 is that with a factor of 3.
 REL = 2e-11
 
 
@@ -73,3 +74,17 @@ def test_error_relative_to_its_parts(scheme, kern):
     if kern == "cubic_spline_ho4" and scheme in ("nested", "brookshaw"):
         # the sample reaches |B| far below 1e-16 (~1e-33 at K = 1e8), where a floor would show
         assert smallest < 1e-30, smallest
+
+
+@pytest.mark.parametrize("scheme", ["brookshaw", "difference", "nested"])
+def test_a_snapped_spacing_is_the_integer_lattice(scheme):
+    """Floats a few ulps from 1/N are the lattice 1/N (core.geometry): the same B to the last bit,
+    also where B is tiny (found by an outside review: the moment series had used the float)."""
+    for kern, N in (("wendland_c2_ho4", 60), ("cubic_spline_ho4", 20)):
+        d = symsph.dispersion(scheme, kern)
+        exact = 1.0 / N
+        near = [np.nextafter(exact, 0.0), np.nextafter(np.nextafter(exact, 1.0), 1.0), 0.01666666666666665
+                if N == 60 else 0.05000000000000006]
+        assert all(lattices(np.array(near))[1])
+        for Kv in (1e4, 1e8):
+            assert all(float(d.error(Kv, ph)) == float(d.error(Kv, exact)) for ph in near), (kern, Kv)

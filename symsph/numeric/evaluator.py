@@ -731,7 +731,9 @@ class Evaluator:
 
     def _term_moment(self, td, Kv, ph):
         out = np.empty_like(Kv)
-        _, on, rho, offs = self._geometry(ph)
+        N, on, rho, offs = self._geometry(ph)
+        # a spacing snapped to an integer lattice is 1/N (rounded once), not the float's own value
+        ph = np.where(on.astype(bool), 1.0 / np.maximum(N, 1), ph)
         cc.moment_correction(Kv, ph, on, rho, offs, td.nu, td.pre_a, td.pre_s, td.moment_plist, td.moment_tsign,
                              td.bp_p, td.bp_s, td.moment_H, td.moment_E0, td.moment_Jabs, td.moment_G, out)
         return out
