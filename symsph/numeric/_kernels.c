@@ -611,7 +611,7 @@ void symsph_moment_correction(int64_t npts, const double *Ks, const double *phis
                         if (near_one && k % 2) v = dd_neg(v);   /* B_k(1 - u) = (-1)^k B_k(u) */
                     } else {                             /* phi^k is far below rounding here */
                         if (!fourier_ready) { fourier_table(x.hi, fc, fs); fourier_ready = 1; }
-                        x_powers(x.hi, xpow);
+                        /* k >= POLY_ORDERS: the Fourier form, which does not read xpow */
                         v = dd_of(bernoulli_scaled(k, xpow, fc, fs) - (half ? bernoulli_scaled(k, xpow, f5c, f5s)
                                                                              : bernoulli_scaled(k, xpow, f0c, f0s)));
                     }

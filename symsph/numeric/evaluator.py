@@ -317,20 +317,15 @@ class _TermData:
         G = np.zeros((modulus, len(plist), nn))
         scaled = {}
         for rho in range(modulus):
-            n_rep = rho + modulus
-            for ib, b in enumerate(brs):
-                x = _offset(b, n_rep) if b != 0 else Fraction(0)
+            offsets = [_offset(b, rho + modulus) if b != 0 else Fraction(0) for b in brs]
+            for x in offsets:
                 for n in range(nn):
-                    key = (n + 1, x)
-                    if key not in scaled:
-                        scaled[key] = bernoulli.polynomial(n + 1, x) / math.factorial(n + 1)
+                    if (n + 1, x) not in scaled:
+                        scaled[(n + 1, x)] = bernoulli.polynomial(n + 1, x) / math.factorial(n + 1)
             for ip in range(len(plist)):
                 for n in range(nn):
-                    total = Fraction(0)
-                    for ib, b in enumerate(brs):
-                        if H[ip][ib][n]:
-                            x = _offset(b, rho + modulus) if b != 0 else Fraction(0)
-                            total += scaled[(n + 1, x)] * H[ip][ib][n]
+                    total = sum((scaled[(n + 1, x)] * H[ip][ib][n] for ib, x in enumerate(offsets) if H[ip][ib][n]),
+                                Fraction(0))
                     G[rho, ip, n] = float(total)
         self.moment_G = G
         # exact sums at reference offsets: bit b of the pattern puts knot b at 1/2, else at 0

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["scene_figure", "pyplot", "legend_problems"]
+__all__ = ["scene_figure", "pyplot", "legend_problems", "grid"]
+
+
+def grid(rows):
+    """A JSON array (nested lists; ``null`` where there is no value) as floats with NaN."""
+    return np.array([[np.nan if v is None else v for v in row] for row in rows], dtype=float)
 
 
 def legend_problems(fig):
@@ -76,7 +81,7 @@ def scene_figure(kind, params, payload):
         return fig
     im = None
     for ax, (label, r) in zip(axes[0], payload.items()):
-        B = np.array([[np.nan if v is None else v for v in row] for row in r["B"]], dtype=float)
+        B = grid(r["B"])
         L = np.log10(np.maximum(np.abs(B), 1e-17))
         im = ax.pcolormesh(r["K"], r["phi"], L, shading="auto", vmin=-12, vmax=0, rasterized=True)
         ax.set_xscale("log")
@@ -95,7 +100,7 @@ def damping_range(maps):
     """``(lo, hi)`` of ``log10 M`` over the stable cells of stability maps, clipped at DAMPING_FLOOR."""
     values = []
     for r in maps:
-        L = np.array([[np.nan if v is None else v for v in row] for row in r["log10_abs_M"]], dtype=float)
+        L = grid(r["log10_abs_M"])
         values.append(L[(np.array(r["sign"]) > 0) & np.isfinite(L)])
     values = np.concatenate(values) if values else np.array([])
     if not values.size:
@@ -108,7 +113,7 @@ def draw_damping_map(ax, r, lo, hi):
     the exact operator), red where ``M < 0`` (tensile-unstable), grey where unresolvable."""
     from matplotlib.colors import ListedColormap
     sign = np.array(r["sign"])
-    L = np.array([[np.nan if v is None else v for v in row] for row in r["log10_abs_M"]], dtype=float)
+    L = grid(r["log10_abs_M"])
     ax.set_facecolor("0.8")
     stable = np.where(sign > 0, np.clip(L, lo, hi), np.nan)
     im = ax.pcolormesh(r["K"], r["phi"], stable, shading="auto", cmap="viridis", vmin=lo, vmax=max(hi, lo + 1),

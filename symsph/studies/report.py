@@ -365,9 +365,10 @@ def _section_error_maps(figs, data):
         results = data["04_error_maps"]["map.json"]["results"]
         kernels = list(dict.fromkeys(label.split("/")[1] for label in results))
 
+        from .figures import grid
+
         def log_b(r):
-            B = np.array([[np.nan if v is None else v for v in row] for row in r["B"]], dtype=float)
-            return np.log10(np.maximum(np.abs(B), 1e-17))
+            return np.log10(np.maximum(np.abs(grid(r["B"])), 1e-17))
         for kern in kernels:
             panels = [(label, r) for label, r in results.items() if label.endswith("/" + kern)]
             values = np.concatenate([log_b(r)[np.isfinite(log_b(r))] for _, r in panels])
