@@ -45,6 +45,12 @@ def _sample(scheme, kern):
         for Kv in (1e4, 1e6, 1e8):
             phi = np.append(phi, ph)
             K = np.append(K, Kv)
+    # either side of kappa = 4 (K = pi/2), where the continuum part's Taylor series hands over to
+    # integration by parts: the largest errors of B_0 (4e-12 of it for wendland_c4_ho4)
+    for ph in (0.0123, 0.1):
+        for Kv in (np.pi / 2 * (1 - 1e-6), np.pi / 2, np.pi / 2 * (1 + 1e-6)):
+            phi = np.append(phi, ph)
+            K = np.append(K, Kv)
     return K, phi
 
 
