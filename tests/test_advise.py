@@ -207,3 +207,30 @@ def test_sound_advice_refuses_bad_input_in_one_line(capsys):
         symsph_main(["advise", "--code", "pysph", "--kernel", "CubicSpline", "--hdx", "1.3", "--wavelength", "20"])
     assert stop.value.code == 2
     assert "one of the arguments --equation --sound is required" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_flagged_alternatives_are_offered_only_when_asked_and_carry_their_flags(capsys):
+    """PySPH's LaminarViscosity with the cubic spline at h/dx = 1.3 on a 20 dx wave: the
+    cheapest way to reach its |B| is VelocityGradient2D applied twice (the nested
+    Laplacian), whose 2 dx wave is never damped: M = 0 there, computed here from the
+    operator's own multiplier, not from the check."""
+    argv = ["advise", "--code", "pysph", "--kernel", "CubicSpline", "--hdx", "1.3", "--equation",
+            "LaminarViscosity", "--wavelength", "20", "--json", "--quiet"]
+    status, out, _ = _run(capsys, *argv)
+    plain = json.loads(out)
+    status_flagged, out_flagged, _ = _run(capsys, *argv, "--allow-flagged")
+    flagged = json.loads(out_flagged)
+    assert status == status_flagged == 0
+    assert all(a["flags"] == [] for a in plain["alternatives"])
+    assert not any(a["equation"].endswith(".twice") for a in plain["alternatives"])
+    twice = [a for a in flagged["alternatives"] if a["equation"] == "basic_equations.VelocityGradient2D.twice"]
+    assert twice and all("undamped-nyquist" in a["flags"] for a in twice)
+    for a in twice:
+        op = codes.pysph(a["equation"], a["kernel"], a["hdx"])
+        assert abs(float(op.multiplier(2.0))) <= 1e-14           # the 2 dx wave: not damped
+    # every alternative offered without the option is unflagged by the check's own rule
+    for a in plain["alternatives"]:
+        op = codes.pysph(a["equation"], a["kernel"], a["hdx"],
+                         **{r: 1.0 for r in codes.PYSPH_EQUATIONS[a["equation"]].required})
+        assert abs(float(op.multiplier(2.0))) > 1e-6

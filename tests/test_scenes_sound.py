@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 
+from symsph.analysis.sound_dissipation import cheapest_dissipation
+
 import symsph
 
 from symsph import sound
@@ -61,7 +63,9 @@ def test_sound_scene_outputs_match_the_api(tmp_path, no_disk_cache):
     assert rows[1]["dt_rk4"] == pytest.approx(w.dt_max(0.1, "rk4"), rel=1e-14)
     cheap = json.loads((tmp_path / "out" / "cheapest.json").read_text())["results"]
     assert [(c["model"], c["N"]) for c in cheap][:2] == [("delta-sph", 4), ("viscosity:brookshaw", 4)]
-    assert cheap[-1]["model"] == "viscosity:direct" and cheap[-1]["N"] is None      # not reached by N = 40
+    # direct is reached beyond the first search range (N_max = 40): the answer is not the cap
+    api = cheapest_dissipation(100.0, 1e-3, 0.01, ["wendland_c4"], models=["viscosity:direct"], N_max=400)[0]
+    assert cheap[-1]["model"] == "viscosity:direct" and cheap[-1]["N"] == api.N > 40
     spur = json.loads((tmp_path / "out" / "spurious.json").read_text())["results"]["wendland_c4"]
     assert [s["model"] for s in spur] == ["monaghan", "delta-sph"]
     assert all(d > 0 for s in spur for d in s["decrement"][0])

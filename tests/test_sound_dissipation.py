@@ -45,7 +45,7 @@ def test_cheapest_rows_are_minimal_and_stay_below_the_target():
     assert [r.neighbours for r in reached] == sorted(r.neighbours for r in reached)
     for r in reached:
         w = calibrated_wave(r.model, r.kernel, 0.01)
-        N_all = np.arange(r.N, 61)
+        N_all = np.arange(r.N, r.searched_up_to + 1)
         assert np.all(np.abs(w.damping_error(np.full(N_all.size, 40.0), 1.0 / N_all)) <= 1e-3)
         # the row's N, checked by the 50-digit lattice sums (not the float evaluator)
         assert abs(_B50(w, 40.0, r.N)) <= 1e-3 and r.stable
@@ -53,8 +53,36 @@ def test_cheapest_rows_are_minimal_and_stay_below_the_target():
             assert abs(_B50(w, 40.0, r.N - 1)) > 1e-3
     for r in rows:
         if r.N is None:
-            w = calibrated_wave(r.model, r.kernel, 0.01)
-            assert abs(_B50(w, 40.0, 60)) > 1e-3
+            assert r.reason, r
+
+
+@pytest.mark.slow
+def test_cheapest_answer_is_not_the_search_limit():
+    """viscosity:direct x cubic_spline at K = 100, |B| <= 1e-3: even lattices pass from N = 2,
+    odd ones only from N = 1867 (the direct form's K^2-growing term on odd N).  The answer
+    is the same whatever the first search range, and each class threshold is confirmed by
+    50-digit lattice sums on either side."""
+    answers = [cheapest_dissipation(100.0, 1e-3, 0.01, ["cubic_spline"], models=["viscosity:direct"], N_max=n)[0]
+               for n in (60, 200, 1000)]
+    assert len({(r.N, tuple(sorted(r.N_by_residue.items()))) for r in answers}) == 1
+    r = answers[0]
+    assert r.N is not None and r.N > 1000 and r.reason is None and r.searched_up_to > r.N
+    w = calibrated_wave("viscosity:direct", "cubic_spline", 0.01)
+    odd = r.N_by_residue[1]
+    assert odd % 2 == 1 and abs(_B50(w, 100.0, odd)) <= 1e-3 < abs(_B50(w, 100.0, odd - 2))
+    assert r.N == odd - 1 and abs(_B50(w, 100.0, r.N)) <= 1e-3          # the even one just below passes
+    assert r.N_by_residue[0] == 2 and all(abs(_B50(w, 100.0, N)) <= 1e-3 for N in (2, 4, 6))
+
+
+def test_cheapest_reports_classes_that_pass_early_and_unreachable_targets():
+    row = cheapest_dissipation(100.0, 1e-3, 0.01, ["cubic_spline"], models=["delta-sph"])[0]
+    w = calibrated_wave("delta-sph", "cubic_spline", 0.01)
+    assert row.N_by_residue[0] < row.N <= row.N_by_residue[1]
+    assert all(abs(_B50(w, 100.0, N)) <= 1e-3 for N in range(row.N_by_residue[0], row.N, 2))
+    assert abs(_B50(w, 100.0, row.N - 1)) > 1e-3
+    # the continuum error alone exceeds a target that small: no lattice reaches it, no limit needed
+    far = cheapest_dissipation(10.0, 1e-5, 0.01, ["wendland_c4"], models=["viscosity:brookshaw"])[0]
+    assert far.N is None and "continuum error" in far.reason and far.searched_up_to <= 200
 
 
 @pytest.mark.parametrize("model,strength", [("monaghan", 1.0), ("delta-sph", 0.1)])

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from symsph import sound
 from symsph.core.symbols import K as Ksym
@@ -118,8 +119,12 @@ def test_truncated_gaussian_sound_speed_bias_is_its_edge_jump(name):
     with mpmath.workdps(50):
         edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))    # W(h) of exp(-(3q)^2)
         assert o.order_K_phase == 0
-        assert abs(mpmath.mpf(str(o.leading_K_phase)) + 2 * edge) < mpmath.mpf(10) ** -40
+        assert abs(mpmath.mpf(str(sp.N(o.leading_K_phase, 60))) + 2 * edge) < mpmath.mpf(10) ** -40
         assert mpmath.nstr(-2 * edge, 3) == "-0.000418"          # the README's number
+    # exact: a closed form in exp(9), erf(3) and pi, equal to -2 W(h) as an expression
+    assert o.leading_K_phase_exact
+    W_h = 3 * sp.exp(-9) / (sp.sqrt(sp.pi) * sp.erf(3))
+    assert abs(sp.N(o.leading_K_phase + 2 * W_h, 100)) < 1e-95        # equal as numbers to 100 digits
 
 
 @pytest.mark.parametrize("name", ["summation/symmetric/P_bg=1", "continuity/symmetric/P_bg=1"])
@@ -136,8 +141,11 @@ def test_truncated_gaussian_sound_speed_bias_with_background_pressure(name):
         edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))
         expected = mpmath.sqrt(1 - 4 * edge ** 2 - 36 * edge) - 1
         assert o.order_K_phase == 0
-        assert abs(mpmath.mpf(str(o.leading_K_phase)) - expected) < mpmath.mpf(10) ** -40
+        assert abs(mpmath.mpf(str(sp.N(o.leading_K_phase, 60))) - expected) < mpmath.mpf(10) ** -40
         assert mpmath.nstr(expected, 3) == "-0.00377"          # the README's number
+    assert o.leading_K_phase_exact
+    W_h = 3 * sp.exp(-9) / (sp.sqrt(sp.pi) * sp.erf(3))
+    assert abs(sp.N(o.leading_K_phase - (sp.sqrt(1 - 4 * W_h ** 2 - 36 * W_h) - 1), 100)) < 1e-95
 
 
 @pytest.mark.parametrize("argv", [["--sound", "--formulation", "eulerian/upwind"],
@@ -213,3 +221,84 @@ def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
             assert abs(slope - p) < 0.2, (part, rho, p, slope, e1, e2)
             checked += 1
     assert checked > 0
+
+
+#: two irrational fractional parts of 1/phi; integer parts 240, 480 and 960 agree modulo 12,
+#: so every kernel knot (halves, thirds, quarters) has the same lattice offset at each spacing
+GENERIC_FRACTIONS = ("0.2071067811865475244", "0.6180339887498948482")
+GENERIC_K = (5.3, 17.1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(sound.CATALOGUE))
+def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
+    """Every record of ``derive-orders --sound --json``: the lattice part
+    e = omega(K, phi) - omega(K, phi -> 0), both from 50-digit lattice sums (not from the
+    expansion), at 1/phi = n + f (n = 240, 480, 960) for two irrational f and two K.  With
+    e = a phi^p (1 + c phi + ...), the ratios r1 = e(240)/e(480), r2 = e(480)/e(960) give the
+    Richardson-extrapolated order log2(2 r2 - r1) = p + O((c/240)^2): the generic coefficient
+    can be small beside the next term (c ~ 55 for wendland_c2 with a background pressure,
+    where a plain two-point slope is off by 0.1), and the residual is then still below 0.05."""
+    import mpmath
+    from symsph import KERNELS
+    checked = 0
+    for kernel in KERNELS:
+        _, _, o = sound.catalogue_orders(name, kernel)
+        assert not isinstance(o, str), o
+        w = sound.wave(kernel, **sound.CATALOGUE[name])
+        parts = [("phase", o.order_phi_phase_generic), ("damping", o.order_phi_damping_generic)]
+        if not w.dissipative:
+            assert parts.pop()[1] is None
+        assert o.order_phi_generic == min(p for _, p in parts)
+        for K in GENERIC_K:
+            exact = complex(w.exact(K))
+            continuum = w.continuum_omega(K, precision=50)
+            for f in GENERIC_FRACTIONS:
+                lattice = [w.omega(K, float(1 / (mpmath.mpf(n) + mpmath.mpf(f))), precision=50) - continuum
+                           for n in (240, 480, 960)]
+                for part, p in parts:
+                    assert p is not None, (kernel, part, o.notes)
+                    take = (lambda z: z.real / exact.real) if part == "phase" else (lambda z: z.imag / exact.imag)
+                    e = [float(take(x)) for x in lattice]
+                    r1, r2 = e[0] / e[1], e[1] / e[2]
+                    order = math.log2(2 * r2 - r1)
+                    assert abs(order - p) < 0.1, (kernel, part, K, f, p, order, e)
+                    checked += 1
+    assert checked >= 4 * len(KERNELS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(sound.CATALOGUE))
+def test_leading_K_coefficients_are_exact_and_right(name):
+    """Every record's leading 1/K coefficient is an exact SymPy expression (rational, or a
+    closed form in the kernel's constants) whose string parses back to it, with a float
+    beside it; and it is the K -> oo behaviour of the continuum error computed at 50 digits
+    from the blocks' continuum integrals (not from the series that produced it): the ratio
+    tends to 1 with an O((2 pi/K)^2) correction (a relative error series in kappa^2 for
+    these even relations; O(2 pi/K) where the damping series is odd)."""
+    import mpmath
+    from symsph import KERNELS
+    for kernel in KERNELS:
+        o = sound.catalogue_orders(name, kernel)[2]
+        rec = o.as_record()
+        w = sound.wave(kernel, **sound.CATALOGUE[name])
+        for part in ("phase", "damping"):
+            p, lead, exact = (getattr(o, f"order_K_{part}"), getattr(o, f"leading_K_{part}"),
+                              getattr(o, f"leading_K_{part}_exact"))
+            if p is None:
+                continue
+            assert exact, (kernel, part, rec[f"leading_K_{part}"])
+            assert not any(isinstance(a, sp.Float) for a in lead.atoms(sp.Number)), (kernel, part, lead)
+            parsed = sp.sympify(rec[f"leading_K_{part}"])
+            assert abs(sp.N((parsed - lead).subs(Ksym, 3.7), 50)) < 1e-45 * (1 + abs(sp.N(lead.subs(Ksym, 3.7), 50)))
+            coefficient = sp.N(lead * (Ksym / (2 * sp.pi)) ** p, 30)
+            assert not coefficient.has(Ksym) and rec[f"leading_K_{part}_coefficient"] == pytest.approx(
+                float(coefficient), rel=1e-15)
+            Kv = 2000.0
+            exact_root = complex(w.exact(Kv))
+            om = w.continuum_omega(Kv, precision=50)
+            take = (lambda z: mpmath.re(z) / exact_root.real) if part == "phase" else \
+                (lambda z: mpmath.im(z) / exact_root.imag)
+            err = take(om) - 1
+            predicted = mpmath.mpf(str(sp.N(lead.subs(Ksym, Kv), 50)))
+            assert abs(err / predicted - 1) < 10 * (2 * math.pi / Kv), (kernel, part, err, predicted)

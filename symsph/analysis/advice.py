@@ -82,9 +82,10 @@ class Alternative:
     cost: float                 # neighbours / dt_max, in nu / dx^2
     cost_ratio: float | None    # cost over the advised configuration's (None if it is unstable)
     same_operator: tuple = ()   # other equations of the code with the same operator
+    flags: tuple = ()           # what codes --check flags in it (offered only with allow_flagged)
 
     def as_record(self):
-        return asdict(self) | {"same_operator": list(self.same_operator)}
+        return asdict(self) | {"same_operator": list(self.same_operator), "flags": list(self.flags)}
 
 
 @dataclass(frozen=True)
@@ -171,7 +172,7 @@ def _cost(n, C_code, hdx):
     return math.inf if not C_code else n / (C_code * hdx ** 2)
 
 
-def _alternatives(op, wavelength, target, method, current_cost, params, count, progress):
+def _alternatives(op, wavelength, target, method, current_cost, params, count, progress, allow_flagged=False):
     entry = _codes.code(op.code)
     # equations on the same field; the advised equation keeps the user's parameters, the
     # others their defaults (the parameters that only set nu take a placeholder: M does not see them)
@@ -198,7 +199,7 @@ def _alternatives(op, wavelength, target, method, current_cost, params, count, p
         grid = [x for x in HDX_GRID if 1.0 / (float(rs) * x) <= 1]
         probe = _codes.operator(op.code, name, kname, grid[0], **values)
         B = _multipliers(probe, wavelength, grid)
-        best = None
+        candidates = []
         for x, b in zip(grid, B):
             if not abs(b) <= target:
                 continue
@@ -207,28 +208,34 @@ def _alternatives(op, wavelength, target, method, current_cost, params, count, p
                 continue              # the advised configuration itself (under another name)
             n = neighbours(rs, x, _passes(cand))
             stable, _, C_code = _stable_dt(cand, cand.phi, method)
-            if not stable:
+            if stable:
+                candidates.append((_cost(n, C_code, x), x, float(b), n, C_code, cand))
+        # the cheapest one that codes --check does not flag (flags are derived per operator;
+        # with allow_flagged the cheapest of all, its flags in the row)
+        for cost, x, b, n, C_code, cand in sorted(candidates, key=lambda c: (c[0], c[1])):
+            flags = tuple(dict.fromkeys(f.kind for f in _codes.operator_findings(cand) if f.kind in _codes.FLAGS))
+            if flags and not allow_flagged:
                 continue
-            cost = _cost(n, C_code, x)
-            if best is None or cost < best.cost:
-                best = Alternative(name, kname, x, float(b), n, C_code, cost,
-                                   None if current_cost is None else cost / current_cost,
-                                   tuple(m for m, _ in members[1:]))
-        if best is not None:
-            found.append(best)
+            found.append(Alternative(name, kname, x, b, n, C_code, cost,
+                                     None if current_cost is None else cost / current_cost,
+                                     tuple(m for m, _ in members[1:]), flags))
+            break
     found.sort(key=lambda a: a.cost)
     cheaper = [a for a in found if current_cost is None or a.cost <= current_cost]
     return tuple((cheaper or found)[:count])
 
 
 def advise(code, equation, kernel, hdx, wavelength, target=None, method="rk4", params=None, alternatives=True,
-           count=5, progress=None):
+           count=5, progress=None, allow_flagged=False):
     """:class:`Advice` for ``code``'s ``equation`` (full path or unambiguous last parts) with
     the code's kernel class ``kernel`` at ``hdx = h_code/dx`` on a wave ``wavelength`` particle
     spacings long.  ``target``: the ``|B|`` the alternatives must reach (default: this
     configuration's own ``|B|``, i.e. at least as accurate); ``method``: euler, rk2 or rk4;
     ``params``: the equation's constructor arguments; ``progress(i, n, label)`` is called
-    per (equation, kernel) searched."""
+    per (equation, kernel) searched.  Alternatives that ``codes --check`` flags
+    (:data:`symsph.codes.FLAGS`: an undamped ``2 dx`` wave, anti-diffusive, length-unit
+    dependent, unstable) are left out unless ``allow_flagged``, and then carry their
+    ``flags``."""
     equation = _codes.resolve_equation(code, equation)
     params = dict(params or {})
     check_method(method)
@@ -266,7 +273,8 @@ def advise(code, equation, kernel, hdx, wavelength, target=None, method="rk4", p
     cost = _cost(n, C_code, op.hdx) if stable else None
     if target is None:
         target = abs(B)
-    alts = _alternatives(op, wl, target, method, cost, params, count, progress) if alternatives else ()
+    alts = _alternatives(op, wl, target, method, cost, params, count, progress, allow_flagged) if alternatives \
+        else ()
     return Advice(code, equation, kernel, op.hdx, wl, K, ph, M, B, f * continuum + (f - 1), f * (B_scheme - continuum),
                   order_phi, case, o.order_K if converges else None, converges, bool(o.unconditional) and f == 1,
                   bias, stable, certified, worst_K / ph, worst_M, M_nyq, method, C_code, n, cost, target, alts,
@@ -297,8 +305,9 @@ def format_advice(a):
         lines.append(f"  reaching |B| <= {a.target:.3g} at this wave, cheapest first:")
         for alt in a.alternatives:
             ratio = "" if alt.cost_ratio is None else f" ({alt.cost_ratio:.3g}x the cost)"
+            flags = f" [flagged: {', '.join(alt.flags)}]" if alt.flags else ""
             lines.append(f"    {alt.equation} with {alt.kernel}, h/dx = {alt.hdx:g}: B = {alt.B:.3e}, "
-                         f"dt_max = {alt.dt_coefficient:.4g} h^2/nu, {alt.neighbours} neighbours{ratio}")
+                         f"dt_max = {alt.dt_coefficient:.4g} h^2/nu, {alt.neighbours} neighbours{ratio}{flags}")
     else:
         lines.append(f"  no stable alternative on h/dx = {HDX_GRID[0]:g} ... {HDX_GRID[-1]:g} reaches |B| <= {a.target:.3g}")
     for note in a.notes:

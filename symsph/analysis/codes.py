@@ -643,13 +643,61 @@ def _probe(code_name, equation, kernel, hdx, h_value=1.0):
     return operator(code_name, equation, kernel, hdx, **values)
 
 
+#: the findings that make an operator a poor choice (never offered by ``advise`` unless asked)
+FLAGS = ("anti-diffusive", "length-unit", "undamped-nyquist", "unstable")
+
+
+def operator_findings(op, long_wavelength=1e4):
+    """The :class:`Finding` list of one :class:`CodeOperator` at its ``hdx``, each derived
+    from the operator: ``anti-diffusive`` (``M < 0`` on a ``long_wavelength`` dx wave),
+    ``scaled`` (``M`` far from 1), ``length-unit`` (``M`` depends on the unit of length:
+    compared at :data:`CHECK_LENGTHS`), ``bias`` (the continuum limit as ``dx/h -> 0`` and
+    then ``lambda/h -> oo``), ``undamped-nyquist`` (``M = 0`` on the ``2 dx`` wave) and
+    ``unstable`` (a resolvable wave with ``M < 0`` at this spacing)."""
+    from .stability import stability_margin
+    code_name, name, hdx = op.code, op.equation, op.hdx
+    entry = code(code_name)
+    found = []
+    M_long = float(op.multiplier(long_wavelength))
+    if M_long < 0:
+        found.append(Finding(code_name, name, "anti-diffusive",
+                             f"anti-diffusive on a uniform lattice: M = {M_long:.4g} on a {long_wavelength:g} dx "
+                             "wave (every wave grows)", M_long))
+    elif abs(M_long - 1) > 0.05:
+        found.append(Finding(code_name, name, "scaled",
+                             f"M = {M_long:.4g} on a {long_wavelength:g} dx wave: the operator is {M_long:.3g} times "
+                             f"the intended one ({entry.equations[name].coefficient})", M_long))
+    if not op.scale_free:
+        values = [float(_probe(code_name, name, op.kernel_name, hdx, H).multiplier(long_wavelength))
+                  for H in CHECK_LENGTHS]
+        found.append(Finding(code_name, name, "length-unit",
+                             "depends on the length unit: M = " + ", ".join(
+                                 f"{v:.4g} (h = {H:g})" for v, H in zip(values, CHECK_LENGTHS)),
+                             max(values) - min(values)))
+    bias = op.factor * (1 + float(op.dispersion.continuum_error(1e8))) - 1
+    if abs(bias) > 1e-6 and not M_long < 0:
+        found.append(Finding(code_name, name, "bias",
+                             f"does not converge: B -> {bias:.3g} as dx/h -> 0 and then lambda/h -> oo", bias))
+    M_nyquist = float(op.multiplier(2.0))
+    if abs(M_nyquist) <= 1e-12 * abs(M_long):
+        found.append(Finding(code_name, name, "undamped-nyquist",
+                             f"the 2 dx wave is not damped: M = {M_nyquist:.2g} there (grid-scale noise stays)",
+                             M_nyquist))
+    if op.factor > 0:
+        margin = stability_margin(op.scheme, op.kernel, op.phi)
+        if margin.M_min < 0:
+            found.append(Finding(code_name, name, "unstable",
+                                 f"unstable at h/dx = {hdx:g}: M = {op.factor * margin.M_min:.3g} on the "
+                                 f"{margin.K_at_min / op.phi:.4g} dx wave", op.factor * margin.M_min))
+    return found
+
+
 def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
     """The :class:`Finding` list of every equation of ``code_name`` with ``kernel`` (default
     the code's first kernel class) at ``hdx``, each derived from the operator itself: the
     sign and size of ``M`` on long waves (``long_wavelength`` dx), whether it depends on the
     length unit (``M`` at :data:`CHECK_LENGTHS`), the continuum limit's bias, lattice
     stability at this spacing, and which equations are the same operator."""
-    from .stability import stability_margin
     entry = code(code_name)
     kernel = kernel or next(iter(entry.kernels))
     if kernel not in entry.kernels:
@@ -664,37 +712,7 @@ def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
         # a factor that takes a parameter (Shadloo's -4 m) is its own operator, not a coincidence at m = 1
         own = any(_factor_takes(eq, p) for p in eq.required)
         groups.setdefault((op.scheme.name, op.factor, name if own else None), []).append(name)
-        M_long = float(op.multiplier(long_wavelength))
-        if M_long < 0:
-            found.append(Finding(code_name, name, "anti-diffusive",
-                                 f"anti-diffusive on a uniform lattice: M = {M_long:.4g} on a {long_wavelength:g} dx "
-                                 "wave (every wave grows)", M_long))
-        elif abs(M_long - 1) > 0.05:
-            found.append(Finding(code_name, name, "scaled",
-                                 f"M = {M_long:.4g} on a {long_wavelength:g} dx wave: the operator is {M_long:.3g} times "
-                                 f"the intended one ({entry.equations[name].coefficient})", M_long))
-        if not op.scale_free:
-            values = [float(_probe(code_name, name, kernel, hdx, H).multiplier(long_wavelength))
-                      for H in CHECK_LENGTHS]
-            found.append(Finding(code_name, name, "length-unit",
-                                 "depends on the length unit: M = " + ", ".join(
-                                     f"{v:.4g} (h = {H:g})" for v, H in zip(values, CHECK_LENGTHS)),
-                                 max(values) - min(values)))
-        bias = op.factor * (1 + float(op.dispersion.continuum_error(1e8))) - 1
-        if abs(bias) > 1e-6 and not M_long < 0:
-            found.append(Finding(code_name, name, "bias",
-                                 f"does not converge: B -> {bias:.3g} as dx/h -> 0 and then lambda/h -> oo", bias))
-        M_nyquist = float(op.multiplier(2.0))
-        if abs(M_nyquist) <= 1e-12 * abs(M_long):
-            found.append(Finding(code_name, name, "undamped-nyquist",
-                                 f"the 2 dx wave is not damped: M = {M_nyquist:.2g} there (grid-scale noise stays)",
-                                 M_nyquist))
-        if op.factor > 0:
-            margin = stability_margin(op.scheme, op.kernel, op.phi)
-            if margin.M_min < 0:
-                found.append(Finding(code_name, name, "unstable",
-                                     f"unstable at h/dx = {hdx:g}: M = {op.factor * margin.M_min:.3g} on the "
-                                     f"{margin.K_at_min / op.phi:.4g} dx wave", op.factor * margin.M_min))
+        found.extend(operator_findings(op, long_wavelength))
     for members in groups.values():
         if len(members) > 1:
             for name in members:

@@ -160,6 +160,8 @@ class Wave:
         coeffs = [sp.cancel(polynomial.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
         # the continuum limit of the SPH relation (every Y = 1) and the PDE's
         continuum = [sp.expand(sp.cancel(c.subs({y: 1 for y in Y}))) for c in coeffs]
+        # kept with the constants as symbols for exact series arithmetic (:func:`_exact_leading`)
+        self._coefficients_C, self._C_values = coeffs, back
         coeffs = [c.xreplace(back) for c in coeffs]
         continuum = [sp.expand(c.xreplace(back)) for c in continuum]
         self.polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(coeffs)), Omega, domain="EX")
@@ -194,6 +196,12 @@ class Wave:
 
     def __repr__(self):
         return f"<Wave {self.system.name} x {self.kernel.name} {self.values}>"
+
+    @property
+    def residue_modulus(self):
+        """``L``: on integer lattices the blocks' lattice errors depend on ``N mod L`` (the
+        lcm of their kernels' knot denominators)."""
+        return math.lcm(*[blk.concrete.residue_modulus for blk in self.blocks]) if self.blocks else 1
 
     def _pde_viscosity(self, continuum, subs_values):
         nu = self.system.pde.nu
@@ -637,9 +645,15 @@ class SoundOrders:
     ``order_K_*``: the continuum error (``phi -> 0``) is ``c (2 pi/K)^p`` (``leading_K_*``);
     ``p = 0`` means it does not vanish as ``K -> oo``.  ``order_phi_*``: the lattice part
     at fixed ``K`` is ``O(phi^p)`` for integer ``1/phi`` (``*_by_residue``: per ``N mod
-    L``) and ``order_phi_generic`` for non-integer ``1/phi``.  ``None``: no error of that
+    L``) and ``order_phi_*_generic`` for non-integer ``1/phi`` (``order_phi_generic``: the
+    lower of the two, the order of the wave's error).  Every order comes from the blocks'
+    orders by one rule (blocks absent from a part are left out, blocks that move it only
+    at second order count at twice their order, and a cancellation of the blocks' leading
+    terms is tested), on integer lattices and off them alike.  ``None``: no error of that
     kind (an inviscid wave has no damping error) or not found up to the orders searched.
     ``unconditional``: the lattice part's leading coefficients stay bounded as ``K`` grows.
+    ``leading_K_*_exact``: the leading coefficient is exact (rational or a closed form in
+    the kernel's constants), not a 60-digit number.
     """
 
     system: str
@@ -656,19 +670,34 @@ class SoundOrders:
     order_phi_generic: int | None
     unconditional: bool | None
     notes: tuple
+    order_phi_phase_generic: int | None = None
+    order_phi_damping_generic: int | None = None
+    leading_K_phase_exact: bool = False
+    leading_K_damping_exact: bool = False
 
     def as_record(self):
         def s_(e):
             return sp.sstr(e) if e is not None else None
+        def coefficient(e, p):
+            # c in leading = c (2 pi/K)^p, as a float beside the exact string
+            if e is None or e == sp.oo:
+                return None
+            return float(sp.N(e * (K / (2 * sp.pi)) ** p, 20)) if p else float(sp.N(e, 20))
         return {"system": self.system, "kernel": self.kernel, "background": self.background,
                 "order_K_phase": self.order_K_phase, "leading_K_phase": s_(self.leading_K_phase),
+                "leading_K_phase_coefficient": coefficient(self.leading_K_phase, self.order_K_phase),
+                "leading_K_phase_exact": self.leading_K_phase_exact,
                 "order_K_damping": self.order_K_damping, "leading_K_damping": s_(self.leading_K_damping),
+                "leading_K_damping_coefficient": coefficient(self.leading_K_damping, self.order_K_damping),
+                "leading_K_damping_exact": self.leading_K_damping_exact,
                 "order_phi_phase": self.order_phi_phase,
                 "order_phi_phase_by_residue": {str(r): v for r, v in self.order_phi_phase_by_residue.items()},
                 "order_phi_damping": self.order_phi_damping,
                 "order_phi_damping_by_residue": {str(r): v for r, v in self.order_phi_damping_by_residue.items()},
-                "order_phi_generic": self.order_phi_generic, "unconditional": self.unconditional,
-                "notes": list(self.notes)}
+                "order_phi_generic": self.order_phi_generic,
+                "order_phi_phase_generic": self.order_phi_phase_generic,
+                "order_phi_damping_generic": self.order_phi_damping_generic,
+                "unconditional": self.unconditional, "notes": list(self.notes)}
 
 
 def _truncate(expr, n):
@@ -785,10 +814,10 @@ def _relative_error_series(sph, exact, n):
 def _continuum_orders(w):
     n = _CONTINUUM_TERMS
     series = {y: sp.expand(blk.concrete.sums[0].kappa_series(n)) for y, blk in zip(w._Y, w.blocks)}
-    # exact series arithmetic swells even for rational constants (the summation systems'
-    # density divides), and transcendental ones (atan, log of a regularised term) worse:
-    # the series arithmetic runs on 60-digit floats of the exact moments (the leading
-    # coefficients are then numbers, not closed forms; zero is decided at 40 digits)
+    # the search for the order runs on 60-digit floats of the exact moments (SymPy's
+    # expression arithmetic swells even for rational constants: the summation systems'
+    # density divides); the leading coefficient is then recomputed exactly
+    # (:func:`_exact_leading`) in a field of the constants
     series = {y: sp.expand(sp.N(e, 60)) for y, e in series.items()}
     block_series = {y: [sp.N(c, 60) for c in _truncate(e, n)] for y, e in series.items()}
     coeffs = [_compose(c, block_series, w._Y, n, True) for c in w._coefficient_exprs]
@@ -801,19 +830,273 @@ def _continuum_orders(w):
         ex = [sp.expand(take(sp.expand_complex(c))) for c in om0]
         err = _relative_error_series(sph, ex, n)
         if err is None:
-            out[part] = (None, None)
+            out[part] = (None, None, None)
             continue
         if err == [sp.oo]:
-            out[part] = (0, sp.oo)
+            out[part] = (0, sp.oo, None)
             continue
         p, c = _first_nonzero(err)
-        out[part] = (p, sp.expand(c * (2 * sp.pi / K) ** p) if p is not None else None)
+        if p is None:
+            out[part] = (None, None, None)
+            continue
+        exact_c = _exact_leading(w, part, p, c)
+        if exact_c is not None:
+            scale = (2 * sp.pi / K) ** p
+            leading = sp.expand(exact_c * scale) if exact_c.is_Rational else exact_c * scale
+        else:
+            leading = sp.expand(c * (2 * sp.pi / K) ** p)
+        out[part] = (p, leading, exact_c)
     return out
+
+
+# ---- the leading continuum coefficient, exactly ------------------------------------------
+# The same series arithmetic as above, on elements of SymPy's rational function field over
+# the Gaussian integers generated by the constants that occur (the blocks' normalisations
+# C_i, erf(3), exp(-9), atan(10), log(101), pi, ...): exact, and fast because the field's
+# arithmetic is that of sparse polynomials, not of expression trees.
+
+def _fps_mul(a, b, n, zero):
+    out = [zero] * (n + 1)
+    for i, ai in enumerate(a[:n + 1]):
+        if ai:
+            for j in range(n + 1 - i):
+                if b[j]:
+                    out[i + j] = out[i + j] + ai * b[j]
+    return out
+
+
+def _long_wave_roots(cs):
+    """The nonzero roots of ``sum_m c_m(k = 0) Omega^m`` exactly (at most quadratic once the
+    displacement mode's ``Omega = 0`` is divided out), or ``None``."""
+    a = [sp.expand(sp.sympify(c).subs(k, 0)) for c in cs]
+    while a and a[0] == 0:
+        a = a[1:]                            # Omega = 0 roots (the displacement mode)
+    while a and a[-1] == 0:
+        a = a[:-1]
+    if len(a) == 2:
+        return [-a[0] / a[1]]
+    if len(a) == 3:                          # the quadratic formula, no solver over the constants
+        disc = sp.sqrt(a[1] ** 2 - 4 * a[0] * a[2])
+        return [(-a[1] + disc) / (2 * a[2]), (-a[1] - disc) / (2 * a[2])]
+    return None
+
+
+def _exact_limit(w, part, numeric):
+    """The ``K -> oo`` limit of the continuum error (order 0: a bias), exactly: the root of
+    the relation with every block at its long-wave limit ``Y_i = 1``, over the PDE's."""
+    rel = [sp.expand(_rationalise(c).xreplace(w._C_values).subs({y: 1 for y in w._Y})) for c in w._coefficients_C]
+    pde = [_rationalise(sp.sympify(c)) for c in w._exact_exprs]
+    roots = [_long_wave_roots(cs) for cs in (rel, pde)]
+    if None in roots:
+        return None
+    value = None
+    for r_sph in roots[0]:
+        for r_pde in roots[1]:
+            take = sp.re if part == "phase" else sp.im
+            if take(sp.N(r_pde, 30)) == 0:
+                continue
+            candidate = take(r_sph) / take(r_pde) - 1
+            if abs(sp.N(candidate - numeric, 60)) <= sp.Float(10) ** -45 * max(abs(sp.N(numeric, 60)), 1):
+                value = candidate
+    return None if value is None else _tidy_constant(value)
+
+
+def _rationalise(expr):
+    """Floats (parameters declared as 0.5 or 0.01) as the rationals they were written as."""
+    expr = sp.sympify(expr)
+    return expr.xreplace({f: sp.Rational(str(f)) for f in expr.atoms(sp.Float)})
+
+
+def _tidy_constant(expr):
+    """A closed-form constant in a shorter exact form: ``exp(n)``, ``erf(3)``, ``atan(10)``,
+    ``log(101)`` and ``sqrt(pi)`` become symbols (``pi = s^2``), every rational function of
+    them is cancelled (radicands too), and the constants are put back."""
+    if expr.is_Rational:
+        return expr
+    s_ = sp.Symbol("tidy_s", positive=True)
+    e_ = sp.Symbol("tidy_e", positive=True)
+    names = {}
+
+    def name_of(f):
+        names.setdefault(f, sp.Symbol(f"tidy_{len(names)}", positive=True))
+        return names[f]
+    x = expr.subs(sp.pi, s_ ** 2)
+    x = x.replace(lambda a: isinstance(a, sp.exp) and a.args[0].is_Integer, lambda a: e_ ** a.args[0])
+    x = x.replace(lambda a: isinstance(a, sp.Function) and not a.free_symbols - {s_, e_}
+                  and not isinstance(a, sp.exp), name_of)
+    x = x.replace(lambda a: a.is_Pow and not a.exp.is_Integer, lambda a: sp.Pow(sp.factor(sp.cancel(a.base)), a.exp))
+    x = sp.factor(sp.cancel(x))
+    back = {s_: sp.sqrt(sp.pi), e_: sp.E, **{v: f for f, v in names.items()}}
+    return x.xreplace(back)
+
+
+def _exact_leading(w, part, p, numeric):
+    """The coefficient of ``kappa^p`` of the ``part`` error series, exactly (a SymPy
+    expression in the kernel's constants), or ``None`` where it cannot be formed; it must
+    equal the 60-digit value ``numeric`` to 45 digits, else ``None`` (the caller keeps the
+    number).
+
+    The series arithmetic of :func:`_continuum_orders` runs in a polynomial ring over the
+    Gaussian rationals whose generators stand for the constants that are not rational (a
+    block's series coefficient with erf(3) or atan(10) in it, a normalisation ``C_i`` and
+    its inverse, the inverse of the root's slope ``P'(1)``): no expression trees and no
+    polynomial gcds, so it takes milliseconds; the generators' values are put back at the
+    end.  Every division is by a constant: a relation coefficient's denominator at
+    ``kappa = 0`` must be a monomial in the ``C_i``."""
+    if p == 0 and part == "phase":
+        return _exact_limit(w, part, numeric)
+    from sympy.polys.rings import ring as poly_ring
+    n = p + 2
+    Y = w._Y
+    values = {}                                   # generator -> its exact value
+
+    def opaque(x, name):
+        """``x`` itself if Gaussian-rational, else real generators for its parts."""
+        x = _rationalise(x)
+        parts = []
+        for part_value in sp.expand_complex(x).as_real_imag():
+            part_value = sp.expand(part_value)
+            if part_value.is_Rational:
+                parts.append(part_value)
+            else:
+                sym = sp.Symbol(f"{name}_{len(values)}", real=True)
+                values[sym] = part_value
+                parts.append(sym)
+        return parts[0] + sp.I * parts[1]
+    blocks = [[opaque(c, "y") for c in _truncate(sp.expand(blk.concrete.sums[0].kappa_series(n)), n)]
+              for blk in w.blocks]
+    C_sub, C_inv = {}, {}
+    for c, v in w._C_values.items():
+        if v.is_Rational:
+            C_sub[c] = v
+        else:
+            values[c] = v
+            C_inv[c] = sp.Symbol(f"inv_{c.name}", real=True)
+            values[C_inv[c]] = 1 / v
+    rel = []
+    for c in w._coefficients_C:
+        num, den = sp.fraction(sp.together(_rationalise(c).xreplace(C_sub)))
+        rel.append((sp.Poly(sp.expand(num), *Y, k), sp.Poly(sp.expand(den), *Y, k)))
+    pde = [[opaque(c, "z") for c in _truncate(sp.sympify(c).subs(k, kappa), n)] for c in w._exact_exprs]
+
+    # the forward roots at kappa = 0 (1 for the PDE; 1 - 2 W(h) for a kernel cut at W(h) != 0)
+    # and the relations' slopes P'(Omega_0) there, exactly: divisions by the slopes are
+    # products with generators standing for their inverses (rational ones inverted directly)
+    def start_and_slope(cs, name):
+        roots = _long_wave_roots(cs)
+        if roots is None:
+            raise SchemeError("no closed-form long-wave root")
+        start = min(roots, key=lambda r: abs(complex(sp.N(r, 30)) - 1))
+        total = sp.expand(sum(j * sp.sympify(c).subs(k, 0) * start ** (j - 1) for j, c in enumerate(cs) if j))
+        if total == 0 or abs(complex(sp.N(start, 30)) - 1) > 0.5:
+            raise SchemeError("the forward root is not simple at long waves")
+        return opaque(start, f"start_{name}"), opaque(1 / total, f"inv_slope_{name}")
+    try:
+        sph_start, sph_slope = start_and_slope([_rationalise(c).xreplace(w._C_values).subs({y: 1 for y in Y})
+                                                for c in w._coefficients_C], "sph")
+        pde_start, pde_slope = start_and_slope([_rationalise(c) for c in w._exact_exprs], "pde")
+    except SchemeError:
+        return None
+    # the inverse of the exact wave's leading part, known only once its series is computed:
+    # a generator now, its value set then
+    inv_exact = sp.Symbol("inv_exact", real=True)
+    R, *_ = poly_ring(list(values) + [inv_exact], sp.QQ_I)
+    zero, one = R.zero, R.one
+
+    def elem(x):
+        x = sp.expand(x)
+        return R.from_expr(x) if x != 0 else zero
+
+    def inverse_of_constant(x):
+        """``1/x`` for a rational or a rational times a monomial in the ``C_i``."""
+        coeff, rest = sp.expand(x).as_coeff_Mul()
+        if coeff == 0:
+            raise SchemeError("division by zero in the exact series")
+        inv = 1 / coeff
+        for factor, e in (rest.as_powers_dict().items() if rest != 1 else ()):
+            if factor not in C_inv or not e.is_Integer:
+                raise SchemeError("a denominator is not a monomial in the constants")
+            inv *= C_inv[factor] ** e
+        return elem(inv)
+
+    def inverse_series(a, a0_inv):
+        out = [a0_inv]
+        for m in range(1, n + 1):
+            acc = zero
+            for i in range(1, m + 1):
+                acc = acc + a[i] * out[m - i]
+            out.append(-acc * a0_inv)
+        return out
+
+    def ground_inverse(x):
+        return elem(1 / sp.QQ_I.to_sympy(x.LC)) if x and x.is_ground else None
+    try:
+        block_f = [[elem(c) for c in ser] for ser in blocks]
+        powers = {}
+
+        def power(i, e):
+            if (i, e) not in powers:
+                powers[(i, e)] = [one] + [zero] * n if e == 0 else _fps_mul(power(i, e - 1), block_f[i], n, zero)
+            return powers[(i, e)]
+
+        def series_of(P_):
+            out = [zero] * (n + 1)
+            for monom, c in P_.terms():
+                term = [elem(c)] + [zero] * n
+                for i, e in enumerate(monom[:-1]):
+                    if e:
+                        term = _fps_mul(term, power(i, e), n, zero)
+                shift = monom[-1]
+                for i in range(n, shift - 1, -1):
+                    out[i] = out[i] + term[i - shift]
+            return out
+        coeffs = []
+        for pn, pd in rel:
+            den0 = pd.as_expr().subs({y: 1 for y in Y}).subs(k, 0)
+            coeffs.append(_fps_mul(series_of(pn), inverse_series(series_of(pd), inverse_of_constant(den0)), n, zero))
+        def forward(cs, start, factor):
+            """The root ``Omega = Omega_0 + ...`` order by order: each new coefficient enters
+            linearly, times the constant ``1/P'(Omega_0)``."""
+            om = [start] + [zero] * n
+            deg = len(cs) - 1
+            for m in range(1, n + 1):
+                total, pw = list(cs[0]), [one] + [zero] * n
+                for j in range(1, deg + 1):
+                    pw = _fps_mul(pw, om, n, zero)
+                    total = [x + y for x, y in zip(total, _fps_mul(cs[j], pw, n, zero))]
+                om[m] = -total[m] * factor
+            return om
+        om = forward(coeffs, elem(sph_start), elem(sph_slope))
+        om0 = forward([[elem(c) for c in ser] for ser in pde], elem(pde_start), elem(pde_slope))
+    except SchemeError:
+        return None
+
+    def conjugate(x):           # every generator is real
+        return R({m: (c.parent()(c.x, -c.y) if hasattr(c, "y") else c) for m, c in x.terms()})
+    half, minus_i = elem(sp.Rational(1, 2)), elem(-sp.I)
+
+    def take(x):
+        return (x + conjugate(x)) * half if part == "phase" else (x - conjugate(x)) * half * minus_i
+    sph, ex = [take(x) for x in om], [take(x) for x in om0]
+    shift = next((i for i, x in enumerate(ex) if x), None)
+    if shift is None or shift + p > n:
+        return None
+    ex_inv = ground_inverse(ex[shift])
+    if ex_inv is None:                 # not rational: a generator for its inverse
+        values[inv_exact] = 1 / sp.sympify(ex[shift].as_expr()).xreplace(values)
+        ex_inv = R(inv_exact)
+    ratio = _fps_mul(sph[shift:] + [zero] * shift, inverse_series(ex[shift:] + [zero] * shift, ex_inv), n, zero)
+    value = _tidy_constant(sp.sympify(ratio[p].as_expr()).xreplace(values) - (1 if p == 0 else 0))
+    if abs(sp.N(value - numeric, 60)) > sp.Float(10) ** -45 * max(abs(sp.N(numeric, 60)), sp.Float(10) ** -30):
+        return None
+    return value
 
 
 def _block_orders(blk):
     # the phi part only: the wave's continuum series is expanded by _continuum_orders
-    return cache.cached("sound-block-lattice-orders", blk.key, lambda: asymptotics.lattice_orders(blk.concrete),
+    samples = _block_generic_samples()
+    return cache.cached("sound-block-lattice-orders", (blk.key, samples),
+                        lambda: asymptotics.lattice_orders(blk.concrete, generic_samples=samples),
                         depends=SOUND_DEPEND, label=f"orders:{blk.origin}")
 
 
@@ -860,6 +1143,53 @@ def _independent(w, i, part):
     return True
 
 
+#: non-integer 1/phi at which the blocks' generic leading coefficients are sampled (twelve
+#: consecutive integer parts cover every residue modulo 1, 2, 3, 4, 6 and 12; three
+#: irrational fractions)
+_GENERIC_INV_PHI = tuple(f"{n}.{f}" for n in range(120, 132) for f in ("2071067811865475", "6180339887498949",
+                                                                      "1415926535897932"))
+
+
+def _block_generic_samples():
+    return tuple((x, repr(Kv)) for x in _GENERIC_INV_PHI for Kv in _TEST_K)
+
+
+def _combine_orders(part, label, ords, inert, lead_values, points):
+    """The order of ``part`` of the wave's lattice error from its blocks' orders: one rule
+    for every residue class of ``N`` and for non-integer ``1/phi``.
+
+    ``ords[i]``: block ``i``'s order there (``None``: no lattice error, or a block absent
+    from this part); ``inert[i]``: the block cannot move this part at first order, so it
+    enters at twice its order; ``lead_values(i, j)``: block ``i``'s leading coefficient at
+    the ``j``-th sample (list), summed with the root's sensitivities at the sample's ``K``
+    (``points``) to test for a cancellation between blocks.  Returns ``(order or None,
+    note or None)``."""
+    finite = [p for p, dead in zip(ords, inert) if p is not None and not dead]
+    second = [2 * p for p, dead in zip(ords, inert) if p is not None and dead]
+    if not finite:
+        if second:
+            return None, (f"{part}: {label} only blocks that move it at second order have lattice errors; "
+                          f"the order is phi^{min(second)} or higher (not derived)")
+        return None, None
+    p = min(finite)
+    if second and min(second) <= p:
+        return None, (f"{part}: {label} the second-order terms of blocks that do not move it at first order "
+                      f"reach phi^{min(second)} <= phi^{p}; the order there is not derived")
+    leading = [i for i, (o, dead) in enumerate(zip(ords, inert)) if o == p and not dead]
+    # the leading coefficient of the wave's lattice error: the blocks' leading lattice terms
+    # weighted by the root's sensitivity; zero at every sample = cancelled
+    for j, (Kv, om0, sens) in enumerate(points):
+        values = [(sens[i], lead_values(i, j)) for i in leading]
+        for sample in zip(*[v for _, v in values]):
+            total = sum(s_i * c for (s_i, _), c in zip(values, sample))
+            scale = sum(abs(s_i * c) for (s_i, _), c in zip(values, sample))
+            value = total.real / om0.real if part == "phase" else total.imag / om0.imag
+            ref = scale / abs(om0.real if part == "phase" else om0.imag)
+            if abs(value) > 1e-9 * max(ref, 1e-300):
+                return p, None
+    return None, f"{part}: the blocks' phi^{p} terms cancel {label.rstrip(':')}; the order there is higher (not derived)"
+
+
 def _lattice_orders(w):
     orders = [_block_orders(blk) for blk in w.blocks]
     # blocks can differ in their residue structure (a modulus 2 block beside a modulus 1
@@ -868,10 +1198,10 @@ def _lattice_orders(w):
     modulus = math.lcm(*moduli) if moduli else 1
     points = [(Kv, *_sensitivities(w, Kv)) for Kv in _TEST_K]
     notes = []
-    result = {}
+    result, generic = {}, {}
     for part in ("phase", "damping"):
         if part == "damping" and not w.dissipative:
-            result[part] = (None, {})
+            result[part], generic[part] = (None, {}), None
             continue
         # a block whose (real) lattice error cannot move this part of the root at first
         # order (the inviscid blocks and the damping of an underdamped pair: Im omega is
@@ -880,58 +1210,35 @@ def _lattice_orders(w):
         inert = [all(abs((s_i[i].real if part == "phase" else s_i[i].imag)) <= 1e-9 * abs(s_i[i])
                      for _, _, s_i in points) for i in range(len(orders))]
         # ... unless this part of the root does not depend on the block at all (a block the
-        # relation does not contain, or the exact damping of an underdamped pair): then it
-        # never enters
+        # relation does not contain, such as the symmetric form's W'' term without a
+        # background pressure, or the exact damping of an underdamped pair): then it never
+        # enters, neither on integer lattices nor on the others
         absent = [dead and _independent(w, i, part) for i, dead in enumerate(inert)]
         inert = [dead and not gone for dead, gone in zip(inert, absent)]
-        orders_part = [None if gone else o for o, gone in zip(orders, absent)]
+        present = [None if gone else o for o, gone in zip(orders, absent)]
         by_residue = {}
         for rho in range(modulus):
-            ords = [o.order_phi_by_residue.get(rho % m) if o is not None else None
-                    for o, m in zip(orders_part, moduli)]
-            finite = [p for p, dead in zip(ords, inert) if p is not None and not dead]
-            second = [2 * p for p, dead in zip(ords, inert) if p is not None and dead]
-            if not finite:
-                if second:
-                    notes.append(f"{part}: for N = {rho} (mod {modulus}) only blocks that move it at second "
-                                 f"order have lattice errors; the order is phi^{min(second)} or higher "
-                                 "(not derived)")
-                by_residue[rho] = None
-                continue
-            p = min(finite)
-            if second and min(second) <= p:
-                notes.append(f"{part}: for N = {rho} (mod {modulus}) the second-order terms of blocks that "
-                             f"do not move it at first order reach phi^{min(second)} <= phi^{p}; the order "
-                             "there is not derived")
-                by_residue[rho] = None
-                continue
-            ords = [None if dead else o for o, dead in zip(ords, inert)]
-            # the leading coefficient of the wave's lattice error: sum of the blocks' leading
-            # lattice terms weighted by the root's sensitivity; zero at every test K = cancelled
-            nonzero = False
-            leading = [i for i, ordi in enumerate(ords) if ordi == p]
-            for Kv, om0, sens in points:
-                total, scale = 0j, 0.0
-                for i in leading:
-                    lead = complex(sp.N(orders[i].leading_term_by_residue[rho % moduli[i]].subs(
-                        {K: Kv, phi_sym: 1})))
-                    total += sens[i] * lead
-                    scale += abs(sens[i] * lead)
-                value = total.real / om0.real if part == "phase" else total.imag / om0.imag
-                ref = scale / abs(om0.real if part == "phase" else om0.imag)
-                if abs(value) > 1e-9 * max(ref, 1e-300):
-                    nonzero = True
-                    break
-            if not nonzero:
-                notes.append(f"{part}: the blocks' phi^{p} terms cancel for N = {rho} (mod {modulus}); "
-                             "the order there is higher (not derived)")
-                by_residue[rho] = None
-            else:
-                by_residue[rho] = p
+            ords = [o.order_phi_by_residue.get(rho % m) if o is not None else None for o, m in zip(present, moduli)]
+
+            def exact_lead(i, j, rho=rho):
+                Kv = points[j][0]
+                return [complex(sp.N(orders[i].leading_term_by_residue[rho % moduli[i]].subs({K: Kv, phi_sym: 1})))]
+            by_residue[rho], note = _combine_orders(part, f"for N = {rho} (mod {modulus}):", ords, inert,
+                                                    exact_lead, points)
+            if note:
+                notes.append(note)
         finite = [p for p in by_residue.values() if p is not None]
         result[part] = (min(finite) if finite else None, by_residue)
-    gen = [o.order_phi_generic for o in orders if o.order_phi_generic is not None]
-    return result, (min(gen) if gen else None), _unconditional(w, orders, result), notes
+
+        def sampled_lead(i, j):
+            Kv = repr(points[j][0])
+            return [complex(orders[i].generic_samples[(x, Kv)]) for x in _GENERIC_INV_PHI]
+        generic[part], note = _combine_orders(part, "for non-integer 1/phi:",
+                                              [o.order_phi_generic if o is not None else None for o in present],
+                                              inert, sampled_lead, points)
+        if note:
+            notes.append(note)
+    return result, generic, _unconditional(w, orders, result), notes
 
 
 def _unconditional(w, orders, result):
@@ -972,10 +1279,14 @@ def _derive_orders(w):
         notes.append("phase: the continuum limit has a different sound speed")
     background = ("summation density rho_hat = phi sum_j w(j phi)" if w.system.density == "summation"
                   else "rho_0 = 1")
+    both = [p for p in generic.values() if p is not None]
     return SoundOrders(w.system.name, w.kernel.name, background,
                        cont["phase"][0], cont["phase"][1], cont["damping"][0], cont["damping"][1],
                        lat["phase"][0], lat["phase"][1], lat["damping"][0], lat["damping"][1],
-                       generic, unconditional, tuple(notes))
+                       min(both) if both else None, unconditional, tuple(notes),
+                       order_phi_phase_generic=generic["phase"], order_phi_damping_generic=generic["damping"],
+                       leading_K_phase_exact=cont["phase"][2] is not None,
+                       leading_K_damping_exact=cont["damping"][2] is not None)
 
 
 # ---- construction and validation ---------------------------------------------------------

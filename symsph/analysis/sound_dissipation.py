@@ -35,7 +35,7 @@ True
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
@@ -86,11 +86,16 @@ def calibrated_wave(model, kernel, nu, hs=0.5, eps=0.01):
 class CheapestRow:
     """One (model, kernel) answer of :func:`cheapest_dissipation` (plain data).
 
-    ``N = h/dx`` is the smallest integer from which ``|B| <= target`` holds up to
-    ``N_max`` (``None``: not reached); ``neighbours = 2 N - 1`` inside the support;
-    ``B``, ``phase_error`` at that ``N``; ``stable``: the certified lattice verdict there;
-    ``coefficient``: the calibrated ``alpha`` of the artificial viscosity, else ``nu`` (or ``D``);
-    ``refused``: why the model cannot be analysed with this kernel (the other fields ``None``)."""
+    ``N = h/dx`` is the smallest integer from which ``|B| <= target`` holds on every finer
+    integer lattice, searched in each residue class of the lattice error separately
+    (:func:`symsph.analysis.resolution.smallest_resolution`); ``None`` when the target is
+    not reached, with ``reason`` saying why (the continuum error alone exceeds it, or a
+    residue class still fails at ``searched_up_to``).  ``N_by_residue``: the same per
+    class; ``also_passing``: coarser lattices that meet the target although a finer one
+    does not.  ``neighbours = 2 N - 1`` inside the support; ``B``, ``phase_error`` at that
+    ``N``; ``stable``: the certified lattice verdict there; ``coefficient``: the calibrated
+    ``alpha`` of the artificial viscosity, else ``nu`` (or ``D``); ``refused``: why the
+    model cannot be analysed with this kernel (the other fields ``None``)."""
 
     model: str
     kernel: str
@@ -103,13 +108,32 @@ class CheapestRow:
     stable: bool | None
     coefficient: float | None
     refused: str | None = None
+    N_by_residue: dict = field(default_factory=dict)
+    also_passing: tuple = ()
+    searched_up_to: int | None = None
+    reason: str | None = None
 
-    def as_record(self):
-        return dict(self.__dict__)
+    def to_dict(self):
+        out = dict(self.__dict__)
+        out["N_by_residue"] = {str(r): n for r, n in self.N_by_residue.items()}
+        out["also_passing"] = list(self.also_passing)
+        return out
+
+    as_record = to_dict
+
+
+def _continuum_damping_error(w, Kv):
+    exact = complex(w.exact(Kv))
+    return complex(w.continuum_omega(Kv)).imag / exact.imag - 1
 
 
 def cheapest_dissipation(K, target, nu, kernels, models=MODELS, N_max=200):
-    """``[CheapestRow]`` sorted by neighbours (unreached last), for every model and kernel."""
+    """``[CheapestRow]`` sorted by neighbours (unreached last), for every model and kernel.
+
+    ``N_max`` is where the search starts; it is extended (up to
+    :data:`symsph.analysis.resolution.N_LIMIT`) until every residue class of the lattice
+    error has settled, so no answer is the search limit."""
+    from .resolution import smallest_resolution
     Kv = float(validate.wavelength(K))
     target = validate.real(target, "target", lo=0, hi=1)
     if not 0 < target < 1:
@@ -123,21 +147,22 @@ def cheapest_dissipation(K, target, nu, kernels, models=MODELS, N_max=200):
             except SchemeError as err:       # e.g. artificial viscosity with a Gaussian: no closed form
                 rows.append(CheapestRow(model, kern, Kv, target, None, None, None, None, None, None, str(err)))
                 continue
-            N_all = np.arange(1, N_max + 1)
-            ok = Kv >= 2.0 / N_all
-            B = np.full(N_all.shape, np.inf)
-            B[ok] = np.abs(w.damping_error(np.full(int(ok.sum()), Kv), 1.0 / N_all[ok]))
-            bad = np.flatnonzero(~(B <= target))
-            first = 0 if bad.size == 0 else int(bad[-1]) + 1
             coefficient = float(w.values[sy.alpha]) if model == "monaghan" else float(nu)
-            if first >= N_all.size:
-                rows.append(CheapestRow(model, w.kernel.name, Kv, target, None, None, None, None, None, coefficient))
+            found = smallest_resolution(lambda N: np.abs(w.damping_error(np.full(N.shape, Kv), 1.0 / N)),
+                                        target, modulus=w.residue_modulus,
+                                        floor=abs(_continuum_damping_error(w, Kv)), N_min=math.ceil(2.0 / Kv),
+                                        start=N_max)
+            extra = dict(N_by_residue=found.N_by_residue, also_passing=found.also_passing,
+                         searched_up_to=found.searched_up_to, reason=found.reason)
+            if found.N is None:
+                rows.append(CheapestRow(model, w.kernel.name, Kv, target, None, None, None, None, None, coefficient,
+                                        **extra))
                 continue
-            N = int(N_all[first])
+            N = found.N
             ph = 1.0 / N
             rows.append(CheapestRow(model, w.kernel.name, Kv, target, N, 2 * N - 1,
                                     float(w.damping_error(Kv, ph)), float(w.phase_speed_error(Kv, ph)),
-                                    w.lattice_stability(ph).verdict == "stable", coefficient))
+                                    w.lattice_stability(ph).verdict == "stable", coefficient, **extra))
     return sorted(rows, key=lambda r: (r.refused is not None, r.neighbours is None, r.neighbours or 0, r.model,
                                        r.kernel))
 

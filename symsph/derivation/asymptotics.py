@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mpmath
 import sympy as sp
@@ -641,24 +641,32 @@ def _by_residue(values, modulus):
 class LatticeOrders:
     """The ``phi`` part of :class:`Orders` alone: orders per residue class of ``N = 1/phi``
     (integer), the generic order, and the exact leading term of every residue class at
-    its own order (:class:`Orders` keeps those of the lowest order only)."""
+    its own order (:class:`Orders` keeps those of the lowest order only).
+
+    ``generic_samples`` maps ``(1/phi, K)`` (strings of the sample points asked for) to the
+    coefficient of ``phi^order_phi_generic`` there (50 digits): a caller that combines
+    several lattice sums (the sound analysis) tests their generic leading terms for
+    cancellation with these, as it tests the residues' exact leading terms."""
 
     order_phi: int | None
     order_phi_by_residue: dict
     residue_modulus: int
     order_phi_generic: int | None
     leading_term_by_residue: dict
+    generic_samples: dict = field(default_factory=dict)
 
 
-def lattice_orders(cm: ConcreteMultiplier, progress=None) -> LatticeOrders:
+def lattice_orders(cm: ConcreteMultiplier, progress=None, generic_samples=()) -> LatticeOrders:
     """Orders in ``phi`` and the leading lattice terms, without the continuum's ``1/K``
     series (which needs every exact moment: minutes for a regularised integrand on the
     pieces of a spline kernel, and not needed by callers that expand the continuum
-    themselves, such as the sound analysis)."""
-    return _lattice_part(cm, _Expansion(cm), progress, every_residue=True)
+    themselves, such as the sound analysis).  ``generic_samples``: ``(1/phi, K)`` pairs
+    (non-integer ``1/phi``, as strings) at which the generic leading coefficient is
+    evaluated (:attr:`LatticeOrders.generic_samples`)."""
+    return _lattice_part(cm, _Expansion(cm), progress, every_residue=True, generic_samples=generic_samples)
 
 
-def _lattice_part(cm, exp_obj, progress, every_residue=False):
+def _lattice_part(cm, exp_obj, progress, every_residue=False, generic_samples=()):
     bps = cm.breakpoints
     L = cm.residue_modulus
     k_max = K_MAX_ORDER
@@ -697,7 +705,14 @@ def _lattice_part(cm, exp_obj, progress, every_residue=False):
             offs = _integer_offsets(bps, rho, L)
             expr = exp_obj.coefficient(kk, offs, continuum=lambda i: cm.sums[i].continuum())
             leading_by_residue[rho] = _tidy(expr) * phi ** kk
-    return LatticeOrders(order_phi, dict(by_residue), L, order_generic, leading_by_residue)
+    samples = {}
+    if order_generic is not None:
+        for inv_phi, Kv in generic_samples:
+            with mpmath.workdps(50):
+                x = mpmath.mpf(inv_phi)
+                offsets = {b: mpmath.ceil(mpmath.mpf(b.p) / b.q * x) - mpmath.mpf(b.p) / b.q * x for b in bps}
+                samples[(inv_phi, Kv)] = num.coefficient(order_generic, lambda: offsets, mpmath.mpf(Kv))
+    return LatticeOrders(order_phi, dict(by_residue), L, order_generic, leading_by_residue, samples)
 
 
 def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:

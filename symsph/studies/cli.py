@@ -274,7 +274,7 @@ def _advise(args, progress):
         return json.dumps(a.as_record(), indent=1) if args.json else format_sound_advice(a)
     a = advise(args.code, args.equation, args.kernel, args.hdx, args.wavelength, target=args.target,
                method=args.method, params=dict(args.param or ()), alternatives=not args.no_alternatives,
-               count=args.count, progress=progress)
+               count=args.count, progress=progress, allow_flagged=args.allow_flagged)
     return json.dumps(a.as_record(), indent=1) if args.json else format_advice(a)
 
 
@@ -348,6 +348,9 @@ def symsph_main(argv=None):
                      help="an equation parameter (e.g. eta=0.01; h=... for length-unit dependent terms)")
     adv.add_argument("--count", type=_jobs, default=5, help="how many alternatives (default 5)")
     adv.add_argument("--no-alternatives", action="store_true", help="skip the search for alternatives")
+    adv.add_argument("--allow-flagged", action="store_true",
+                     help="also offer alternatives that 'symsph codes --check' flags (undamped 2 dx wave, "
+                          "anti-diffusive, length-unit dependent, unstable), with their flags")
     adv.add_argument("--json", action="store_true")
     adv.add_argument("--quiet", action="store_true", help="no progress bar")
     _cache_options(adv)

@@ -395,18 +395,27 @@ def _section_error_maps(figs, data):
         Ks = res["params"]["K"]
         out.append(r"\begin{table}[htbp]\centering\footnotesize\caption{Cheapest resolution (scene "
                    r"\texttt{05\_cheapest}): smallest $N=h/\Delta x$ (about $2N$ neighbours per support) with "
-                   rf"$|B|\le{_num(target)}$ for it and every finer lattice; -- : not reached by "
-                   + rf"$N={res['params'].get('N_max', 400)}$ (for "
-                   r"direct the error grows with $K$; for the classical kernels the continuum error alone exceeds "
-                   r"the target at small $K$).}\label{tab:cheapest}")
+                   rf"$|B|\le{_num(target)}$ for it and every finer lattice, each residue class of the lattice "
+                   r"error searched until it has settled (no entry is a search limit); in brackets the class that "
+                   r"passes from a smaller $N$; -- : not reached (the continuum error alone exceeds the target, "
+                   r"as for the classical kernels at small $K$; for direct the lattice error grows with $K$).}"
+                   r"\label{tab:cheapest}")
         out.append(r"\begin{tabular}{ll" + "r" * len(Ks) + r"}\hline scheme & kernel & "
                    + " & ".join(f"$K={k:g}$" for k in Ks) + r" \\ \hline")
         for label, rows in res["results"].items():
             s, k = label.split("/")
-            cells = ["--" if r["N"] is None else str(r["N"]) for r in rows]
+            cells = ["--" if r["N"] is None else str(r["N"]) + _early_classes(r) for r in rows]
             out.append(f"{_tex_escape(s)} & \\texttt{{{_tex_escape(k)}}} & " + " & ".join(cells) + r" \\")
         out.append(r"\hline\end{tabular}\end{table}")
     return "\n".join(out)
+
+
+def _early_classes(row):
+    """`` (N = 0 mod 2: 2)`` for a class of a cheapest row that passes below its ``N``."""
+    by = {int(r): n for r, n in (row.get("N_by_residue") or {}).items()}
+    early = [f"$N\\equiv{rho}\\ (\\mathrm{{mod}}\\ {len(by)})$: {n}" for rho, n in sorted(by.items())
+             if n is not None and n < row["N"]]
+    return f" ({'; '.join(early)})" if early else ""
 
 
 def _section_stability(figs, data, records, schemes):

@@ -252,25 +252,28 @@ def section_sound(figs, data):
                    r"artificial viscosity with $\alpha=\nu/\nu_\mathrm{eff}(\alpha=1)$, $\nu_\mathrm{eff}$ its "
                    r"derived long-wave viscosity; delta-SPH with $D=\nu$ (its continuum relation is exactly "
                    r"viscous acoustics). $N$: the smallest $h/\Delta x$ from which $|B|\le" + _num(p["target"]) +
-                   r"$ holds up to $N=" + str(p.get("N_max", 200)) + r"$ (scene \texttt{10\_sound\_dissipation}); "
-                   r"neighbours $2N-1$; $B$ and the phase error at that $N$; every listed lattice is certified "
-                   r"stable. A finding: delta-SPH and the Brookshaw viscosity give identical lattice relations "
+                   r"$ holds on every finer integer lattice (scene \texttt{10\_sound\_dissipation}), each residue "
+                   r"class of the lattice error searched separately until it has settled, so no entry is a search "
+                   r"limit; neighbours $2N-1$; $B$ and the phase error at that $N$; \emph{classes}: residue classes "
+                   r"that already pass below $N$; --: not reached (the continuum error alone exceeds the target); "
+                   r"every listed lattice is certified stable. A finding: delta-SPH and the Brookshaw viscosity give identical lattice relations "
                    r"(the mass and momentum equations exchange the same operator), so they tie everywhere.")
         for Kv in (p["K"] if isinstance(p["K"], list) else [p["K"]]):
             rows = [r for r in cheap["results"] if r["K"] == Kv]
             out.append(r"\begin{table}[htbp]\centering\scriptsize\caption{Fewest neighbours for $|B|\le"
                        + _num(p["target"]) + rf"$ at $K={Kv:g}$.}}")
-            out.append(r"\begin{tabular}{llrrrrl}\hline model & kernel & $N$ & neighbours & $B$ & phase error & "
-                       r"coefficient \\ \hline")
+            out.append(r"\begin{tabular}{llrrrrll}\hline model & kernel & $N$ & neighbours & $B$ & phase error & "
+                       r"coefficient & classes \\ \hline")
             for r in rows:
                 if r.get("refused"):
-                    out.append(f"{esc(r['model'])} & \\texttt{{{esc(r['kernel'])}}} & \\multicolumn{{5}}{{l}}"
+                    out.append(f"{esc(r['model'])} & \\texttt{{{esc(r['kernel'])}}} & \\multicolumn{{6}}{{l}}"
                                "{refused (no closed form)} \\\\")
                     continue
                 coef = ("$\\alpha=" + _num(r["coefficient"], 4) + "$") if r["model"] == "monaghan" else "--"
                 out.append(f"{esc(r['model'])} & \\texttt{{{esc(r['kernel'])}}} & "
                            f"{'--' if r['N'] is None else r['N']} & {'--' if r['N'] is None else r['neighbours']} & "
-                           f"${_num(r['B'], 2)}$ & ${_num(r['phase_error'], 2)}$ & {coef} \\\\")
+                           f"${_num(r['B'], 2)}$ & ${_num(r['phase_error'], 2)}$ & {coef} & "
+                           f"{esc(_classes(r))} \\\\")
             out.append(r"\hline\end{tabular}\end{table}")
         spur = d["spurious.json"]
         fig = scene_figure("sound_spurious", spur["params"], spur["results"])
@@ -299,3 +302,10 @@ def section_sound(figs, data):
             out.extend(rows)
             out.append(r"\hline\end{tabular}\end{table}")
     return "\n".join(out)
+
+
+def _classes(row):
+    """The residue classes that pass below a cheapest row's ``N`` (and sporadic passes)."""
+    from ..analysis.resolution import classes_note
+    by = {int(r): n for r, n in (row.get("N_by_residue") or {}).items()}
+    return classes_note(row.get("N"), by, row.get("also_passing") or ())

@@ -536,18 +536,17 @@ def _compute(out, scheme, kobj, d):
         return {"K": Ks.tolist(), "phi": phis.tolist(),
                 "B": [[None if not math.isfinite(v) else v for v in row] for row in B.tolist()]}
     if out.kind == "cheapest":
+        from ..analysis.resolution import smallest_resolution
         Ks = p["K"] if isinstance(p["K"], list) else [p["K"]]
-        Nall = np.arange(1, int(p.get("N_max", 400)) + 1)
         rows = []
         for Kv in Ks:
-            resolvable = Kv >= 2.0 / Nall
-            B = np.full(Nall.shape, np.inf)
-            B[resolvable] = np.abs(d.error(np.full(int(resolvable.sum()), float(Kv)), 1.0 / Nall[resolvable]))
-            bad = np.nonzero(~(B <= p["target"]))[0]
-            first = 0 if bad.size == 0 else int(bad[-1]) + 1
-            N = int(Nall[first]) if first < Nall.size else None
+            Kv = float(Kv)
+            found = smallest_resolution(lambda N: np.abs(d.error(np.full(N.shape, Kv), 1.0 / N)), p["target"],
+                                        modulus=d.concrete.residue_modulus, floor=abs(d.continuum_error(Kv)),
+                                        N_min=math.ceil(2.0 / Kv), start=int(p.get("N_max", 400)))
+            N = found.N
             rows.append({"K": Kv, "N": N, "phi": None if N is None else 1.0 / N,
-                         "neighbours_per_support": None if N is None else 2 * N - 1})
+                         "neighbours_per_support": None if N is None else 2 * N - 1, **found.to_dict()})
         return rows
     if out.kind == "stability":
         from ..analysis.stability import TOLERANCE, analyse_stability, stability_margin
