@@ -86,6 +86,8 @@ def rhs(state, lat, W, f):
         else:
             acc -= m * (P[b] - P[a]) / (rho[a] * rho[b]) * dW
     visc = f.get("viscosity")
+    if visc == "monaghan" and f.get("switch", "averaged") != "off":
+        raise ValueError("the reference linearises the unswitched artificial viscosity only (switch='off')")
     if visc == "monaghan":
         hs = f["hs"]
         for b, r in pairs[a]:

@@ -128,7 +128,8 @@ def _forward(A, k, expected):
 @pytest.mark.parametrize("hdx, wl", [(1.3, 20.0), (1.0, 7.0), (2.1, 12.0)])
 def test_dualsphysics_sound_is_its_loop(hdx, wl):
     alpha, delta = 0.05, 0.1
-    s = codes.sound("dualsphysics", "Artificial+DDT", "Wendland", hdx, alpha=alpha, delta=delta)
+    # the loop has no switch (central differences linearise the term acting on every pair)
+    s = codes.sound("dualsphysics", "Artificial+DDT", "Wendland", hdx, alpha=alpha, delta=delta, switch="off")
     n = int(wl) * 4
     A, k = _mode_matrix(lambda x, v, rho: _dualsphysics_rates(x, v, rho, hdx, n, 1.0, alpha, delta),
                         ("x", "v", "rho"), n, 1.0, wl)
@@ -144,7 +145,7 @@ def test_pysph_sound_is_its_loop(summation, hdx, wl):
     alpha = 0.1
     form = ("basic_equations.SummationDensity+wc.basic.MomentumEquation" if summation
             else "basic_equations.ContinuityEquation+wc.basic.MomentumEquation")
-    s = codes.sound("pysph", form, "CubicSpline", hdx, alpha=alpha)
+    s = codes.sound("pysph", form, "CubicSpline", hdx, alpha=alpha, switch="off")
     n = int(wl) * 4
     fields = ("x", "v") if summation else ("x", "v", "rho")
     A, k = _mode_matrix(lambda x, v, rho: _pysph_rates(x, v, rho, hdx, n, 1.0, alpha, summation), fields, n, 1.0, wl)

@@ -187,7 +187,9 @@ def _mpm_del2e(P):
 LOOPS = {
     ("dualsphysics", "Laminar"): (_ds_laminar, dict(visco=1e-3), lambda P: 1e-3, {}),
     ("dualsphysics", "LaminarSPS"): (_ds_laminar, dict(visco=1e-3), lambda P: 1e-3, {}),
-    ("dualsphysics", "Artificial"): (_ds_artificial, dict(alpha=0.1, c0=20.0), lambda P: 0.1 * P["h"] * 20.0 / 2, {}),
+    # the loop is the term acting on every pair: the catalogue's switch="off"
+    ("dualsphysics", "Artificial"): (_ds_artificial, dict(alpha=0.1, c0=20.0), lambda P: 0.1 * P["h"] * 20.0 / 2,
+                                     {"switch": "off"}),
     ("dualsphysics", "DDT.Molteni"): (_ds_ddt_molteni, dict(c0=20.0), lambda P: 0.1 * P["h"] * 20.0, {}),
     ("dualsphysics", "DDT.Fourtakas"): (_ds_ddt_fourtakas, dict(c0=20.0), lambda P: 0.1 * P["h"] * 20.0, {}),
     ("sphinxsys", "fluid_dynamics.ViscousForceInner"): (_sx_viscous, dict(mu=1e-2), lambda P: 1e-2, {}),
@@ -409,8 +411,15 @@ def test_the_same_operator_findings_of_the_readme():
     twice = found[("basic_equations.VelocityGradient2D.twice", "same-operator")]
     assert "wc.gtvf.VelocityGradient.twice" in twice and "gas_dynamics.gsph.GSPHGradients.twice" in twice
     ds = {(f.equation, f.kind): f.text for f in codes.check("dualsphysics", "Wendland", 1.3)}
-    for eq in ("LaminarSPS", "Artificial", "DDT.Molteni", "DDT.Fourtakas"):
+    for eq in ("LaminarSPS", "DDT.Molteni", "DDT.Fourtakas"):
         assert eq in ds[("Laminar", "same-operator")], eq
+    # the artificial viscosity with its switch (approaching pairs only): half the operator
+    assert "Artificial" not in ds[("Laminar", "same-operator")]
+    laminar_M = float(codes.dualsphysics("Laminar", "Wendland", 1.3, visco=1.0).multiplier(1e4))
+    artificial_M = float(codes.dualsphysics("Artificial", "Wendland", 1.3, alpha=1.0, c0=1.0).multiplier(1e4))
+    assert abs(artificial_M / laminar_M - 0.5) < 1e-14 and "the operator is 0.475 times" in ds[("Artificial", "scaled")]
+    off = codes.dualsphysics("Artificial", "Wendland", 1.3, switch="off", alpha=1.0, c0=1.0)
+    assert off.scheme.name == codes.dualsphysics("Laminar", "Wendland", 1.3, visco=1.0).scheme.name and off.factor == 1
     # across codes: the same declared operator (the kernels are the codes' own)
     laminar = codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0).scheme.name
     assert codes.dualsphysics("Laminar", "Cubic", 1.3, visco=1.0).scheme.name == laminar

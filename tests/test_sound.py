@@ -31,8 +31,10 @@ DISSIPATIONS = [
     {"viscosity": "difference", "nu": 0.05},
     {"viscosity": "nested", "nu": 0.05},
     {"viscosity": "brookshaw", "nu": 0.05},
-    {"viscosity": "monaghan", "alpha": 1.0},
-    {"viscosity": "monaghan", "alpha": 0.5, "hs": 0.25},
+    # the references are the unswitched equations (switch="off"; the switched term is not
+    # linear and is checked by simulate.sound_decay)
+    {"viscosity": "monaghan", "alpha": 1.0, "switch": "off"},
+    {"viscosity": "monaghan", "alpha": 0.5, "hs": 0.25, "switch": "off"},
 ]
 
 
@@ -41,7 +43,7 @@ def _formulations():
             sy.DENSITIES, sy.PRESSURES, (0.0, 0.75), DISSIPATIONS):
         yield dict(density=density, pressure=pressure, background=background, **diss)
     for pressure, background, diss in itertools.product(sy.PRESSURES, (0.0, 1.0), (
-            {}, {"viscosity": "brookshaw", "nu": 0.05}, {"viscosity": "monaghan", "alpha": 1.0})):
+            {}, {"viscosity": "brookshaw", "nu": 0.05}, {"viscosity": "monaghan", "alpha": 1.0, "switch": "off"})):
         yield dict(density="continuity", pressure=pressure, background=background, diffusion=0.1, **diss)
 
 
@@ -86,7 +88,7 @@ def test_linearisation_matches_the_nonlinear_equations(f):
 def test_other_kernels_match_the_nonlinear_equations(name):
     kern = kernel(name)
     for f in (dict(density="summation", pressure="symmetric", background=0.75, viscosity="nested", nu=0.05),
-              dict(density="continuity", pressure="difference", viscosity="monaghan", alpha=1.0),
+              dict(density="continuity", pressure="difference", viscosity="monaghan", alpha=1.0, switch="off"),
               dict(density="continuity", pressure="symmetric", background=1.0, diffusion=0.1)):
         w = sound.wave(name, **f)
         # a kernel that jumps at q = 1 has no linearisation with a neighbour exactly there
@@ -170,7 +172,8 @@ def test_effective_viscosity_of_artificial_viscosity():
     checked against direct quadrature of the linearised pair force."""
     kern = kernel("wendland_c4")
     alpha, hs, eps = 1.0, 0.5, 0.01
-    w = sound.wave("wendland_c4", viscosity="monaghan", alpha=alpha, hs=hs, eps=eps)
+    w = sound.wave("wendland_c4", viscosity="monaghan", alpha=alpha, hs=hs, eps=eps, switch="off")
+    switched = sound.wave("wendland_c4", viscosity="monaghan", alpha=alpha, hs=hs, eps=eps)
     # linearised: dv_a/dt = sum_b m alpha hs (v_a - v_b) x W'(x)/(x^2 + eps hs^2) (rho = 1);
     # long waves: -k^2 v nu_eff with nu_eff = -alpha hs/2 int x^3 W'(x)/(x^2 + eps hs^2) dx
     W1 = sp.lambdify(q, kern.derivative_expression(1), "mpmath")
@@ -179,6 +182,11 @@ def test_effective_viscosity_of_artificial_viscosity():
         integral = 2 * mpmath.quad(lambda x: x ** 3 * W1(x) / (x * x + reg), [0, 0.5, 1])
         nu_eff = -alpha * hs / 2 * integral
         assert abs(mpmath.mpf(sp.N(w.nu_pde, 30)) - nu_eff) <= 1e-25 * abs(nu_eff)
+        # with Monaghan's switch (approaching pairs only): the first harmonic of
+        # min(U cos t, 0), by quadrature, times the unswitched value
+        gain = mpmath.quad(lambda t: min(mpmath.cos(t), 0) * mpmath.cos(t), [0, mpmath.pi / 2, 3 * mpmath.pi / 2,
+                                                                          2 * mpmath.pi]) / mpmath.pi
+        assert abs(mpmath.mpf(sp.N(switched.nu_pde, 30)) - gain * nu_eff) <= 1e-25 * abs(nu_eff)
 
 
 # ---- what the derivation finds ------------------------------------------------------------------
@@ -245,7 +253,7 @@ def test_artificial_viscosity_with_a_gaussian_has_its_effective_viscosity():
     quadratures.  nu_eff against a direct quadrature of the linearised pair force, as for
     the polynomial kernel above."""
     kern = kernel("gaussian")
-    w = sound.wave("gaussian", viscosity="monaghan", alpha=1.0, hs=0.5, eps=0.01)
+    w = sound.wave("gaussian", viscosity="monaghan", alpha=1.0, hs=0.5, eps=0.01, switch="off")
     W1 = sp.lambdify(q, kern.derivative_expression(1), "mpmath")
     with mpmath.workdps(40):
         reg = mpmath.mpf(1) / 400

@@ -40,6 +40,7 @@ from ..core.symbols import q
 from ..definitions.kernels import Kernel, kernel as get_kernel
 from ..definitions.schemes import SCHEMES, NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
 from ..definitions.schemes import scheme as get_scheme
+from ..derivation.linearise import describing_gain
 from .dispersion import dispersion, orders
 from .sound import Wave
 
@@ -111,6 +112,13 @@ class _Equation:
     factor: object = 1
     #: the field the operator acts on (alternatives are sought among equations on one field)
     acts_on: str = "velocity"
+    #: the code's switch on the pair term, ``S(u)`` of ``u = v_ab . x_ab`` (``Min(u, 0)``: it
+    #: acts on approaching pairs only), or ``None``
+    switch: object = None
+
+
+#: the switch variable of :attr:`_Equation.switch`
+SWITCH_U = sp.Symbol("switch_u", real=True)
 
 
 def _eps(rs, factor=sp.Rational(1, 100)):
@@ -337,12 +345,13 @@ DUALSPHYSICS_EQUATIONS = {
         # pi = -alpha c0 h (v.r)/(r^2 + Eta2)/rho_bar, ace -= m_b pi grad W: in 1D
         # alpha c0 h sum V v r W'/(r^2 + Eta2) = (alpha h c0 / 2) times the normalised form
         lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2),
-        "alpha h c0 / 2 (its viscosity on a 1D lattice with the switch off; alpha = Visco)", {}, ("alpha", "c0"),
+        "alpha h c0 / 2 (its viscosity on a 1D lattice without the switch; alpha = Visco)", {}, ("alpha", "c0"),
         "src/source/JSphCpu.cpp, InteractionForcesFluid, ViscoTreatment 1 (artificial): if dot < 0: amubar = "
         "h dot/(rr2 + Eta2), pi_visc = -visco cbar amubar/robar m_b, ace -= pi_visc grad W",
-        ("modelled without the switch dot = v.r < 0, which is not linear: the switched term acts on "
-         "approaching pairs only (on a standing wave, on half of them at a time), so its effective "
-         "viscosity is below the one given here",)),
+        ("its switch dot = v.r < 0 (approaching pairs only) is not linear: switch='averaged' (the default) "
+         "models it by its first-harmonic gain, 1/2 (derived), within the switched runs' measured spread; "
+         "switch='off' is the term acting on every pair (an upper bound)",),
+        switch=sp.Min(SWITCH_U, 0)),
     "DDT.Molteni": _Equation(
         lambda p, rs: _morris(2, _DS_ETA2 * (h / rs) ** 2), "delta h c0 (DDTkh c0 / 2, DDTkh = 2 h delta)",
         {"delta": 0.1}, ("c0",),
@@ -519,9 +528,12 @@ def resolve_equation(code_name, name):
     raise UnknownNameError(f"{entry.label} equation", name, tuple(entry.equations))
 
 
-def operator(code_name, equation, kernel, hdx, **params):
+def operator(code_name, equation, kernel, hdx, switch="averaged", **params):
     """The equation ``equation`` of ``code_name`` with the code's kernel class ``kernel`` at
-    the code's ``hdx = h_code/dx`` (see :func:`pysph`)."""
+    the code's ``hdx = h_code/dx`` (see :func:`pysph`).  ``switch``: for an equation whose
+    pair term acts on approaching pairs only, ``"averaged"`` (its first-harmonic gain,
+    :func:`symsph.derivation.linearise.describing_gain`) or ``"off"`` (every pair)."""
+    switch = validate.choice(switch, "switch", sy.SWITCHES)
     entry = code(code_name)
     if equation not in entry.equations:
         raise UnknownNameError(f"{entry.label} equation", equation, tuple(entry.equations))
@@ -559,7 +571,7 @@ def operator(code_name, equation, kernel, hdx, **params):
         sch = Scheme(f"code:{' o '.join(sp.sstr(ns.summand) for ns in summand.chain)}", summand,
                      description=eq.source, reference=f"{entry.source}: {eq.source.split(',')[0]}")
         sch = next((b for b in map(get_scheme, SCHEMES) if b.content_key == sch.content_key), sch)
-        return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free)
+        return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free, switch)
     if not free:
         if "h" not in values:
             raise SchemeError(f"{equation} depends on the length unit: give the smoothing length h in the "
@@ -569,7 +581,7 @@ def operator(code_name, equation, kernel, hdx, **params):
     # named by content: equations that are the same operator share one evaluator and cache
     sch = Scheme(f"code:{sp.sstr(summand)}", NeighbourSum(summand), description=eq.source,
                  reference=f"{entry.source}: {eq.source.split(',')[0]}")
-    return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free)
+    return _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free, switch)
 
 
 def _factor_takes(eq, name):
@@ -580,11 +592,13 @@ def _factor_takes(eq, name):
     return eq.factor(base) != eq.factor({**base, name: 2.0})
 
 
-def _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free):
+def _finish(code_name, equation, kernel, hdx, values, sch, ck, eq, free, switch="averaged"):
     rs = ck.radius_scale
     kern = get_kernel(ck.symsph)
     notes = tuple(n for n in (ck.note,) if n) + eq.notes
     factor = eq.factor(values) if callable(eq.factor) else eq.factor
+    if eq.switch is not None and switch == "averaged":
+        factor = factor * describing_gain(eq.switch, SWITCH_U)
     return CodeOperator(code_name, equation, kernel, float(hdx), dict(values), sch, kern, rs, eq.coefficient,
                         eq.source, notes, int(factor) if sp.Integer(factor) == factor else float(factor),
                         eq.acts_on, free)
@@ -731,11 +745,12 @@ def check(code_name, kernel=None, hdx=1.3, long_wavelength=1e4, progress=None):
 # linearised like the built-in formulations (symsph.sound): omega/(c k), the phase-speed and
 # damping errors, stability.  The equation of state is the linearisation of the codes' Tait
 # law, P = c^2 (rho - rho_0) (no background pressure); the code's c0 is the unit of speed.
-# Switches are left out and said so: artificial viscosities act on approaching pairs only
-# (v_ab . x_ab < 0), which is not linear; the linearised term acts on every pair, an upper
-# bound on the switched term's damping.
+# The artificial viscosities' switch (they act on approaching pairs only, v_ab . x_ab < 0) is
+# not linear: switch="averaged" (the default, the codes' own behaviour) linearises it by its
+# first-harmonic gain (symsph.derivation.linearise.describing_gain); switch="off" lets the
+# term act on every pair (an upper bound on the switched term's damping).
 
-def _pysph_system(rs, kern, summation, with_viscosity):
+def _pysph_system(rs, kern, summation, with_viscosity, switch="averaged"):
     """PySPH's WCSPH (``wc/basic.py``): ``ContinuityEquation`` or ``SummationDensity``,
     ``MomentumEquation`` (pressure ``p_a/rho_a^2 + p_b/rho_b^2``, Monaghan's viscosity with
     ``HIJ`` and ``EPS = 0.01 HIJ^2``; its ``beta`` term is quadratic in the velocity)."""
@@ -744,15 +759,16 @@ def _pysph_system(rs, kern, summation, with_viscosity):
     pde_nu, effective = sp.Integer(0), ""
     if with_viscosity:
         momentum.append(sy.monaghan_term(sp.Rational(1, rs) if isinstance(rs, int) else 1 / sp.nsimplify(rs),
-                                         sp.Rational(1, 100)))
+                                         sp.Rational(1, 100), switch))
         pde_nu, effective = sy.EFFECTIVE, "viscosity:monaghan"
     density = "summation" if summation else "continuity"
     continuity = () if summation else (sy.Term(sy.m * (sy.v_a - sy.v_b) * dW(1), name="density:pysph"),)
-    name = f"pysph:{density}/{'monaghan' if with_viscosity else 'inviscid'}/rs={rs}"
+    name = f"pysph:{density}/{'monaghan' if with_viscosity else 'inviscid'}/rs={rs}" + (
+        "/switch=off" if switch == "off" else "")
     return sy.System(name, density, tuple(momentum), continuity, sy.Pde(pde_nu, 0, effective), description=name)
 
 
-def _dualsphysics_system(rs, kern):
+def _dualsphysics_system(rs, kern, switch="averaged"):
     """DualSPHysics (``JSphCpu.cpp``, ``InteractionForcesFluid``): continuity
     ``rho_a sum m_b/rho_b v_ab . grad W``, pressure ``(p_a + p_b)/(rho_a rho_b)``, the
     artificial viscosity (ViscoTreatment 1) with ``h`` and ``Eta2 = (0.1 h)^2``, and
@@ -766,11 +782,11 @@ def _dualsphysics_system(rs, kern):
     hc = h / rs                                            # DualSPHysics's h
     eta2 = (hc / 10) ** 2
     pressure = sy.Term(-sy.m * (sy.P_a + sy.P_b) / (sy.rho_a * sy.rho_b) * dW(1), name="pressure:dualsphysics")
-    viscosity = sy.monaghan_term(sp.Rational(1, rs), sp.Rational(1, 100))
+    viscosity = sy.monaghan_term(sp.Rational(1, rs), sp.Rational(1, 100), switch)
     continuity = sy.Term(sy.rho_a * sy.m / sy.rho_b * (sy.v_a - sy.v_b) * dW(1), name="density:dualsphysics")
     ddt = sy.Term(2 * hc * sy.D * sy.c * (sy.rho_a / sy.rho_b - 1) * x_ab * dW(1) * sy.m / (x_ab ** 2 + eta2),
                   name="diffusion:dualsphysics-ddt")
-    name = f"dualsphysics:artificial+ddt/rs={rs}"
+    name = f"dualsphysics:artificial+ddt/rs={rs}" + ("/switch=off" if switch == "off" else "")
     # the DDT term tends to h_code delta c (1 + b_0) rho_xx: D = (delta / rs)(1 + b_0) in c h
     laplacian = operator("dualsphysics", "DDT.Molteni", next(n for n, ck in DUALSPHYSICS_KERNELS.items()
                                                              if get_kernel(ck.symsph) == kern), 1.0, c0=1.0)
@@ -781,7 +797,7 @@ def _dualsphysics_system(rs, kern):
 
 @dataclass(frozen=True)
 class _SoundForm:
-    system: object          # callable (radius scale, Kernel) -> System
+    system: object          # callable (radius scale, Kernel, switch) -> System
     parameters: dict        # the code's parameter -> (symsph symbol or None, default)
     source: str
     notes: tuple = ()
@@ -792,18 +808,22 @@ class _SoundForm:
 SOUND_FORMS = {
     "pysph": {
         "basic_equations.ContinuityEquation+wc.basic.MomentumEquation": _SoundForm(
-            lambda rs, kern: _pysph_system(rs, kern, summation=False, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
+            lambda rs, kern, switch: _pysph_system(rs, kern, summation=False, with_viscosity=True, switch=switch),
+            {"alpha": (sy.alpha, 1.0)},
             "pysph/sph/basic_equations.py, ContinuityEquation.loop (d_arho += m_s VIJ.DWIJ), and "
             "pysph/sph/wc/basic.py, MomentumEquation.loop "
             "(-m_s (p_d/rho_d^2 + p_s/rho_s^2 + piij) DWIJ, piij = (-alpha cij muij + beta muij^2)/RHOIJ, "
             "muij = HIJ VIJ.XIJ/(R2IJ + EPS) if VIJ.XIJ < 0; tensile_correction off, its default), TaitEOS",
-            ("the artificial viscosity's switch VIJ.XIJ < 0 is left out (not linear); its beta term is quadratic "
-             "in the velocity and vanishes on a linear wave",)),
+            ("the artificial viscosity's switch VIJ.XIJ < 0 (approaching pairs only) is not linear: "
+             "switch='averaged' (the default) takes its first-harmonic gain 1/2; its beta term is quadratic in "
+             "the velocity and vanishes on a linear wave",)),
         "basic_equations.SummationDensity+wc.basic.MomentumEquation": _SoundForm(
-            lambda rs, kern: _pysph_system(rs, kern, summation=True, with_viscosity=True), {"alpha": (sy.alpha, 1.0)},
+            lambda rs, kern, switch: _pysph_system(rs, kern, summation=True, with_viscosity=True, switch=switch),
+            {"alpha": (sy.alpha, 1.0)},
             "pysph/sph/basic_equations.py, SummationDensity.loop (d_rho += m_s WIJ, self included), and "
             "pysph/sph/wc/basic.py, MomentumEquation.loop, TaitEOS",
-            ("the artificial viscosity's switch VIJ.XIJ < 0 is left out (not linear)",
+            ("the artificial viscosity's switch VIJ.XIJ < 0 is not linear: switch='averaged' (the default) takes "
+             "its first-harmonic gain 1/2",
              "linearised about the lattice's own summation density rho_hat, with TaitEOS's rho0 = rho_hat (with "
              "rho0 = m/dx instead, Tait's law adds a background pressure c^2 (rho_hat - rho0))")),
     },
@@ -812,7 +832,8 @@ SOUND_FORMS = {
             _dualsphysics_system, {"alpha": (sy.alpha, 0.01), "delta": (sy.D, 0.1)},
             "src/source/JSphCpu.cpp, InteractionForcesFluid: ar += m_b (v_ab . grad W) rho_a/rho_b + DDT, "
             "ace -= m_b (p_a + p_b)/(rho_a rho_b) grad W + pi_visc grad W (ViscoTreatment 1, DensityDT 1)",
-            ("the artificial viscosity's switch dot < 0 is left out (not linear)",
+            ("the artificial viscosity's switch dot < 0 is not linear: switch='averaged' (the default) takes its "
+             "first-harmonic gain 1/2",
              "no gravity: the Fourtakas variant (DensityDT 2) is this same term",
              "the Wendland kernel only: with the cubic spline DualSPHysics adds a tensile correction switched "
              "by the sign of the pressure (not linear)"), ("Wendland",)),
@@ -860,10 +881,12 @@ class CodeSound:
 _memo: dict = {}
 
 
-def sound(code_name, form, kernel, hdx, **params):
+def sound(code_name, form, kernel, hdx, switch="averaged", **params):
     """The sound-wave equations ``form`` of ``code`` (:data:`SOUND_FORMS`) with the code's
     kernel class ``kernel`` at the code's ``hdx``; ``params`` the code's coefficients
-    (``alpha``: artificial viscosity; ``delta``: DualSPHysics's ``DensityDTvalue``).
+    (``alpha``: artificial viscosity; ``delta``: DualSPHysics's ``DensityDTvalue``);
+    ``switch``: the artificial viscosity's switch, ``"averaged"`` (the code's own, by its
+    first-harmonic gain) or ``"off"`` (acting on every pair).
 
     >>> s = sound("dualsphysics", "Artificial+DDT", "Wendland", hdx=1.3, alpha=0.01, delta=0.1)
     >>> s.K_phi(20.0)[1] == 1 / 2.6
@@ -893,7 +916,8 @@ def sound(code_name, form, kernel, hdx, **params):
     values = {name: validate.real(params.get(name, default), name, lo=0, hi=1e6)
               for name, (_, default) in decl.parameters.items()}
     kern = get_kernel(ck.symsph)
-    system = decl.system(ck.radius_scale, kern)
+    switch = validate.choice(switch, "switch", sy.SWITCHES)
+    system = decl.system(ck.radius_scale, kern, switch)
     symbols = {sym: _number(values[name]) for name, (sym, _) in decl.parameters.items() if sym is not None}
     symbols[sy.beta] = sp.Integer(0)           # Tait's law about rho_0: no background pressure
     key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in symbols.items())))

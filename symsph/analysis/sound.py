@@ -1295,13 +1295,15 @@ _memo: dict = {}
 
 
 def wave(kernel, density="summation", pressure="symmetric", background=0.0, viscosity=None, nu=0.0,
-         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0):
+         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged"):
     """The :class:`Wave` of a built-in formulation (memoised).
 
     ``background = P_bg/(rho_bg c^2)`` (0: weakly compressible without background pressure,
     ``1/gamma``: adiabatic ideal gas, 1: isothermal); ``viscosity``: ``None``, a Laplacian
     scheme (with ``nu = nu/(c h)``) or ``"monaghan"`` (``alpha``, smoothing length ``hs``
-    in support radii, ``eps``); ``diffusion = D/(c h)``: delta-SPH (continuity only)."""
+    in support radii, ``eps``, and its switch: ``"averaged"``, Monaghan's own, acting on
+    approaching pairs only, linearised through its first-harmonic gain; ``"off"``, acting
+    on every pair); ``diffusion = D/(c h)``: delta-SPH (continuity only)."""
     kern = get_kernel(kernel)
     density = validate.choice(density, "density", sy.DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", sy.PRESSURES)
@@ -1316,7 +1318,8 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
                           f"{', '.join(v for v in sy.VISCOSITIES if v and v != 'monaghan')}")
     if diffusion > 0 and density != "continuity":
         raise DomainError("diffusion (delta-SPH) acts in the continuity equation: use density='continuity'")
-    system = sy.formulation(density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps)
+    switch = validate.choice(switch, "switch", sy.SWITCHES)
+    system = sy.formulation(density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps, switch=switch)
     values = {sy.beta: background}
     if viscosity == "monaghan":
         values[sy.alpha] = alpha

@@ -43,7 +43,7 @@ from .schemes import W, dW, dx, h, x_ab
 
 __all__ = ["v_a", "v_b", "rho_a", "rho_b", "P_a", "P_b", "g_a", "g_b", "m", "c", "beta", "nu", "alpha", "D",
            "x_ab", "dW", "h", "Term", "Pde", "System", "formulation", "DENSITIES", "PRESSURES", "VISCOSITIES",
-           "SUMMATION_DENSITY", "CONTINUITY", "PARAMETERS", "EFFECTIVE"]
+           "SUMMATION_DENSITY", "CONTINUITY", "PARAMETERS", "EFFECTIVE", "SWITCHES"]
 
 v_a, v_b = sp.symbols("v_a v_b", real=True)
 rho_a, rho_b = sp.symbols("rho_a rho_b", positive=True)
@@ -191,13 +191,25 @@ def laplacian_term(scheme, field_a, field_b, coefficient, name):
     return Term(coefficient * inner.summand, self_term=inner.self_term, operand=inner.operand, name=name)
 
 
-def monaghan_term(hs, eps):
-    """Monaghan (1992) artificial viscosity, linearised as always on (no beta term):
+#: how a viscosity with a switch (it acts on approaching pairs only, ``v_ab . x_ab < 0``) is
+#: linearised: ``"averaged"``, through the switch's first-harmonic gain (the code's own
+#: behaviour, to leading order); ``"off"``, as if it acted on every pair (an upper bound)
+SWITCHES = ("averaged", "off")
+
+
+def monaghan_term(hs, eps, switch="averaged"):
+    """Monaghan (1992) artificial viscosity (no beta term: it is quadratic in the velocity):
     ``-sum_b m Pi_ab W'_ab`` with ``Pi_ab = -alpha c mu_ab / rho_ab``,
-    ``mu_ab = hs v_ab x_ab / (x_ab^2 + eps hs^2)``, ``rho_ab = (rho_a + rho_b)/2``;
-    ``hs`` is the smoothing length as a fraction of the support radius."""
+    ``mu_ab = hs min(v_ab x_ab, 0) / (x_ab^2 + eps hs^2)``, ``rho_ab = (rho_a + rho_b)/2``;
+    ``hs`` is the smoothing length as a fraction of the support radius.  ``switch="off"``
+    drops the ``min`` (the term acts on every pair)."""
     hs_len = hs * h
-    mu = hs_len * (v_a - v_b) * x_ab / (x_ab ** 2 + eps * hs_len ** 2)
+    approach = (v_a - v_b) * x_ab
+    if switch == "averaged":
+        approach = sp.Min(approach, 0)
+    elif switch != "off":
+        raise UnknownNameError("switch", switch, SWITCHES)
+    mu = hs_len * approach / (x_ab ** 2 + eps * hs_len ** 2)
     Pi = -alpha * c * mu / ((rho_a + rho_b) / 2)
     return Term(-m * Pi * dW(1), name="viscosity:monaghan")
 
@@ -214,12 +226,13 @@ def _rational(value, what, lo=None, lo_open=False, hi=None):
     return sp.nsimplify(value, rational=True) if not isinstance(value, sp.Rational) else value
 
 
-def formulation(density="summation", pressure="symmetric", viscosity=None, diffusion=False, hs=0.5, eps=0.01):
+def formulation(density="summation", pressure="symmetric", viscosity=None, diffusion=False, hs=0.5, eps=0.01,
+                switch="averaged"):
     """The built-in :class:`System` for a choice of density, pressure gradient and
     dissipation.  ``viscosity``: ``None``, one of the Laplacian schemes (physical
     viscosity ``nu L(v)``) or ``"monaghan"`` (artificial viscosity with smoothing length
-    ``hs`` support radii and ``eps``); ``diffusion``: delta-SPH density diffusion in the
-    continuity equation.  The coefficients (``nu``, ``alpha``, ``D``, ``beta``) stay
+    ``hs`` support radii and ``eps``, its switch ``switch``: see :data:`SWITCHES`);
+    ``diffusion``: delta-SPH density diffusion in the continuity equation.  The coefficients (``nu``, ``alpha``, ``D``, ``beta``) stay
     symbolic; their values are given when the system is evaluated."""
     if density not in DENSITIES:
         raise UnknownNameError("density", density, DENSITIES)
@@ -235,9 +248,9 @@ def formulation(density="summation", pressure="symmetric", viscosity=None, diffu
     if viscosity == "monaghan":
         hs_r = _rational(hs, "hs", lo=0, lo_open=True, hi=1)
         eps_r = _rational(eps, "eps", lo=0)
-        momentum.append(monaghan_term(hs_r, eps_r))
+        momentum.append(monaghan_term(hs_r, eps_r, switch))
         pde_nu, effective = EFFECTIVE, "viscosity:monaghan"
-        parts.append(f"monaghan(hs={hs_r},eps={eps_r})")
+        parts.append(f"monaghan(hs={hs_r},eps={eps_r}" + (",switch=off)" if switch == "off" else ")"))
     elif viscosity is not None:
         momentum.append(laplacian_term(viscosity, v_a, v_b, nu, f"viscosity:{viscosity}"))
         pde_nu = nu

@@ -38,7 +38,7 @@ from ..definitions import systems as sy
 from . import lattice
 
 __all__ = ["Block", "LinearSystem", "linearise", "Omega", "k", "R", "pde_polynomial", "block_symbol_of",
-           "symbol_of_neighbour_sum"]
+           "symbol_of_neighbour_sum", "describing_gain", "average_switches"]
 
 Omega = sp.Symbol("Omega")                  # omega / (c k)
 k = sp.Symbol("k", positive=True)           # wavenumber (h = 1: k = kappa = 2 pi / K)
@@ -112,10 +112,54 @@ def _check_equilibrium(summand, name, self_term):
             raise SchemeError(f"term {name}: its self term does not vanish at rest")
 
 
+_theta = sp.Symbol("theta", real=True)
+_switch_u = sp.Symbol("switch_u", real=True)
+
+
+@functools.lru_cache(maxsize=None)
+def describing_gain(switch, u):
+    r"""The first-harmonic gain of a switch ``S(u)`` homogeneous of degree 1 (``Min(u, 0)``:
+    the term acts on approaching pairs only):
+
+    .. math:: N = \frac{1}{\pi} \int_0^{2\pi} S(\cos\theta) \cos\theta \, d\theta .
+
+    On a small-amplitude wave every pair's ``u = v_ab . x_ab`` oscillates in time as
+    ``U cos(theta)``; the part of ``S(u)`` at the wave's own frequency is ``N u``, the rest
+    (a mean ``-U/pi`` that cancels between the neighbours ``j`` and ``-j`` of a travelling
+    wave, and the harmonics ``2 theta, 4 theta, ...``) does not act on the wave at first
+    order in its own projection: the switched term damps like ``N`` times the unswitched
+    one (harmonic balance), with corrections from the harmonics it generates.
+
+    >>> import sympy as sp
+    >>> u = sp.Symbol("u", real=True)
+    >>> describing_gain(sp.Min(u, 0), u), describing_gain(sp.Max(u, 0), u), describing_gain(sp.Abs(u), u)
+    (1/2, 1/2, 0)
+    """
+    value = sp.integrate(switch.subs(u, sp.cos(_theta)) * sp.cos(_theta), (_theta, 0, 2 * sp.pi)) / sp.pi
+    value = sp.nsimplify(sp.simplify(value))
+    if not value.is_Rational:
+        raise SchemeError(f"the switch {switch} has no rational first-harmonic gain ({value})")
+    return value
+
+
+def average_switches(expr):
+    """``expr`` with every switch ``Min(u, 0)`` / ``Max(u, 0)`` of a quantity that vanishes at
+    rest replaced by ``N u`` (:func:`describing_gain`): the averaged linearisation."""
+    def gain_times_argument(f):
+        args = [a for a in f.args if a != 0]
+        if len(args) != 1 or len(f.args) != 2:
+            raise SchemeError(f"switch {f}: only Min(u, 0) and Max(u, 0) are linearised")
+        return describing_gain(type(f)(_switch_u, 0), _switch_u) * args[0]
+    return expr.replace(lambda e: isinstance(e, (sp.Min, sp.Max)), gain_times_argument)
+
+
 def _first_order(summand, fields):
     """``d/d epsilon`` at 0 of the summand with every field perturbed: a linear form in
-    the perturbation symbols (positions move ``x_ab`` and with it the kernel)."""
-    expr = _eos(summand)
+    the perturbation symbols (positions move ``x_ab`` and with it the kernel).  A switch
+    (``Min(v_ab x_ab, 0)``: a term that acts on approaching pairs only) is not
+    differentiable at rest; it enters through its first-harmonic gain
+    (:func:`average_switches`)."""
+    expr = average_switches(_eos(summand))
     lin = sp.diff(expr, sch.x_ab).xreplace(_BACKGROUND) * (_X_a - _X_b)
     for name, (fa, fb) in (("v", (sy.v_a, sy.v_b)), ("rho", (sy.rho_a, sy.rho_b)), ("g", (sy.g_a, sy.g_b))):
         if name not in fields:

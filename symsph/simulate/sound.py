@@ -44,7 +44,8 @@ from ..core.errors import DomainError, UnknownNameError
 from ..core.integrators import invert_increment, method as check_method
 from .particles import as_kernel, check_resources, increment, neighbours, realise_lattice
 
-__all__ = ["SoundModeResult", "sound_mode", "ParticleSystem", "DENSITIES", "PRESSURES", "VISCOSITIES"]
+__all__ = ["SoundModeResult", "sound_mode", "SoundDecayResult", "sound_decay", "ParticleSystem", "DENSITIES",
+           "PRESSURES", "VISCOSITIES"]
 
 DENSITIES = ("summation", "continuity")
 PRESSURES = ("symmetric", "difference")
@@ -60,7 +61,7 @@ class ParticleSystem:
     the lattice part ``j dx`` exact (so pairs ``j`` and ``-j`` cancel at rest)."""
 
     def __init__(self, kern, n, phi, *, density, pressure, background, viscosity, nu, alpha, hs, eps,
-                 diffusion, reach=1e-9):
+                 diffusion, reach=1e-9, switch=False):
         self.kernel = kern
         self.n, self.dx = n, phi
         self.m = phi
@@ -77,6 +78,8 @@ class ParticleSystem:
         self.density, self.pressure, self.viscosity = density, pressure, viscosity
         self.background, self.nu, self.alpha, self.hs, self.eps, self.D = (
             background, nu, alpha, hs, eps, diffusion)
+        # Monaghan's switch: Pi_ab acts on approaching pairs only (v_ab x_ab < 0)
+        self.switch = bool(switch)
         self.fields = ("x", "v") if density == "summation" else ("x", "v", "rho")
         self.w0 = float(kern.value(0.0))
         self.w2_0 = float(kern.value(0.0, 2))
@@ -128,7 +131,10 @@ class ParticleSystem:
             dP = P[b] + P[a] if self.magnitude else P[b] - P[a]
             acc = -self._sum(m * dP / (rho[a] * rho[b]) * W1)
         if self.viscosity == "monaghan":
-            mu = self.hs * (v[a] - v[b]) * r / (r * r + self.eps * self.hs ** 2)
+            approach = (v[a] - v[b]) * r
+            if self.switch:
+                approach = np.minimum(approach, 0.0)
+            mu = self.hs * approach / (r * r + self.eps * self.hs ** 2)
             Pi = -self.alpha * mu / (0.5 * (rho[a] + rho[b]))
             acc = acc - self._sum(m * Pi * W1)
         elif self.viscosity is not None:
@@ -140,6 +146,14 @@ class ParticleSystem:
                 drho = drho + self.D * self._laplacian("brookshaw", rho, rho, r, W1)
             out.append(drho)
         return np.concatenate(out)
+
+    def density_perturbation(self, y):
+        """``rho - rho_bg`` per particle at state ``y``."""
+        n = self.n
+        if self.density == "continuity":
+            return y[2 * n:]
+        r = self.offset + (y[:n][self.a] - y[:n][self.b])
+        return self.m * self.w0 + np.bincount(self.a, weights=self.m * self.kernel.value(r), minlength=n) - self.rho_bg
 
     def _laplacian(self, scheme, u, rho, r, W1):
         a, b = self.a, self.b
@@ -193,11 +207,16 @@ def _forward(modes):
 
 
 def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", background=0.0, viscosity=None,
-               nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, amplitude=1e-4, method="rk4",
-               max_particles=200_000):
+               nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", amplitude=1e-4,
+               method="rk4", max_particles=200_000):
     """Measure the lattice sound wave of length ``K`` (support radii) at spacing ``phi``
-    by direct simulation (keywords as :func:`symsph.sound.wave`); see the module docstring."""
+    by direct simulation (keywords as :func:`symsph.sound.wave`); see the module docstring.
+    Monaghan's viscosity is measured with ``switch="off"`` (acting on every pair): its
+    switch is not linear and cannot be linearised by one step (:func:`sound_decay` runs it)."""
     start = time.perf_counter()
+    if viscosity == "monaghan" and switch != "off":
+        raise DomainError("the switched artificial viscosity (approaching pairs only) is not linear: sound_mode "
+                          "measures it with switch='off'; sound_decay runs the switched term in time")
     kern = as_kernel(kernel)
     density = validate.choice(density, "density", DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", PRESSURES)
@@ -267,3 +286,96 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
                        alpha=alpha, hs=hs, eps=eps, diffusion=diffusion)
     return SoundModeResult(kern.name, formulation, K, phi, K_real, n, waves, method, dt, a, forward,
                            modes, accuracy, time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class SoundDecayResult:
+    """A travelling wave run in time: ``omega`` is the measured forward ``omega/(c k)``
+    (its imaginary part the damping), from a least-squares line through ``log z(t)`` over
+    whole periods, ``z(t) = sum_a (v_a + c rho'_a/rho_bg) exp(-i k x_a)`` the wave's
+    projection (the forward combination)."""
+
+    kernel: str
+    K: float
+    K_realised: float
+    phi: float
+    n_particles: int
+    switch: bool
+    alpha: float
+    amplitude: float
+    periods: float
+    steps: int
+    omega: complex
+    residual: float            # relative rms of the fit
+    seconds: float
+
+
+def _log_fit(z, dt, samples_per_period):
+    """``s`` of ``z(t) ~ c exp(s t)``: a least-squares line through ``log z`` (unwrapped
+    phase) over whole periods, and the relative rms residual.  A wave with a small admixture
+    ``eps`` of the backward wave makes ``log z`` oscillate at twice the frequency with
+    amplitude ``eps``; over whole periods that averages out to ``O(eps / (periods))``
+    of the frequency."""
+    z = np.asarray(z)
+    whole = (len(z) - 1) // samples_per_period * samples_per_period + 1
+    z = z[:whole]
+    t = np.arange(whole) * dt
+    logz = np.log(np.abs(z)) + 1j * np.unwrap(np.angle(z))
+    A = np.stack([np.ones_like(t), t], axis=1)
+    coef, *_ = np.linalg.lstsq(A, logz, rcond=None)
+    fit = A @ coef
+    residual = float(np.sqrt(np.mean(np.abs(np.exp(fit) - z) ** 2)) / np.sqrt(np.mean(np.abs(z) ** 2)))
+    return coef[1], residual
+
+
+def sound_decay(kernel, K, phi, *, density="continuity", pressure="difference", background=0.0,
+                viscosity="monaghan", alpha=1.0, hs=0.5, eps=0.01, switch=True, amplitude=1e-6, periods=3.0,
+                steps_per_period=200, max_particles=20_000):
+    """Run a small travelling sound wave of length ``K`` (support radii) at spacing ``phi``
+    with the nonlinear particle equations (Monaghan's viscosity with or without its
+    switch ``v_ab x_ab < 0``) by RK4 for ``periods`` periods, and measure its complex
+    frequency (:class:`SoundDecayResult`).  The switched term is not linear, so this is a
+    time-domain run, not :func:`sound_mode`'s one-step linearisation; RK4's error in the
+    measured rate is about ``(2 pi / steps_per_period)^4 / 120`` relative (7e-9 at 200)."""
+    start = time.perf_counter()
+    kern = as_kernel(kernel)
+    density = validate.choice(density, "density", DENSITIES)
+    pressure = validate.choice(pressure, "pressure gradient", PRESSURES)
+    if viscosity != "monaghan":
+        raise DomainError("sound_decay runs Monaghan's artificial viscosity (viscosity='monaghan'); "
+                          "the linear terms are measured by sound_mode")
+    background = validate.real(background, "background", lo=0, hi=100)
+    alpha = validate.real(alpha, "alpha", lo=0, hi=1e6)
+    hs = validate.real(hs, "hs", lo=0, lo_open=True, hi=1)
+    eps = validate.real(eps, "eps", lo=0)
+    amplitude = validate.real(amplitude, "amplitude", lo=1e-12, hi=1e-2)
+    periods = validate.real(periods, "periods", lo=0.5, hi=1000)
+    steps_per_period = validate.integer(steps_per_period, "steps_per_period", lo=20, hi=100_000)
+    n, waves, K_real = realise_lattice(K, phi, max_particles)
+    phi = float(phi)
+    system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=background,
+                            viscosity="monaghan", nu=0.0, alpha=alpha, hs=hs, eps=eps, diffusion=0.0,
+                            switch=switch)
+    steps = int(math.ceil(periods * steps_per_period))
+    check_resources(n, system.pairs_per_particle, 4 * steps, f"a {steps}-step travelling-wave run with {n} particles")
+    k = 2.0 * math.pi * waves / system.box
+    x0 = np.arange(n) * phi
+    # the continuum's forward wave xi = a sin(k x - c k t): v = rho'/rho = -a c k cos(k x)
+    xi = amplitude * np.sin(k * x0)
+    v = -amplitude * k * np.cos(k * x0)
+    y = np.concatenate([xi, v] + ([-amplitude * k * np.cos(k * x0) * system.rho_bg]
+                                  if density == "continuity" else []))
+    dt = 2 * math.pi / k / steps_per_period
+    phase = np.exp(-1j * k * x0)
+
+    def project(state):
+        drho = system.density_perturbation(state)
+        return complex((state[n:2 * n] + drho / system.rho_bg) @ phase)
+    z = [project(y)]
+    for _ in range(steps):
+        y = y + increment(system, y, dt, "rk4")
+        z.append(project(y))
+    forward, residual = _log_fit(np.array(z), dt, steps_per_period)
+    omega = complex(1j * forward / k)
+    return SoundDecayResult(kern.name, float(K), K_real, phi, n, bool(switch), alpha, amplitude, periods, steps,
+                            omega, residual, time.perf_counter() - start)

@@ -201,7 +201,11 @@ def section_sound(figs, data):
                        r"the nonlinear equations (no derivation code), a small-amplitude travelling wave, its "
                        r"complex frequency from one step per field with the integrator's error removed. "
                        r"$\Omega$: the derived root from 40-digit lattice sums. The tests require "
-                       r"$10^{-8}$ for every formulation.")
+                       r"$10^{-8}$ for every linear formulation. Monaghan's viscosity with its switch "
+                       r"(approaching pairs only) is not linear: it runs in time "
+                       r"(\texttt{sound\_decay}, RK4, a travelling wave over whole periods), against the averaged "
+                       r"model (the switch's first-harmonic gain $1/2$), whose error is that of the model, not of "
+                       r"the run (marked $^\ast$).")
             out.append(r"\begin{table}[htbp]\centering\scriptsize\caption{Measured against derived $\Omega$.}")
             out.append(r"\begin{tabular}{lrrrlr}\hline formulation & $K$ & $\phi$ & particles & "
                        r"$\Omega_\mathrm{sim}$ & rel. diff. \\ \hline")
@@ -210,7 +214,8 @@ def section_sound(figs, data):
                     continue
                 for r in runs:
                     om = complex(*r["omega_sim"])
-                    out.append(f"{esc(label.rsplit('/', 1)[0])} & {_num(r['K'], 4)} & {_num(r['phi'], 4)} & "
+                    star = "$^\\ast$" if r.get("method", "").startswith("time domain") else ""
+                    out.append(f"{esc(label.rsplit('/', 1)[0])}{star} & {_num(r['K'], 4)} & {_num(r['phi'], 4)} & "
                                f"{r['n_particles']} & ${om.real:.12f}{om.imag:+.3e}i$ & "
                                f"${_num(max(r['relative_difference'], 1e-17), 2)}$ \\\\")
             out.append(r"\hline\end{tabular}\end{table}")

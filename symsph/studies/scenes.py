@@ -621,15 +621,26 @@ def _compute_sound(out, name, kern):
                          "conditions": [list(c) for c in v.conditions]})
         return {"continuum": w.continuum_stability()[0], "spacings": rows}
     if out.kind == "sound_simulation":
-        from ..simulate.sound import sound_mode
-        w = snd.wave(kern, **snd.CATALOGUE[name])
+        from ..simulate.sound import sound_decay, sound_mode
+        f = snd.CATALOGUE[name]
+        w = snd.wave(kern, **f)
+        # a switched artificial viscosity is not linear: a travelling wave run in time, against
+        # the averaged model (its first-harmonic gain); everything else: one linearised step
+        switched = f.get("viscosity") == "monaghan" and f.get("switch", "averaged") == "averaged"
         runs = []
         for Kv, ph in p["points"]:
-            r = sound_mode(kern, float(Kv), float(ph), **snd.CATALOGUE[name])
+            if switched:
+                keys = ("density", "pressure", "background", "alpha", "hs", "eps")
+                r = sound_decay(kern, float(Kv), float(ph), switch=True, **{k: f[k] for k in keys if k in f})
+                accuracy, method = r.residual, "time domain (switched)"
+            else:
+                r = sound_mode(kern, float(Kv), float(ph), **f)
+                accuracy, method = r.accuracy, "linearised step"
             derived = complex(w.omega(r.K_realised, float(ph), precision=40))
             runs.append({"K": r.K_realised, "phi": float(ph), "n_particles": r.n_particles,
                          "omega_sim": [r.omega.real, r.omega.imag], "omega": [derived.real, derived.imag],
-                         "relative_difference": abs(r.omega - derived) / abs(derived), "accuracy": r.accuracy})
+                         "relative_difference": abs(r.omega - derived) / abs(derived), "accuracy": accuracy,
+                         "method": method})
         cache.note(f"simulation:{name}/{kern}", True)
         return runs
     if out.kind == "sound_finite_amplitude":
