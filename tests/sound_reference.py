@@ -100,7 +100,16 @@ def rhs(state, lat, W, f):
     if f["density"] == "continuity":
         for b, r in pairs[a]:
             drho += m * (v[a] - v[b]) * W(r, 1)
-        if f.get("diffusion", 0):
+        if f.get("diffusion", 0) and f.get("delta_sph", "molteni") == "antuono":
+            # Antuono et al.: psi_ab = -2 (rho_b - rho_a) x_ab/x_ab^2 - (g_a + g_b), g the
+            # density gradient renormalised by 1/sum_b (x_b - x_a) W'_ab V_b
+            def grad(c):
+                L = 1 / sum(-r * W(r, 1) * m / rho[b] for b, r in pairs[c])
+                return L * sum((rho[b] - rho[c]) * W(r, 1) * m / rho[b] for b, r in pairs[c])
+            gs = {c: grad(c) for c in {b for b, _ in pairs[a]} | {a}}
+            drho += f["diffusion"] * sum((-2 * (rho[b] - rho[a]) / r - (gs[a] + gs[b])) * W(r, 1) * m / rho[b]
+                                         for b, r in pairs[a])
+        elif f.get("diffusion", 0):
             drho += f["diffusion"] * laplacian("brookshaw", rho, rho, pairs, m, W, a)
     return v[a], acc, drho
 

@@ -101,6 +101,31 @@ def _pysph_rates(x, v, rho, h, n, dx, alpha, summation, c0=1.0, beta=1.0):
     return au, (None if summation else arho)
 
 
+def _pysph_delta_sph_rates(x, v, rho, h, n, dx, delta, c0=1.0):
+    """PySPH's WCSPHScheme with delta_sph (alpha = 0): ContinuityEquation, then
+    GradientCorrection (1D: DWIJ times 1/sum_j V_j (x_j - x_i) DWIJ) in front of
+    ContinuityEquationDeltaSPHPreStep (gradrho), then ContinuityEquationDeltaSPH with the
+    uncorrected DWIJ; MomentumEquation's pressure."""
+    m = 1.0 * dx
+    X = _separations(x, n, dx)
+    r = np.abs(X)
+    inside = (r > 1e-12) & (r < 2 * h)
+    DWIJ = np.where(inside, _pysph_cubic_dwdr(r, h) * X / np.where(inside, r, 1.0), 0.0)
+    VIJ = v[:, None] - v[None, :]
+    Vj = m / rho[None, :]
+    arho = np.sum(m * VIJ * DWIJ, axis=1)
+    L = 1.0 / np.sum(Vj * (-X) * DWIJ, axis=1)                      # GradientCorrection's matrix, 1D
+    gradrho = np.sum((rho[None, :] - rho[:, None]) * (L[:, None] * DWIJ) * Vj, axis=1)
+    HIJ, EPS = h, 0.01 * h * h
+    fac = -2.0 * (rho[None, :] - rho[:, None]) / (r ** 2 + EPS)
+    psi = fac * X - gradrho[:, None] - gradrho[None, :]
+    arho += np.sum(delta * HIJ * c0 * psi * DWIJ * Vj, axis=1)
+    p = _tait(rho, c0)
+    tmp = p[:, None] / rho[:, None] ** 2 + p[None, :] / rho[None, :] ** 2
+    au = np.sum(-m * tmp * DWIJ, axis=1)
+    return au, arho
+
+
 def _mode_matrix(rates, fields, n, dx, wl):
     """``A`` with ``d/dt (X, V[, R]) = A (X, V[, R])`` for the mode ``exp(i k x)``, from
     central differences of the rates at particle 0."""
@@ -165,3 +190,37 @@ def test_sound_forms_refuse_bad_input_in_one_line():
         with pytest.raises(symsph.SymsphError) as info:
             call()
         assert "\n" not in str(info.value) and message in str(info.value)
+
+
+PYSPH_DELTA = "basic_equations.ContinuityEquation+wc.basic.ContinuityEquationDeltaSPH+wc.basic.MomentumEquation"
+
+
+@pytest.mark.parametrize("hdx, wl", [(1.3, 20.0), (2.1, 12.0), (1.0, 7.0)])
+def test_pysph_delta_sph_sound_is_its_loop(hdx, wl):
+    """Antuono et al.'s delta-SPH as PySPH's WCSPHScheme assembles it: the forward wave of the
+    loop's mode matrix is the catalogue's."""
+    s = codes.sound("pysph", PYSPH_DELTA, "CubicSpline", hdx, delta=0.1)
+    n = int(wl) * 4
+    A, k = _mode_matrix(lambda x, v, rho: _pysph_delta_sph_rates(x, v, rho, hdx, n, 1.0, 0.1),
+                        ("x", "v", "rho"), n, 1.0, wl)
+    expected = complex(s.omega(wl))
+    measured = _forward(A, k, expected)
+    assert abs(measured - expected) <= TOLERANCE * abs(expected), (measured, expected)
+
+
+def test_pysph_delta_sph_without_viscosity_grows_at_long_waves():
+    """A finding: EPS = 0.01 HIJ^2 keeps the Laplacian part's continuum bias b_0 < 0 while the
+    gradient part has none, so the renormalised delta-SPH leaves a long-wave anti-diffusion
+    delta h c0 b_0 rho_xx: without an artificial viscosity a long wave grows (slowly), in
+    the catalogue and in PySPH's loop alike."""
+    s = codes.sound("pysph", PYSPH_DELTA, "CubicSpline", 1.3, delta=0.1)
+    assert float(s.wave.D_pde) < 0
+    assert s.wave.lattice_stability(s.phi).verdict == "unstable"
+    wl = 400.0
+    n = int(wl)
+    A, k = _mode_matrix(lambda x, v, rho: _pysph_delta_sph_rates(x, v, rho, 1.3, n, 1.0, 0.1),
+                        ("x", "v", "rho"), n, 1.0, wl)
+    expected = complex(s.omega(wl))
+    growing = _forward(A, k, expected)
+    assert expected.imag > 0 and growing.imag > 0
+    assert abs(growing - expected) <= TOLERANCE * abs(expected)

@@ -17,6 +17,8 @@ FORMULATIONS = [
     dict(density="continuity", pressure="symmetric", viscosity="brookshaw", nu=0.05, background=0.6, diffusion=0.1),
     dict(density="continuity", pressure="difference", viscosity="monaghan", alpha=0.5, hs=0.25, background=1.0,
          switch="off"),
+    dict(density="continuity", pressure="difference", diffusion=0.1, delta_sph="antuono"),
+    dict(density="continuity", pressure="symmetric", background=1.0, diffusion=0.1, delta_sph="antuono"),
 ]
 #: integer and non-integer 1/phi, long and short waves (K = 2 ... 50 support radii)
 LATTICES = [(2.0, 0.125), (10.0, 0.1), (3.7, 0.3), (50.0, 1 / 30), (1.3, 0.13)]

@@ -45,6 +45,9 @@ def _formulations():
     for pressure, background, diss in itertools.product(sy.PRESSURES, (0.0, 1.0), (
             {}, {"viscosity": "brookshaw", "nu": 0.05}, {"viscosity": "monaghan", "alpha": 1.0, "switch": "off"})):
         yield dict(density="continuity", pressure=pressure, background=background, diffusion=0.1, **diss)
+    # Antuono et al.'s delta-SPH (the renormalised density gradient subtracted)
+    for pressure, background in itertools.product(sy.PRESSURES, (0.0, 1.0)):
+        yield dict(density="continuity", pressure=pressure, background=background, diffusion=0.1, delta_sph="antuono")
 
 
 FORMULATIONS = list(_formulations())
@@ -145,7 +148,9 @@ def test_continuum_limit_is_the_pde(f):
     w = sound.wave("wendland_c4", **f)
     got = sp.expand(w.continuum_polynomial.as_expr())
     want = sp.expand(w.exact_polynomial.as_expr())
-    modified = f["pressure"] == "symmetric" and f.get("background") and f.get("diffusion")
+    # (Antuono's delta-SPH vanishes at long waves: no density diffusion, no modified PDE)
+    modified = (f["pressure"] == "symmetric" and f.get("background") and f.get("diffusion")
+                and f.get("delta_sph", "molteni") == "molteni")
     if not modified:
         assert sp.simplify(got - want) == 0
         return

@@ -119,3 +119,14 @@ def test_readme_dissipation_snippet_runs_as_pasted():
     scope = {}
     exec(compile(text[start:text.index("```", start)], "README", "exec"), scope)
     assert scope["rows"][0].N is not None and scope["rows"][0].stable
+
+
+def test_antuono_delta_sph_damps_sound_at_third_order_in_h_over_lambda():
+    """Antuono et al.'s delta-SPH subtracts the renormalised density gradient: its two parts
+    cancel at long waves (no viscosity: nu_eff = 0), leaving a hyper-diffusion k^4, so the
+    decrement per period falls as K^-3 (Molteni & Colagrossi's: K^-1)."""
+    s = spurious_damping("antuono-delta-sph", "wendland_c4", 0.1, [100.0, 1000.0], [0.02])
+    slope = math.log10(s.decrement[0][1] / s.decrement[0][0])
+    assert s.nu_eff == 0 and abs(slope + 3) < 0.01, s.decrement
+    m = spurious_damping("delta-sph", "wendland_c4", 0.1, [100.0, 1000.0], [0.02])
+    assert abs(math.log10(m.decrement[0][1] / m.decrement[0][0]) + 1) < 0.01

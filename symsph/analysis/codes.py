@@ -768,6 +768,29 @@ def _pysph_system(rs, kern, summation, with_viscosity, switch="averaged"):
     return sy.System(name, density, tuple(momentum), continuity, sy.Pde(pde_nu, 0, effective), description=name)
 
 
+def _pysph_delta_sph_system(rs, kern, switch="averaged"):
+    """PySPH's WCSPHScheme with ``delta_sph``: ``ContinuityEquation`` plus
+    ``ContinuityEquationDeltaSPH``, whose density gradient is ``ContinuityEquationDeltaSPHPreStep``
+    corrected by ``GradientCorrection`` (Antuono et al.'s renormalised gradient), with
+    ``delta HIJ c0`` and ``EPS = 0.01 HIJ^2``; ``MomentumEquation`` for the pressure and
+    its Monaghan viscosity (``alpha``; the scheme sets it to 0 when delta-SPH is on and adds
+    ``MomentumEquationDeltaSPH``, a separate catalogue entry)."""
+    hs = sp.Rational(1, rs) if isinstance(rs, int) else 1 / sp.nsimplify(rs)
+    pressure = sy.Term(-sy.m * (sy.P_a / sy.rho_a ** 2 + sy.P_b / sy.rho_b ** 2) * dW(1), name="pressure:pysph")
+    momentum = (pressure, sy.monaghan_term(hs, sp.Rational(1, 100), switch))
+    continuity = (sy.Term(sy.m * (sy.v_a - sy.v_b) * dW(1), name="density:pysph"),
+                  *sy.antuono_delta_sph_terms(eps=hs ** 2 / 100, coefficient=sy.D * hs))
+    name = f"pysph:continuity/antuono-delta-sph/monaghan/rs={rs}" + ("/switch=off" if switch == "off" else "")
+    # the two parts cancel at long waves but for EPS: the regularised Laplacian part keeps its
+    # continuum bias b_0 (LaminarViscosity's operator), a density diffusion (delta/rs) b_0 in c h
+    # that the PDE takes as the term's own long-wave limit (the artificial viscosity keeps its own)
+    laminar = operator("pysph", "wc.viscosity.LaminarViscosity",
+                       next(n for n, ck in PYSPH_KERNELS.items() if get_kernel(ck.symsph) == kern), 1.0, nu=1.0)
+    bias = orders(laminar.scheme, laminar.kernel).continuum_bias or 0
+    return sy.System(name, "continuity", momentum, continuity,
+                     sy.Pde(sy.EFFECTIVE, sy.D * hs * bias, "viscosity:monaghan"), description=name)
+
+
 def _dualsphysics_system(rs, kern, switch="averaged"):
     """DualSPHysics (``JSphCpu.cpp``, ``InteractionForcesFluid``): continuity
     ``rho_a sum m_b/rho_b v_ab . grad W``, pressure ``(p_a + p_b)/(rho_a rho_b)``, the
@@ -826,6 +849,19 @@ SOUND_FORMS = {
              "its first-harmonic gain 1/2",
              "linearised about the lattice's own summation density rho_hat, with TaitEOS's rho0 = rho_hat (with "
              "rho0 = m/dx instead, Tait's law adds a background pressure c^2 (rho_hat - rho0))")),
+        "basic_equations.ContinuityEquation+wc.basic.ContinuityEquationDeltaSPH+wc.basic.MomentumEquation":
+            _SoundForm(
+                _pysph_delta_sph_system, {"alpha": (sy.alpha, 0.0), "delta": (sy.D, 0.1)},
+                "pysph/sph/wc/basic.py, ContinuityEquationDeltaSPHPreStep.loop (d_gradrho += (rho_j - rho_i) DWIJ "
+                "Vj, DWIJ corrected by kernel_correction.GradientCorrection) and ContinuityEquationDeltaSPH.loop "
+                "(d_arho += delta HIJ c0 psi.DWIJ Vj, psi = -2 (rho_j - rho_i) XIJ/(R2IJ + EPS) - gradrho_i - "
+                "gradrho_j); pysph/sph/scheme.py, WCSPHScheme.get_equations (delta_sph: GradientCorrectionPreStep, "
+                "then GradientCorrection + ContinuityEquationDeltaSPHPreStep, then ContinuityEquation + "
+                "ContinuityEquationDeltaSPH; MomentumEquation with alpha = 0)",
+                ("Antuono et al.'s renormalised delta-SPH: its two parts cancel at long waves, so it damps sound "
+                 "at fourth order in k (a hyper-diffusion), not like a viscosity",
+                 "alpha defaults to 0, as WCSPHScheme sets it with delta_sph (its artificial viscosity is then "
+                 "MomentumEquationDeltaSPH's); the switch as in MomentumEquation")),
     },
     "dualsphysics": {
         "Artificial+DDT": _SoundForm(

@@ -1295,7 +1295,7 @@ _memo: dict = {}
 
 
 def wave(kernel, density="summation", pressure="symmetric", background=0.0, viscosity=None, nu=0.0,
-         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged"):
+         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni"):
     """The :class:`Wave` of a built-in formulation (memoised).
 
     ``background = P_bg/(rho_bg c^2)`` (0: weakly compressible without background pressure,
@@ -1303,7 +1303,9 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
     scheme (with ``nu = nu/(c h)``) or ``"monaghan"`` (``alpha``, smoothing length ``hs``
     in support radii, ``eps``, and its switch: ``"averaged"``, Monaghan's own, acting on
     approaching pairs only, linearised through its first-harmonic gain; ``"off"``, acting
-    on every pair); ``diffusion = D/(c h)``: delta-SPH (continuity only)."""
+    on every pair); ``diffusion = D/(c h)``: delta-SPH (continuity only), Molteni &
+    Colagrossi's (``delta_sph="molteni"``, ``D L_brookshaw(rho)``) or Antuono et al.'s with
+    the renormalised density gradient subtracted (``"antuono"``)."""
     kern = get_kernel(kernel)
     density = validate.choice(density, "density", sy.DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", sy.PRESSURES)
@@ -1319,7 +1321,9 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
     if diffusion > 0 and density != "continuity":
         raise DomainError("diffusion (delta-SPH) acts in the continuity equation: use density='continuity'")
     switch = validate.choice(switch, "switch", sy.SWITCHES)
-    system = sy.formulation(density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps, switch=switch)
+    delta_sph = validate.choice(delta_sph, "delta_sph", sy.DELTA_SPH_FORMS)
+    system = sy.formulation(density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps, switch=switch,
+                            delta_sph=delta_sph)
     values = {sy.beta: background}
     if viscosity == "monaghan":
         values[sy.alpha] = alpha
@@ -1351,6 +1355,8 @@ CATALOGUE = {
     "continuity/difference/delta-sph": dict(density="continuity", pressure="difference", diffusion=0.1),
     "continuity/symmetric/P_bg=1/delta-sph": dict(density="continuity", pressure="symmetric", background=1.0,
                                                   diffusion=0.1),
+    "continuity/difference/antuono-delta-sph": dict(density="continuity", pressure="difference", diffusion=0.1,
+                                                    delta_sph="antuono"),
 }
 
 

@@ -45,8 +45,8 @@ from ..core.errors import DomainError, SchemeError, UnknownNameError
 from ..definitions import systems as sy
 from ..definitions.systems import VISCOSITIES
 
-__all__ = ["MODELS", "calibrated_wave", "cheapest_dissipation", "CheapestRow", "spurious_damping",
-           "SpuriousDamping", "decrement_coefficient"]
+__all__ = ["MODELS", "SHOCK_CAPTURING", "calibrated_wave", "cheapest_dissipation", "CheapestRow",
+           "spurious_damping", "SpuriousDamping", "decrement_coefficient"]
 
 #: the dissipation models, by name
 MODELS = tuple(f"viscosity:{v}" for v in VISCOSITIES if v and v != "monaghan") + ("monaghan", "delta-sph")
@@ -195,17 +195,25 @@ def decrement_coefficient(w):
     return 2 * math.pi ** 2 * float(w.nu_pde + w.D_pde)
 
 
+#: the shock-capturing terms of :func:`spurious_damping`
+SHOCK_CAPTURING = ("monaghan", "delta-sph", "antuono-delta-sph")
+
+
 def spurious_damping(model, kernel, strength, K_values, phi_values, hs=0.5, eps=0.01):
-    """:class:`SpuriousDamping` of ``"monaghan"`` (``strength = alpha``) or ``"delta-sph"``
-    (``strength = delta``, ``D = delta hs c``) on the base formulation."""
+    """:class:`SpuriousDamping` of ``"monaghan"`` (``strength = alpha``), ``"delta-sph"``
+    (``strength = delta``, ``D = delta hs c``) or ``"antuono-delta-sph"`` (Antuono et al.'s
+    renormalised form, the same ``D``; not a viscosity: its long-wave limit vanishes, so
+    ``nu_eff = 0`` and its decrement falls faster than ``1/K``) on the base formulation."""
     from .sound import wave
-    if model not in ("monaghan", "delta-sph"):
-        raise UnknownNameError("shock-capturing model", model, ("monaghan", "delta-sph"))
+    if model not in SHOCK_CAPTURING:
+        raise UnknownNameError("shock-capturing model", model, SHOCK_CAPTURING)
     strength = validate.real(strength, "strength", lo=0, hi=1e6)
     if not strength > 0:
         raise DomainError("strength must be positive")
     if model == "monaghan":
         w = wave(kernel, viscosity="monaghan", alpha=strength, hs=hs, eps=eps, **BASE)
+    elif model == "antuono-delta-sph":
+        w = wave(kernel, diffusion=strength * hs, delta_sph="antuono", **BASE)
     else:
         w = wave(kernel, diffusion=strength * hs, **BASE)
     Ks = [float(validate.wavelength(v)) for v in np.atleast_1d(K_values)]

@@ -120,8 +120,13 @@ def _conditions(w):
         expr = sp.re(expr) if expr.has(sp.I) else expr
         zero = expr == 0
         cont = sp.expand(expr.subs({y: 1 for y in w._Y}))
-        if zero or cont == 0:
+        if zero:
             order = 1
+        elif cont == 0:
+            # the long-wave parts cancel between blocks (Antuono's delta-SPH: a Laplacian
+            # minus the divergence of a renormalised gradient): the order of the zero at
+            # theta = 0 is read off the lattice itself (_zero_order)
+            order = None
         else:
             num = sp.Poly(sp.numer(sp.together(cont)), k)
             order = min(m[0] for m in num.monoms())
@@ -137,7 +142,8 @@ def _conditions(w):
         if den.free_symbols & set(moving):
             raise SchemeError(f"{w.system.name}: condition {name} divides by a wavenumber-dependent block")
         degree = sp.Poly(num, *moving).total_degree() if moving and num != 0 else 0
-        out.append(_Condition(name, sp.lambdify((k,) + tuple(w._Y), expr, "numpy"), max(order, 1), zero, degree))
+        out.append(_Condition(name, sp.lambdify((k,) + tuple(w._Y), expr, "numpy"),
+                              None if order is None else max(order, 1), zero, degree))
     w.__dict__["_hurwitz"] = out
     return out
 
@@ -175,10 +181,24 @@ def _cosine_coefficients(values):
     return a
 
 
+def _zero_order(w, cnd, ph):
+    """``p`` with ``f ~ theta^(2 p)`` at ``theta -> 0`` for a condition whose long-wave parts
+    cancel: from ``f`` at ``theta = 0.02, 0.01`` (a ratio ``4^p``; the blocks are accurate to
+    rounding relative to themselves, and the cancelled part is far above it there)."""
+    theta = np.array([0.02, 0.01])
+    Kv = 2 * math.pi * ph / theta
+    Y, _ = w._blocks_at(Kv, np.full_like(Kv, ph))
+    f = np.abs(np.asarray(cnd.function(theta / ph, *Y), dtype=complex).real * np.ones_like(theta))
+    if not np.all(f > 0):
+        return 1
+    return max(1, int(round(math.log(f[0] / f[1], 4))))
+
+
 def lattice_stability(w, phi_value):
     """The certified :class:`LatticeStability` of wave ``w`` at spacing ``phi``."""
     ph = float(validate.spacing(phi_value))
-    conditions = _conditions(w)
+    conditions = [c if c.zero_order is not None else c._replace(zero_order=_zero_order(w, c, ph))
+                  for c in _conditions(w)]
     N = math.ceil(1 / ph) + 1
     # the transform is exact for degree below G, and a degree bound beyond G/2 could alias
     # into the low half: G > 2 x (bound) rules both out; the tail test is then a check

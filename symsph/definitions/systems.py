@@ -43,7 +43,8 @@ from .schemes import W, dW, dx, h, x_ab
 
 __all__ = ["v_a", "v_b", "rho_a", "rho_b", "P_a", "P_b", "g_a", "g_b", "m", "c", "beta", "nu", "alpha", "D",
            "x_ab", "dW", "h", "Term", "Pde", "System", "formulation", "DENSITIES", "PRESSURES", "VISCOSITIES",
-           "SUMMATION_DENSITY", "CONTINUITY", "PARAMETERS", "EFFECTIVE", "SWITCHES"]
+           "SUMMATION_DENSITY", "CONTINUITY", "PARAMETERS", "EFFECTIVE", "SWITCHES", "L_a", "DELTA_SPH_FORMS",
+           "antuono_delta_sph_terms", "RENORMALISATION"]
 
 v_a, v_b = sp.symbols("v_a v_b", real=True)
 rho_a, rho_b = sp.symbols("rho_a rho_b", positive=True)
@@ -55,11 +56,14 @@ beta = sp.Symbol("beta", nonnegative=True)         # background pressure P_bg / 
 nu = sp.Symbol("nu", nonnegative=True)             # kinematic viscosity / (c h)
 alpha = sp.Symbol("alpha", nonnegative=True)       # Monaghan's artificial-viscosity coefficient
 D = sp.Symbol("D", nonnegative=True)               # density diffusivity / (c h)
+#: the 1D renormalisation factor of a kernel gradient at particle a,
+#: ``L_a = [sum_b (x_b - x_a) W'_ab V_b]^-1`` (Antuono et al.'s matrix in one dimension)
+L_a = sp.Symbol("L_a", positive=True)
 
 #: the symbolic parameters a system may carry (values are given when it is evaluated)
 PARAMETERS = (beta, nu, alpha, D)
 _FIELDS = {v_a, v_b, rho_a, rho_b, P_a, P_b, g_a, g_b}
-_ALLOWED = _FIELDS | {x_ab, m, c, h, dx} | set(PARAMETERS)
+_ALLOWED = _FIELDS | {x_ab, m, c, h, dx, L_a} | set(PARAMETERS)
 
 #: marks a PDE coefficient that is the long-wave limit of a term's own symbol
 #: (the effective viscosity of artificial viscosity)
@@ -220,6 +224,34 @@ def delta_sph_term():
     return laplacian_term("brookshaw", rho_a, rho_b, D, "diffusion:delta-sph")
 
 
+#: ``1/L_a``: the sum whose inverse renormalises a kernel gradient (``sum_b (x_b - x_a) W'_ab
+#: m/rho_b``; 1 in the continuum: ``-int x W'(x) dx = int W = 1``)
+RENORMALISATION = Term(-x_ab * dW(1) * m / rho_b, name="renormalisation")
+
+#: the delta-SPH density diffusions: Molteni & Colagrossi (2009) and Antuono et al. (2010) /
+#: Marrone et al. (2011), whose diffusive term subtracts the renormalised density gradient
+DELTA_SPH_FORMS = ("molteni", "antuono")
+
+
+def antuono_delta_sph_terms(eps=0, coefficient=D):
+    """Antuono et al.'s delta-SPH density diffusion (continuity equation), as PySPH's
+    ``ContinuityEquationDeltaSPH`` with ``ContinuityEquationDeltaSPHPreStep``:
+    ``D sum_b psi_ab W'_ab V_b`` with ``psi_ab = -2 (rho_b - rho_a) x_ab/(x_ab^2 + eps h^2)
+    - (g_a + g_b)`` and ``g_a = L_a sum_b (rho_b - rho_a) W'_ab V_b`` the renormalised
+    density gradient (``V_b = m/rho_b``, ``D = delta h c``).  Returns the two terms (the
+    second applies a neighbour sum to the gradient's output).  In the continuum both parts
+    tend to ``D rho_xx``: the term is of higher order (a hyper-diffusion), which is its
+    point (no diffusion of the hydrostatic density).  ``coefficient``: what multiplies the
+    sum (``D`` by default; a code's ``delta h c0`` in its own ``h``)."""
+    eps, D_ = sp.sympify(eps), sp.sympify(coefficient)
+    volume = m / rho_b
+    laplacian = Term(D_ * (-2) * (rho_b - rho_a) * x_ab * dW(1) * volume / (x_ab ** 2 + eps * h ** 2),
+                     name="diffusion:antuono-laplacian")
+    gradient = Term(L_a * (rho_b - rho_a) * dW(1) * volume, name="renormalised density gradient")
+    correction = Term(-D_ * (g_a + g_b) * dW(1) * volume, operand=gradient, name="diffusion:antuono-gradient")
+    return laplacian, correction
+
+
 def _rational(value, what, lo=None, lo_open=False, hi=None):
     """A float parameter that enters the lattice sums, as an exact rational."""
     value = validate.real(value, what, lo=lo, lo_open=lo_open, hi=hi)
@@ -227,12 +259,13 @@ def _rational(value, what, lo=None, lo_open=False, hi=None):
 
 
 def formulation(density="summation", pressure="symmetric", viscosity=None, diffusion=False, hs=0.5, eps=0.01,
-                switch="averaged"):
+                switch="averaged", delta_sph="molteni"):
     """The built-in :class:`System` for a choice of density, pressure gradient and
     dissipation.  ``viscosity``: ``None``, one of the Laplacian schemes (physical
     viscosity ``nu L(v)``) or ``"monaghan"`` (artificial viscosity with smoothing length
     ``hs`` support radii and ``eps``, its switch ``switch``: see :data:`SWITCHES`);
-    ``diffusion``: delta-SPH density diffusion in the continuity equation.  The coefficients (``nu``, ``alpha``, ``D``, ``beta``) stay
+    ``diffusion``: delta-SPH density diffusion in the continuity equation, in the form
+    ``delta_sph`` (:data:`DELTA_SPH_FORMS`).  The coefficients (``nu``, ``alpha``, ``D``, ``beta``) stay
     symbolic; their values are given when the system is evaluated."""
     if density not in DENSITIES:
         raise UnknownNameError("density", density, DENSITIES)
@@ -258,8 +291,14 @@ def formulation(density="summation", pressure="symmetric", viscosity=None, diffu
     continuity = [CONTINUITY] if density == "continuity" else []
     pde_D = sp.Integer(0)
     if diffusion:
-        continuity.append(delta_sph_term())
-        pde_D = D
-        parts.append("delta-sph")
+        if delta_sph == "molteni":
+            continuity.append(delta_sph_term())
+            pde_D = D
+            parts.append("delta-sph")
+        elif delta_sph == "antuono":
+            continuity.extend(antuono_delta_sph_terms())
+            parts.append("antuono-delta-sph")            # a higher-order term: the PDE is inviscid
+        else:
+            raise UnknownNameError("delta-SPH form", delta_sph, DELTA_SPH_FORMS)
     return System("/".join(parts), density, tuple(momentum), tuple(continuity),
                   Pde(pde_nu, pde_D, effective), description=", ".join(parts))

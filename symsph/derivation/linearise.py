@@ -160,6 +160,14 @@ def _first_order(summand, fields):
     differentiable at rest; it enters through its first-harmonic gain
     (:func:`average_switches`)."""
     expr = average_switches(_eos(summand))
+    if expr.has(sy.L_a):
+        # the renormalisation enters at its value at rest (a lattice sum, put in by
+        # _linearise); its own perturbation would need the sum it multiplies at rest, which
+        # must vanish (a gradient of a field at rest)
+        at_rest = sp.diff(expr, sy.L_a).xreplace(_BACKGROUND)
+        if not _odd_part_vanishes(at_rest) and sp.simplify(at_rest) != 0:
+            raise SchemeError(f"summand {summand}: the renormalisation L_a multiplies a sum that does not vanish "
+                              "at rest, so its own perturbation would enter (not linearised)")
     lin = sp.diff(expr, sch.x_ab).xreplace(_BACKGROUND) * (_X_a - _X_b)
     for name, (fa, fb) in (("v", (sy.v_a, sy.v_b)), ("rho", (sy.rho_a, sy.rho_b)), ("g", (sy.g_a, sy.g_b))):
         if name not in fields:
@@ -327,6 +335,11 @@ def _linearise(system):
         for field_name, symbol in _term_symbols(term, registry, fields).items():
             A[index["rho"], index[field_name]] += symbol
     A = A.applyfunc(sp.expand)
+    if A.has(sy.L_a):
+        # L_a at rest: the inverse of sum_b (x_b - x_a) W'_ab V_b, a lattice sum (V_b = dx/R)
+        rest = sch.NeighbourSum(-sch.x_ab * sch.dW(1) * sch.dx * sch.u_a)
+        A = A.subs(sy.L_a, R / block_symbol_of(rest, registry, "renormalisation [background]"))
+        A = A.applyfunc(sp.expand)
     if system.density == "summation":
         A = A.subs(R, density_block)              # the background is the lattice's own density
     else:

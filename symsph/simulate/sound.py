@@ -61,7 +61,7 @@ class ParticleSystem:
     the lattice part ``j dx`` exact (so pairs ``j`` and ``-j`` cancel at rest)."""
 
     def __init__(self, kern, n, phi, *, density, pressure, background, viscosity, nu, alpha, hs, eps,
-                 diffusion, reach=1e-9, switch=False):
+                 diffusion, reach=1e-9, switch=False, delta_sph="molteni"):
         self.kernel = kern
         self.n, self.dx = n, phi
         self.m = phi
@@ -80,6 +80,7 @@ class ParticleSystem:
             background, nu, alpha, hs, eps, diffusion)
         # Monaghan's switch: Pi_ab acts on approaching pairs only (v_ab x_ab < 0)
         self.switch = bool(switch)
+        self.delta_sph = delta_sph
         self.fields = ("x", "v") if density == "summation" else ("x", "v", "rho")
         self.w0 = float(kern.value(0.0))
         self.w2_0 = float(kern.value(0.0, 2))
@@ -142,7 +143,15 @@ class ParticleSystem:
         out = [v, acc]
         if self.density == "continuity":
             drho = self._sum(m * (v[a] - v[b]) * W1)
-            if self.D:
+            if self.D and self.delta_sph == "antuono":
+                # Antuono et al. (2010): D sum_b psi_ab W'_ab V_b, psi_ab = -2 (rho_b - rho_a) x_ab/x_ab^2
+                # - (g_a + g_b), g the gradient renormalised by L_a = 1/sum_b (x_b - x_a) W'_ab V_b
+                Vb = m / rho[b]
+                L = 1.0 / self._sum(-r * W1 * Vb)
+                grad = L * self._sum((rho[b] - rho[a]) * W1 * Vb)
+                psi = -2.0 * (rho[b] - rho[a]) / r - (grad[a] + grad[b])
+                drho = drho + self.D * self._sum(psi * W1 * Vb)
+            elif self.D:
                 drho = drho + self.D * self._laplacian("brookshaw", rho, rho, r, W1)
             out.append(drho)
         return np.concatenate(out)
@@ -207,8 +216,8 @@ def _forward(modes):
 
 
 def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", background=0.0, viscosity=None,
-               nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", amplitude=1e-4,
-               method="rk4", max_particles=200_000):
+               nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni",
+               amplitude=1e-4, method="rk4", max_particles=200_000):
     """Measure the lattice sound wave of length ``K`` (support radii) at spacing ``phi``
     by direct simulation (keywords as :func:`symsph.sound.wave`); see the module docstring.
     Monaghan's viscosity is measured with ``switch="off"`` (acting on every pair): its
@@ -238,7 +247,8 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
     K, phi = float(K), float(phi)
     system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=background,
                             viscosity=viscosity, nu=nu, alpha=alpha if viscosity == "monaghan" else 0.0, hs=hs,
-                            eps=eps, diffusion=diffusion)
+                            eps=eps, diffusion=diffusion,
+                            delta_sph=validate.choice(delta_sph, "delta_sph", ("molteni", "antuono")))
     nfield = len(system.fields)
     stages = {"euler": 1, "rk2": 2, "rk4": 4}[method]
     check_resources(n, system.pairs_per_particle, 4 * nfield * stages * (2 if viscosity == "nested" else 1),
@@ -283,7 +293,7 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
     nonlinear = spread * a / max(float(np.max(np.abs(G))), 1e-300)
     accuracy = rounding + nonlinear
     formulation = dict(density=density, pressure=pressure, background=background, viscosity=viscosity, nu=nu,
-                       alpha=alpha, hs=hs, eps=eps, diffusion=diffusion)
+                       alpha=alpha, hs=hs, eps=eps, diffusion=diffusion, delta_sph=delta_sph)
     return SoundModeResult(kern.name, formulation, K, phi, K_real, n, waves, method, dt, a, forward,
                            modes, accuracy, time.perf_counter() - start)
 
