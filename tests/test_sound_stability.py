@@ -102,7 +102,7 @@ def test_a_narrow_long_wave_band_is_found_near_the_delta_sph_threshold():
     threshold below ``nu = 0.0999`` (stable there although the continuum is not)."""
     w = sound.wave("wendland_c4", density="continuity", pressure="symmetric", background=1.0,
                    viscosity="brookshaw", nu=0.0999, diffusion=0.1)
-    assert w.continuum_stability()[0] == "unstable"
+    assert w.long_wave_stability()[0] == "unstable" and w.continuum_stability().verdict == "unstable"
     v = w.lattice_stability(0.1)
     assert v.verdict == "unstable"
     g, th, scale = brute_growth(w, 0.1, points=200001)
@@ -113,7 +113,7 @@ def test_a_narrow_long_wave_band_is_found_near_the_delta_sph_threshold():
     assert g <= 1e-9 * scale
     above = sound.wave("wendland_c4", density="continuity", pressure="symmetric", background=1.0,
                        viscosity="brookshaw", nu=0.1001, diffusion=0.1)
-    assert above.continuum_stability()[0] == "damped"
+    assert above.long_wave_stability()[0] == "damped"
     assert all(above.lattice_stability(ph).verdict == "stable" for ph in (0.25, 0.1, 1 / 30))
 
 
@@ -187,9 +187,58 @@ def test_continuum_verdict_does_not_depend_on_how_the_constants_are_written(scal
                   * (Omega ** 2 + sp.I * sp.erf(3) * ksym * Omega / 20 - sp.erf(3)))
     poly = sp.Poly(P, Omega, domain="EX")
     stand_in = types.SimpleNamespace(degree=4, _continuum_exprs=[poly.coeff_monomial(Omega ** n) for n in range(5)])
-    assert Wave.continuum_stability(stand_in)[0] == "unstable"
+    assert Wave.long_wave_stability(stand_in)[0] == "unstable"
     exact = sp.Poly(sp.expand(sp.sympify(scale) * (Omega ** 2 - 1) * (Omega ** 2 + sp.I * ksym * Omega / 20 - 1)),
                     Omega)
     rational = types.SimpleNamespace(degree=4, _continuum_exprs=[exact.coeff_monomial(Omega ** n) for n in range(5)])
     if scale == "1":
-        assert Wave.continuum_stability(rational)[0] == "unstable"
+        assert Wave.long_wave_stability(rational)[0] == "unstable"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kernel", ["gaussian", "quartic_spline"])
+def test_continuum_instability_over_K_is_the_fine_lattices_limit(kernel):
+    """With a background pressure the truncated Gaussian and the quartic spline grow in the
+    SPH continuum at finite K although the long-wave relation is neutral.  The continuum's
+    growth rate at the reported K is the limit of the lattice's (lattice sums, not the
+    continuum integrals) as phi -> 0 at non-integer 1/phi: the difference falls like phi."""
+    w = sound.wave(kernel, density="summation", pressure="symmetric", background=1.0)
+    c = w.continuum_stability()
+    assert w.long_wave_stability()[0] == "neutral"
+    assert c.verdict == "unstable" and c.certified and c.bands
+    K = c.K_at_max_growth
+    assert any(lo <= K <= hi for lo, hi in c.bands)
+    assert c.max_growth == pytest.approx(w.continuum_growth(K), rel=1e-12)
+    diffs = []
+    for inv_phi in (400.37, 800.37, 1600.37):
+        ph = 1 / inv_phi
+        modes = w.modes(K, ph)
+        diffs.append(abs(float(np.max(2 * np.pi / K * modes.imag)) - c.max_growth))
+    assert diffs[2] < diffs[1] < diffs[0] and diffs[2] < 1e-2 * c.max_growth
+    # and outside every band the continuum does not grow
+    for lo, hi in c.bands[:3]:
+        for K_out in (0.9 * lo, 1.1 * hi):
+            if not any(a <= K_out <= b for a, b in c.bands) and K_out > 0.01:
+                assert w.continuum_growth(K_out) <= 1e-7 * 2 * np.pi / K_out
+
+
+@pytest.mark.slow
+def test_the_gaussian_continuum_grows_at_every_short_wave():
+    """A finding: the Gaussian's growth with a background pressure does not stop at a finite
+    band; it tends to a constant rate as K -> 0 (the W'' block tends to int W'' = W'(1-) < 0,
+    the jump's share), confirmed from 50-digit continuum blocks at K = 0.01."""
+    from symsph.analysis.sound_stability import _confirm_growth
+    w = sound.wave("gaussian", density="summation", pressure="symmetric", background=1.0)
+    c = w.continuum_stability()
+    assert c.bands[0][0] <= 2.1e-5 and c.bands[0][1] > 0.3
+    rates = w.continuum_growth(np.array([0.05, 0.01, 1e-3]))
+    assert np.all(rates > 0.1) and np.ptp(rates) < 0.01
+    assert _confirm_growth(w, 0.01)
+
+
+def test_a_polynomial_kernel_continuum_without_growth_is_stable():
+    w = sound.wave("wendland_c4", density="summation", pressure="symmetric", background=1.0)
+    c = w.continuum_stability()
+    assert c.verdict == "stable" and c.long_wave == "neutral" and c.bands == () and c.max_growth == 0.0
+    K = np.geomspace(0.01, 1e4, 20000)
+    assert np.all(w.continuum_growth(K) <= 1e-7 * 2 * np.pi / K)

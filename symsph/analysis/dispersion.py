@@ -131,23 +131,27 @@ class Dispersion:
     def _reference(self):
         return ReferenceEvaluator(self.concrete)
 
-    def multiplier(self, K_value, phi_value, precision=None):
+    def multiplier(self, K_value, phi_value, precision=None, edge="exclude"):
         """``M(K, phi)``: float64 (broadcasting), or mpmath at ``precision`` digits.
+        ``edge``: whether a neighbour exactly at ``q = 1`` interacts (``"include"``, with the
+        kernel's inside limits) or not (``"exclude"``); see :data:`symsph.core.validate.EDGES`.
 
         Inputs are checked before any work (:func:`symsph.core.validate.resolution`)."""
         Kv, ph = validate.resolution(K_value, phi_value)
+        edge = validate.edge(edge)
         if precision is not None:
             validate.precision(precision)
-            return self._reference.evaluate(Kv, ph, precision, "multiplier")
-        return self.evaluator.multiplier(Kv, ph)
+            return self._reference.evaluate(Kv, ph, precision, "multiplier", edge)
+        return self.evaluator.multiplier(Kv, ph, edge)
 
-    def error(self, K_value, phi_value, precision=None):
+    def error(self, K_value, phi_value, precision=None, edge="exclude"):
         """``B = M - 1`` without cancellation: float64, or mpmath at ``precision`` digits."""
         Kv, ph = validate.resolution(K_value, phi_value)
+        edge = validate.edge(edge)
         if precision is not None:
             validate.precision(precision)
-            return self._reference.evaluate(Kv, ph, precision, "error")
-        return self.evaluator.error(Kv, ph)
+            return self._reference.evaluate(Kv, ph, precision, "error", edge)
+        return self.evaluator.error(Kv, ph, edge)
 
     @property
     def continuum_evaluator(self):

@@ -49,7 +49,7 @@ from ..derivation.linearise import Omega, k, linearise, pde_polynomial
 from ..numeric.evaluator import Evaluator
 from ..numeric.reference import ReferenceEvaluator
 from .dispersion import EVALUATOR_DEPEND
-from .sound_stability import lattice_stability
+from .sound_stability import continuum_stability, lattice_stability
 
 __all__ = ["Wave", "wave", "NormalisedBlock", "SoundOrders", "SoundStability", "SOUND_DEPEND", "CATALOGUE",
            "STABILITY_SPACINGS", "catalogue_orders", "catalogue_stability", "catalogue_entry"]
@@ -137,10 +137,12 @@ _PARAMETER_NAMES = {sy.beta: "background", sy.nu: "nu", sy.alpha: "alpha", sy.D:
 class Wave:
     """The sound wave of one (system, kernel, parameter values); see the module docstring."""
 
-    def __init__(self, system, kern, values):
+    def __init__(self, system, kern, values, edge="exclude"):
         self.system = system
         self.kernel = kern
         self.values = dict(values)
+        #: the convention for a neighbour exactly at q = 1 (:data:`symsph.core.validate.EDGES`)
+        self.edge = edge
         self.linear = linearise(system)
         self.states = self.linear.states
         self.blocks = [NormalisedBlock(b, kern) for b in self.linear.blocks]
@@ -195,7 +197,8 @@ class Wave:
         self._coefficient_exprs, self._exact_exprs = coeffs, exact
 
     def __repr__(self):
-        return f"<Wave {self.system.name} x {self.kernel.name} {self.values}>"
+        edge = ", edge=include" if self.edge == "include" else ""
+        return f"<Wave {self.system.name} x {self.kernel.name} {self.values}{edge}>"
 
     @property
     def residue_modulus(self):
@@ -218,8 +221,8 @@ class Wave:
 
     # -- numbers ----------------------------------------------------------------------
     def _blocks_at(self, Kv, ph):
-        Y = [blk.evaluator.multiplier(Kv, ph) for blk in self.blocks]
-        b = [blk.evaluator.error(Kv, ph) for blk in self.blocks]
+        Y = [blk.evaluator.multiplier(Kv, ph, self.edge) for blk in self.blocks]
+        b = [blk.evaluator.error(Kv, ph, self.edge) for blk in self.blocks]
         return Y, b
 
     def _coefficients(self, Kv, ph, blocks=None):
@@ -437,7 +440,7 @@ class Wave:
             memo[key] = lattice_stability(self, key)
         return memo[key]
 
-    def continuum_stability(self):
+    def long_wave_stability(self):
         """Routh--Hurwitz on the long-wave limit of the SPH relation (every block at its
         continuum limit), exact in ``k``: ``(verdict, conditions)`` with ``conditions`` the
         Hurwitz determinants (polynomials in ``k``) and ``verdict`` one of ``"damped"`` (every
@@ -533,6 +536,26 @@ class Wave:
                 stable = False
         return ("damped" if stable else "unstable"), conditions
 
+    def continuum_stability(self):
+        """The SPH continuum (``dx -> 0`` at fixed ``h``) over every ``K``: a
+        :class:`ContinuumStability` (see :func:`continuum_stability`; the long-wave
+        verdict alone is :meth:`long_wave_stability`)."""
+        memo = self.__dict__.get("_continuum_verdict")
+        if memo is None:
+            memo = self.__dict__["_continuum_verdict"] = continuum_stability(self)
+        return memo
+
+    def continuum_growth(self, K_value):
+        """The largest ``Im omega h/c`` of any mode of the SPH continuum relation at ``K``
+        (float64, broadcasting; positive: a mode grows)."""
+        Kv = validate.wavelength(K_value)
+        flat = np.ascontiguousarray(Kv.ravel())
+        b = [blk.evaluator.continuum_minus_one(flat) for blk in self.blocks]
+        a, _, _ = self._coefficients(flat, np.zeros_like(flat), ([1.0 + x for x in b], b))
+        roots = self._roots(a)
+        out = np.max((2 * np.pi / flat)[:, None] * roots.imag, axis=-1).reshape(Kv.shape)
+        return out if out.ndim else float(out)
+
     def dt_max(self, phi_value, method="rk4", samples=2000):
         """The largest explicit step ``dt c/h`` for which every mode of every resolvable
         wave at this spacing is inside the integrator's stability region (a dense scan in
@@ -559,7 +582,13 @@ class Wave:
     # -- orders ----------------------------------------------------------------------------
     @functools.cached_property
     def orders(self):
-        """The :class:`SoundOrders` of this wave (derived; see :func:`_derive_orders`)."""
+        """The :class:`SoundOrders` of this wave (derived; see :func:`_derive_orders`), for the
+        half-open support (``edge="exclude"``; with a kernel that vanishes at the edge the two
+        conventions are the same relation)."""
+        if self.edge == "include" and any(blk.evaluator.has_edge for blk in self.blocks):
+            raise DomainError("the orders are derived for the half-open support (edge='exclude'); with "
+                              f"{self.kernel.name}, which does not vanish at q = 1, edge='include' changes the "
+                              "integer lattices' phi^1 term")
         key = (self.system.content_key, self.kernel.name, self.kernel.content_key,
                tuple(sorted((s.name, repr(v)) for s, v in self.values.items())))
         return cache.cached("sound-orders", key, lambda: _derive_orders(self), depends=SOUND_DEPEND,
@@ -580,8 +609,8 @@ class Wave:
 
     def _omega_point_mp(self, Kv, ph, dps, e_guess):
         with mpmath.workdps(dps + 15):
-            Y = [blk.reference.multiplier(Kv, ph, dps + 15) for blk in self.blocks]
-            b = [blk.reference.error(Kv, ph, dps + 15) for blk in self.blocks]
+            Y = [blk.reference.multiplier(Kv, ph, dps + 15, self.edge) for blk in self.blocks]
+            b = [blk.reference.error(Kv, ph, dps + 15, self.edge) for blk in self.blocks]
             return self._root_mp(Kv, Y, b, dps, e_guess)
 
     def _root_mp(self, Kv, Y, b, dps, e_guess):
@@ -1295,7 +1324,7 @@ _memo: dict = {}
 
 
 def wave(kernel, density="summation", pressure="symmetric", background=0.0, viscosity=None, nu=0.0,
-         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni"):
+         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni", edge="exclude"):
     """The :class:`Wave` of a built-in formulation (memoised).
 
     ``background = P_bg/(rho_bg c^2)`` (0: weakly compressible without background pressure,
@@ -1305,7 +1334,11 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
     approaching pairs only, linearised through its first-harmonic gain; ``"off"``, acting
     on every pair); ``diffusion = D/(c h)``: delta-SPH (continuity only), Molteni &
     Colagrossi's (``delta_sph="molteni"``, ``D L_brookshaw(rho)``) or Antuono et al.'s with
-    the renormalised density gradient subtracted (``"antuono"``)."""
+    the renormalised density gradient subtracted (``"antuono"``).  ``edge``: whether a
+    neighbour exactly at ``q = 1`` (integer ``1/phi``) interacts, ``"exclude"`` (the
+    half-open support, the default) or ``"include"`` (the kernel's inside limits
+    ``w(1-), w'(1-), w''(1-)``); they differ only for kernels that do not vanish at the
+    edge (the truncated Gaussians)."""
     kern = get_kernel(kernel)
     density = validate.choice(density, "density", sy.DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", sy.PRESSURES)
@@ -1331,9 +1364,11 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
         values[sy.nu] = nu
     if diffusion > 0:
         values[sy.D] = diffusion
-    key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in values.items())))
+    edge = validate.edge(edge)
+    key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in values.items())),
+           edge)
     if key not in _memo:
-        _memo[key] = Wave(system, kern, values)
+        _memo[key] = Wave(system, kern, values, edge)
     return _memo[key]
 
 
@@ -1368,12 +1403,19 @@ DT_SPACING = 0.1
 
 @dataclass(frozen=True)
 class SoundStability:
-    """Stability of one wave (plain data): the continuum verdict (Routh--Hurwitz, exact),
-    the certified lattice verdict at each of ``spacings``, the spacings where a mode grows
-    with the largest growth rate ``Im omega h/c`` there, and ``dt_rk4 = dt c/h`` at
-    ``phi = DT_SPACING`` (``None`` when a mode grows there: no step is stable); ``dt`` the
-    same for every integrator (0 for Euler and RK2 on a neutral spectrum: their stability
-    regions touch the imaginary axis only at the origin)."""
+    """Stability of one wave (plain data).
+
+    ``continuum``: the SPH continuum over every ``K`` (``"stable"`` or ``"unstable"``,
+    :meth:`Wave.continuum_stability`), with ``continuum_bands`` where a mode grows and its
+    largest rate ``continuum_growth`` (``Im omega h/c``); ``long_wave``: the exact
+    Routh--Hurwitz verdict of the ``K -> oo`` limit alone.  ``lattice``: the certified
+    lattice verdict at each of ``spacings``, ``unstable_spacings`` with the largest growth
+    rate there; ``dt_rk4 = dt c/h`` at ``phi = DT_SPACING`` (``None`` when a mode grows
+    there: no step is stable); ``dt`` the same for every integrator (0 for Euler and RK2 on
+    a neutral spectrum: their stability regions touch the imaginary axis only at the
+    origin).  ``edge``: the convention of these verdicts for a neighbour exactly at
+    ``q = 1`` (``"exclude"``); ``edge_include``: for a kernel that does not vanish there,
+    the verdicts that differ with ``edge="include"`` (``None`` otherwise)."""
 
     system: str
     kernel: str
@@ -1386,6 +1428,12 @@ class SoundStability:
     dt_rk4: float | None
     dt_phi: float
     dt: dict = dataclasses.field(default_factory=dict)     # per integrator (euler, rk2, rk4)
+    long_wave: str = ""
+    continuum_bands: tuple = ()
+    continuum_growth: float = 0.0
+    continuum_K_at_growth: float | None = None
+    edge: str = "exclude"
+    edge_include: dict | None = None
 
     @property
     def lattice_summary(self):
@@ -1393,26 +1441,53 @@ class SoundStability:
             return "undecided"
         return "unstable" if self.unstable_spacings else "stable"
 
-    def as_record(self):
-        return {"continuum": self.continuum, "lattice": self.lattice_summary,
+    def to_dict(self):
+        return {"continuum": self.continuum, "long_wave": self.long_wave,
+                "continuum_bands": [list(b) for b in self.continuum_bands],
+                "continuum_growth": self.continuum_growth, "continuum_K_at_growth": self.continuum_K_at_growth,
+                "lattice": self.lattice_summary, "edge": self.edge,
                 "spacings": list(self.spacings), "lattice_by_spacing": list(self.lattice),
                 "unstable_spacings": list(self.unstable_spacings), "max_growth": self.max_growth,
                 "K_at_max_growth": self.K_at_max_growth, "dt_rk4": self.dt_rk4, "dt_phi": self.dt_phi,
-                "dt": dict(self.dt)}
+                "dt": dict(self.dt), "edge_include": self.edge_include}
+
+    as_record = to_dict
 
 
-def _stability_summary(w):
-    continuum = w.continuum_stability()[0]
+def _lattice_part(w):
     verdicts = [w.lattice_stability(ph) for ph in STABILITY_SPACINGS]
     bad = [v for v in verdicts if v.verdict == "unstable"]
     worst = max(bad, key=lambda v: v.growth, default=None)
+    return verdicts, bad, worst
+
+
+def _stability_summary(w):
+    cont = w.continuum_stability()
+    verdicts, bad, worst = _lattice_part(w)
     at_dt = w.lattice_stability(DT_SPACING)
     from ..core.integrators import METHODS
     steps = {m: (None if at_dt.verdict != "stable" else float(w.dt_max(DT_SPACING, m))) for m in METHODS}
-    return SoundStability(w.system.name, w.kernel.name, continuum, STABILITY_SPACINGS,
+    include = None
+    if any(blk.evaluator.has_edge for blk in w.blocks):
+        # a neighbour exactly on the edge of a kernel that does not vanish there: the other
+        # convention, where it differs (integer 1/phi only)
+        other = Wave(w.system, w.kernel, w.values, "include")
+        v_inc, bad_inc, worst_inc = _lattice_part(other)
+        changed = {repr(ph): v.verdict for ph, v, u in zip(STABILITY_SPACINGS, v_inc, verdicts)
+                   if v.verdict != u.verdict or abs(v.growth - u.growth) > 1e-9 * max(abs(u.growth), 1e-300)}
+        if changed:
+            include = {"lattice_by_spacing": [v.verdict for v in v_inc],
+                       "unstable_spacings": [v.phi for v in bad_inc],
+                       "growth_by_spacing": {repr(v.phi): v.growth for v in v_inc if v.verdict == "unstable"},
+                       "max_growth": 0.0 if worst_inc is None else worst_inc.growth,
+                       "K_at_max_growth": None if worst_inc is None else worst_inc.K_growth,
+                       "differs_at": changed}
+    return SoundStability(w.system.name, w.kernel.name, cont.verdict, STABILITY_SPACINGS,
                           tuple(v.verdict for v in verdicts), tuple(v.phi for v in bad),
                           0.0 if worst is None else worst.growth, None if worst is None else worst.K_growth,
-                          steps["rk4"], DT_SPACING, steps)
+                          steps["rk4"], DT_SPACING, steps, long_wave=cont.long_wave,
+                          continuum_bands=cont.bands, continuum_growth=cont.max_growth,
+                          continuum_K_at_growth=cont.K_at_max_growth, edge=w.edge, edge_include=include)
 
 
 def catalogue_stability(name, kernel):

@@ -48,7 +48,8 @@ from ..core.symbols import K
 from ..derivation.linearise import k
 from ..numeric.trigpoly import CosinePolynomial
 
-__all__ = ["LatticeStability", "lattice_stability", "TOLERANCE", "hurwitz_conditions"]
+__all__ = ["LatticeStability", "lattice_stability", "TOLERANCE", "hurwitz_conditions", "ContinuumStability",
+           "continuum_stability", "K_RESOLVED", "K_SAMPLED", "GROWTH_TOLERANCE"]
 
 #: a condition ``f/theta^2 >= -TOLERANCE * max|f/theta^2|`` counts as satisfied: the
 #: rounding of the sampled coefficients (float64 blocks, ~1e-16 of their size, amplified
@@ -236,3 +237,132 @@ def lattice_stability(w, phi_value):
     verdict = "unstable" if -1 in signs else ("stable" if all(s == 1 for s in signs) else "undecided")
     growth, K_growth = (0.0, math.inf) if verdict == "stable" else w._scan_growth(ph, 2000)
     return LatticeStability(ph, verdict, tuple(results), float(growth), float(K_growth), degree)
+
+
+# ---- the SPH continuum over every wavelength -------------------------------------------------
+
+#: every K >= K_RESOLVED (wavelengths down to h/100) is scanned at a step in kappa = 2 pi/K
+#: that resolves the blocks' oscillation (period 2 pi/nu in kappa for harmonic nu)
+K_RESOLVED = 0.01
+#: below K_RESOLVED, down to the shortest wave a validated lattice resolves (2 phi_min), the
+#: scan is log-spaced
+K_SAMPLED = 2 * validate.PHI_MIN
+#: a mode grows when Im(omega)/(c k) exceeds this (the rounding of a neutral pair, where the
+#: relation's constant coefficient touches zero, is sqrt(eps) ~ 1.5e-8 of the root)
+GROWTH_TOLERANCE = 1e-7
+
+
+class ContinuumStability(NamedTuple):
+    """The SPH continuum relation (every block at its ``phi -> 0`` limit) over every ``K``
+    (plain data).
+
+    ``verdict``: ``"stable"`` (no mode grows at any scanned ``K``) or ``"unstable"``;
+    ``long_wave``: the exact Routh--Hurwitz verdict of the ``K -> oo`` limit
+    (``"damped"``, ``"neutral"`` or ``"unstable"``); ``bands``: the ``(K_lo, K_hi)``
+    intervals where a mode grows (ends bisected to 1e-6 relative); ``max_growth``: the
+    largest ``Im omega h/c`` there, at ``K_at_max_growth`` (``None`` when stable);
+    ``K_resolved``/``K_sampled``: the scan's ranges (see :data:`K_RESOLVED`);
+    ``certified``: the largest growth confirmed from 50-digit continuum blocks (an
+    unstable verdict); a stable verdict is a scan, not a certificate, beyond the long-wave
+    limit."""
+
+    verdict: str
+    long_wave: str
+    bands: tuple
+    max_growth: float
+    K_at_max_growth: object
+    K_resolved: float
+    K_sampled: float
+    certified: bool
+
+    def to_dict(self):
+        return {"verdict": self.verdict, "long_wave": self.long_wave, "bands": [list(b) for b in self.bands],
+                "max_growth": self.max_growth, "K_at_max_growth": self.K_at_max_growth,
+                "K_resolved": self.K_resolved, "K_sampled": self.K_sampled, "certified": self.certified}
+
+
+def _relative_growth(w, kappa):
+    Kv = 2 * np.pi / kappa
+    return np.asarray(w.continuum_growth(Kv)) / kappa          # Im omega / (c k) = growth h/c over k h
+
+
+def continuum_stability(w):
+    """:class:`ContinuumStability` of wave ``w`` (see there): a scan of the continuum
+    relation's modes in ``kappa = 2 pi/K``, refined by bisection at the band edges and by
+    golden sections at the largest growth, which is then recomputed at 50 digits."""
+    long_wave = w.long_wave_stability()[0]
+    nu_max = max([t.nu for blk in w.blocks for t in blk.concrete.sums[0].terms] + [1])
+    k_res = 2 * math.pi / K_RESOLVED
+    kappa = np.unique(np.concatenate([
+        np.geomspace(2 * math.pi / validate.K_MAX, 1.0, 400),
+        np.arange(1.0, k_res, math.pi / (16 * nu_max)),
+        np.geomspace(k_res, 2 * math.pi / K_SAMPLED, 400)]))
+    g = _relative_growth(w, kappa)
+    growing = g > GROWTH_TOLERANCE
+    if not growing.any():
+        return ContinuumStability("stable", long_wave, (), 0.0, None, K_RESOLVED, K_SAMPLED, False)
+
+    def is_growing(x):
+        return float(_relative_growth(w, np.array([x]))[0]) > GROWTH_TOLERANCE
+
+    def bisect(inside, outside):
+        for _ in range(60):
+            if abs(inside - outside) <= 1e-6 * max(inside, outside):
+                break
+            mid = math.sqrt(inside * outside)
+            if is_growing(mid):
+                inside = mid
+            else:
+                outside = mid
+        return inside
+
+    bands, i = [], 0
+    while i < kappa.size:
+        if not growing[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < kappa.size and growing[j + 1]:
+            j += 1
+        lo = bisect(kappa[i], kappa[i - 1]) if i > 0 else kappa[i]
+        hi = bisect(kappa[j], kappa[j + 1]) if j + 1 < kappa.size else kappa[j]
+        bands.append((2 * math.pi / hi, 2 * math.pi / lo))            # in K, ascending
+        i = j + 1
+    # the largest growth rate (in c/h, not relative): golden sections around the best sample
+    rate = g * kappa
+    best = int(np.argmax(np.where(growing, rate, -np.inf)))
+    lo, hi = kappa[max(best - 1, 0)], kappa[min(best + 1, kappa.size - 1)]
+    golden = (math.sqrt(5) - 1) / 2
+    for _ in range(80):
+        a1, a2 = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        r1, r2 = (float(x) for x in _relative_growth(w, np.array([a1, a2])) * np.array([a1, a2]))
+        if r1 >= r2:
+            hi = a2
+        else:
+            lo = a1
+        if hi - lo <= 1e-12 * hi:
+            break
+    k_best = 0.5 * (lo + hi)
+    g_best = float(_relative_growth(w, np.array([k_best]))[0]) * k_best
+    if g_best < rate[best]:
+        k_best, g_best = float(kappa[best]), float(rate[best])
+    certified = _confirm_growth(w, 2 * math.pi / k_best)
+    return ContinuumStability("unstable", long_wave, tuple(bands), g_best, 2 * math.pi / k_best, K_RESOLVED,
+                              K_SAMPLED, certified)
+
+
+def _confirm_growth(w, Kv, dps=50):
+    """Whether a mode of the continuum relation grows at ``K`` by the 50-digit blocks (their
+    continuum integrals from high-precision moments or quadrature) and mpmath roots."""
+    import mpmath
+    try:
+        with mpmath.workdps(dps + 15):
+            Y = [blk.continuum_mp(Kv) for blk in w.blocks]
+            kk = 2 * mpmath.pi / mpmath.mpf(Kv)
+            args = (kk, *Y, *[y - 1 for y in Y])
+            a = [mpmath.mpc(f(*args)) for f in w._a_mp]
+            roots = mpmath.polyroots(list(reversed(a[w._zero_low:])), maxsteps=400, extraprec=4 * dps) \
+                if len(a) - w._zero_low > 1 else []
+            return bool(roots) and max(mpmath.im(r) for r in roots) > mpmath.mpf(GROWTH_TOLERANCE) / 10
+    except Exception:                    # no high-precision continuum for this block: not confirmed
+        return False

@@ -132,22 +132,24 @@ def nonnegative_by_structure(scheme, kernel="wendland_c2"):
     return bool(expr.subs(positive).is_nonnegative)
 
 
-def verdict_at(scheme, kernel, phi, refine=8):
-    """:class:`PhiVerdict` of one (scheme, kernel) at one spacing ``phi``."""
+def verdict_at(scheme, kernel, phi, refine=8, edge="exclude"):
+    """:class:`PhiVerdict` of one (scheme, kernel) at one spacing ``phi`` (``edge``: see
+    :data:`symsph.core.validate.EDGES`)."""
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     ph = float(validate.spacing(phi))
-    return _verdict(sch, kern, ph, refine)
+    return _verdict(sch, kern, ph, refine, validate.edge(edge))
 
 
-def _verdict(sch, kern, ph, refine=1):
+def _verdict(sch, kern, ph, refine=1, edge="exclude"):
     lp = _lattice_polynomial(sch, kern)
     if _structural(sch):
         # M = L_0^2 >= 0 by structure: only the Nyquist value and the long-wave limit are needed
-        f_pi, M_long = lp.endpoint_values(ph)
+        f_pi, M_long = lp.endpoint_values(ph, edge)
         M_nyq = f_pi / math.pi ** 2
         return PhiVerdict(ph, min(max(M_nyq, 0.0), M_long), 2 * ph, 1, M_long, M_nyq)
-    f = lp.cosine(ph)
+    f = lp.cosine(ph, edge)
     zero_origin, origin_sign = lp.zero_at_origin, None
+    # (the exact path is for polynomial kernels, which vanish at the edge: edge makes no difference)
     if not zero_origin and lp.exact_capable:
         sign0 = exact_sign(lp.exact_value(ph, "zero"))   # f(0): a lattice moment, often exactly 0
         if sign0 == 0:
@@ -160,38 +162,41 @@ def _verdict(sch, kern, ph, refine=1):
     return PhiVerdict(ph, res.M_min, K_at, res.sign, res.M_long, res.M_nyquist)
 
 
-def stability_margin(scheme, kernel, phi):
+def stability_margin(scheme, kernel, phi, edge="exclude"):
     """``Margin(M_min, K_at_min, certified)``: ``min M(K, phi)`` over resolvable ``K``,
     vectorised over ``phi``.  ``K_at_min = inf`` means the infimum is the long-wave
-    limit ``K -> oo``.
+    limit ``K -> oo``.  ``edge``: whether a neighbour exactly at ``q = 1`` interacts
+    (:data:`symsph.core.validate.EDGES`).
 
     >>> float(stability_margin("difference", "wendland_c2_ho4", 0.5).M_min) < 0
     True
     """
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     arr = validate.spacing(phi)
+    edge = validate.edge(edge)
     out_M, out_K, out_c = np.empty(arr.shape), np.empty(arr.shape), np.empty(arr.shape, dtype=bool)
     for idx, ph in np.ndenumerate(arr):
-        v = _verdict(sch, kern, float(ph), refine=8)
+        v = _verdict(sch, kern, float(ph), refine=8, edge=edge)
         out_M[idx], out_K[idx], out_c[idx] = v.M_min, v.K_at_min, v.sign != 0
     if arr.ndim == 0:
         return Margin(float(out_M), float(out_K), bool(out_c))
     return Margin(out_M, out_K, out_c)
 
 
-def max_eigen_coefficient(scheme, kernel, phi):
+def max_eigen_coefficient(scheme, kernel, phi, edge="exclude"):
     """``max over resolvable K of (k h)^2 M`` (the operator's spectral radius times ``h^2/A^2``)."""
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     arr = validate.spacing(phi)
+    edge = validate.edge(edge)
     lp = _lattice_polynomial(sch, kern)
     out = np.empty(arr.shape)
     for idx, ph in np.ndenumerate(arr):
-        fmax, _, _ = lp.cosine(float(ph)).maximum()
+        fmax, _, _ = lp.cosine(float(ph), edge).maximum()
         out[idx] = max(fmax, 0.0) / float(ph) ** 2
     return float(out) if arr.ndim == 0 else out
 
 
-def fastest_wave(scheme, kernel, phi):
+def fastest_wave(scheme, kernel, phi, edge="exclude"):
     """``(rho, K)``: the largest ``(k h)^2 M`` over resolvable waves at one spacing and the
     wave that has it (the operator's fastest mode; ``K = 2 phi`` is the Nyquist wave).
 
@@ -201,11 +206,11 @@ def fastest_wave(scheme, kernel, phi):
     """
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     ph = float(validate.spacing(phi))
-    fmax, theta, _ = _lattice_polynomial(sch, kern).cosine(ph).maximum()
+    fmax, theta, _ = _lattice_polynomial(sch, kern).cosine(ph, validate.edge(edge)).maximum()
     return max(fmax, 0.0) / ph ** 2, (math.inf if theta == 0 else 2 * math.pi * ph / theta)
 
 
-def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False):
+def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False, edge="exclude"):
     """``C`` in ``dt_max = C h^2 / A^2`` for ``method`` (euler, rk2, rk4), vectorised over ``phi``.
 
     ``h`` is the support radius.  In a code's own smoothing length ``h_code = h / s``
@@ -222,14 +227,15 @@ def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False):
     check_method(method)
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     arr = validate.spacing(phi)
+    edge = validate.edge(edge)
     if not allow_unstable:
         for ph in np.atleast_1d(arr).ravel():
-            v = _verdict(sch, kern, float(ph))
+            v = _verdict(sch, kern, float(ph), edge=edge)
             if v.sign < 0:
                 raise DomainError(f"{sch.name} x {kern.name} is unstable at phi = {ph:g} (M = {v.M_min:.3g} at "
                                   f"K = {v.K_at_min:.4g}): no time step is stable; pass allow_unstable=True "
                                   "for the spectral-radius coefficient anyway")
-    rho = np.asarray(max_eigen_coefficient(sch, kern, arr), dtype=float)
+    rho = np.asarray(max_eigen_coefficient(sch, kern, arr, edge), dtype=float)
     with np.errstate(divide="ignore"):
         C = np.where(rho > 0, REAL_AXIS_LIMIT[method] / np.where(rho > 0, rho, 1.0), np.inf)
     return float(C) if C.ndim == 0 else C
@@ -357,8 +363,9 @@ class Stability:
         return rec
 
 
-def _parts(sch, kern, reference_phi):
-    return (sch.name, sch.content_key, kern.name, kern.content_key, reference_phi, N_SCAN)
+def _parts(sch, kern, reference_phi, edge="exclude"):
+    parts = (sch.name, sch.content_key, kern.name, kern.content_key, reference_phi, N_SCAN)
+    return parts if edge == "exclude" else parts + (edge,)
 
 
 def stability_lookup(scheme, kernel, reference_phi=REFERENCE_PHI):
@@ -370,30 +377,32 @@ def stability_lookup(scheme, kernel, reference_phi=REFERENCE_PHI):
     return found, value
 
 
-def analyse_stability(scheme, kernel, reference_phi=REFERENCE_PHI, progress=None):
-    """:class:`Stability` of one (scheme, kernel), cached on disk by content."""
+def analyse_stability(scheme, kernel, reference_phi=REFERENCE_PHI, progress=None, edge="exclude"):
+    """:class:`Stability` of one (scheme, kernel), cached on disk by content (``edge``:
+    :data:`symsph.core.validate.EDGES`; it matters on the integer lattices only)."""
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     reference_phi = float(validate.spacing(reference_phi))
-    return cache.cached("stability", _parts(sch, kern, reference_phi),
-                        lambda: _analyse(sch, kern, reference_phi, progress), depends=STABILITY_DEPEND,
+    edge = validate.edge(edge)
+    return cache.cached("stability", _parts(sch, kern, reference_phi, edge),
+                        lambda: _analyse(sch, kern, reference_phi, progress, edge), depends=STABILITY_DEPEND,
                         label=f"stability:{sch.name}/{kern.name}")
 
 
-def _analyse(sch, kern, reference_phi, progress=None):
+def _analyse(sch, kern, reference_phi, progress=None, edge="exclude"):
     verdicts = {}
     for N in range(1, N_SCAN + 1):
-        verdicts[1.0 / N] = _verdict(sch, kern, 1.0 / N)
+        verdicts[1.0 / N] = _verdict(sch, kern, 1.0 / N, edge=edge)
         if progress and N % 200 == 0:
             progress(f"{sch.name} x {kern.name}: stability scanned to 1/phi = {N}")
     for ph in _generic_grid():
-        verdicts[float(ph)] = _verdict(sch, kern, float(ph))
+        verdicts[float(ph)] = _verdict(sch, kern, float(ph), edge=edge)
     phis = np.array(sorted(verdicts))
     signs = np.array([verdicts[p].sign for p in phis])
     bad = signs < 0
 
     def is_bad(p):
         if p not in verdicts:
-            verdicts[p] = _verdict(sch, kern, p)
+            verdicts[p] = _verdict(sch, kern, p, edge=edge)
         return verdicts[p].sign < 0
 
     def edge(bad_p, limit):
@@ -441,11 +450,11 @@ def _analyse(sch, kern, reference_phi, progress=None):
     by_N = [verdicts[1.0 / N] for N in range(1, N_SCAN + 1)]
     unstable_N = [N for N, v in enumerate(by_N, 1) if v.sign < 0]
     undecided_N = [N for N, v in enumerate(by_N, 1) if v.sign == 0]
-    ref = _verdict(sch, kern, reference_phi, refine=8)
+    ref = _verdict(sch, kern, reference_phi, refine=8, edge=edge)
     if ref.sign < 0:
         dt = None
     else:
-        rho = max_eigen_coefficient(sch, kern, reference_phi)
+        rho = max_eigen_coefficient(sch, kern, reference_phi, edge)
         dt = {m: (REAL_AXIS_LIMIT[m] / rho if rho > 0 else math.inf) for m in REAL_AXIS_LIMIT}
     return Stability(
         sch.name, kern.name, not intervals, intervals, cont >= -TOLERANCE, cont, continuum_condition(sch)[0],

@@ -171,6 +171,18 @@ def choice(value, kind, valid):
     return value
 
 
+#: the conventions for a neighbour exactly on the support's edge ``q = 1`` (integer ``1/phi``):
+#: ``"exclude"``, the half-open support ``q < 1`` (the default); ``"include"``, it interacts
+#: with the kernel's inside limits ``w(1-), w'(1-), w''(1-)``.  They differ only for kernels
+#: that do not vanish at the edge (the truncated Gaussians).
+EDGES = ("exclude", "include")
+
+
+def edge(value):
+    """``value`` if it is one of :data:`EDGES`."""
+    return choice(value, "edge convention", EDGES)
+
+
 # ---- resources ---------------------------------------------------------------------------
 def _env_number(name, default):
     text = os.environ.get(name)

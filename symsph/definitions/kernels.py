@@ -296,6 +296,12 @@ class Kernel:
         """Smoothness at the edge of the support, ``q = 1``."""
         return self.smoothness_at(self.breakpoints[-1])
 
+    def edge_value(self, n=0):
+        """``w^(n)(1-)``, the inside limit at the edge (0 for a kernel that vanishes there to
+        that order): what a neighbour exactly at ``q = 1`` sees with ``edge="include"``."""
+        a, b, e = self.derivative_pieces(n)[-1]
+        return sp.limit(e, q, b, "-") if e.has(q) else e
+
     def moment(self, n):
         """Exact moment ``int_{-1}^{1} q^n w(q) dq`` (zero for odd ``n``)."""
         if n % 2:
@@ -335,20 +341,29 @@ class Kernel:
             cache[n] = evaluators
         return cache[n]
 
-    def _pieces_at(self, s, derivative):
-        """``(mask, end, kind, f)`` for each numeric piece that holds some of ``s = |x|``."""
-        for a, b, kind, f in self._numeric_pieces(derivative):
-            mask = (s >= a) & (s < b)
+    def _pieces_at(self, s, derivative, edge="exclude", reach=0.0):
+        """``(mask, end, kind, f)`` for each numeric piece that holds some of ``s = |x|``
+        (``edge="include"``: the last piece holds ``q = 1`` too, with its inside limit, and
+        its continuation up to ``1 + reach``)."""
+        pieces = self._numeric_pieces(derivative)
+        for i, (a, b, kind, f) in enumerate(pieces):
+            closed = edge == "include" and i == len(pieces) - 1
+            mask = (s >= a) & ((s <= b + reach) if closed else (s < b))
             if mask.any():
                 yield mask, b, kind, f
 
-    def value(self, x, derivative=0):
+    def value(self, x, derivative=0, edge="exclude", reach=0.0):
         """``w^(n)(q)`` of the even extension at ``q = x`` (in units of the support radius,
-        so ``x`` is ``q = |x|/h``), vectorised (NumPy)."""
+        so ``x`` is ``q = |x|/h``), vectorised (NumPy).  At ``q = 1`` exactly the kernel is 0
+        (``edge="exclude"``: the support is half open) or its inside limit ``w^(n)(1-)``
+        (``edge="include"``); the two differ only for a kernel that does not vanish there
+        (the truncated Gaussians).  ``reach`` (with ``"include"``): the last piece continued to
+        ``q = 1 + reach``, so that a neighbour on the edge moved by less than ``reach`` keeps
+        interacting (the particle code's linearisation of ``"include"``)."""
         x = np.asarray(x, dtype=float)
         s = np.abs(x)
         out = np.zeros_like(s)
-        for mask, b, kind, f in self._pieces_at(s, derivative):
+        for mask, b, kind, f in self._pieces_at(s, derivative, edge, reach):
             if kind == "poly":
                 out[mask] = np.polyval(f, b - s[mask])
             else:

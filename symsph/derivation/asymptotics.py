@@ -307,6 +307,22 @@ class ConcreteSum:
     def kappa_series(self, order):
         return sp.expand(sum(t.kappa_series(order) for t in self.terms))
 
+    @functools.cached_property
+    def edge_value(self):
+        """``F(1-)`` as an expression in ``K``: the summand of a neighbour exactly at the edge
+        ``q = 1`` with the kernel's inside limits (0 unless the kernel's terms do not vanish
+        there, as for the truncated Gaussians).  ``edge="include"`` adds ``phi F(1-)`` to the
+        lattice sum on integer lattices."""
+        total = sp.Integer(0)
+        for t in self.terms:
+            a, b, r = t.pieces[-1]
+            if b != 1 or r == 0:
+                continue
+            inside = _limit_at(r, b) if r.has(q) else r
+            if inside != 0:
+                total += t.prefactor * trig_derivative(t.kind, 0, t.nu * 2 * sp.pi / K) * inside
+        return sp.expand(total)
+
     def integrand_pieces(self):
         """``((a, b, F_i(q, K)), ...)``: the full integrand on each kernel piece."""
         out = []

@@ -45,6 +45,7 @@ Which lattice a float ``phi`` means is decided by :mod:`symsph.core.geometry`.
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 
@@ -479,6 +480,13 @@ def _trig(kind, y):
     return np.sin(y / 2) ** 2
 
 
+@functools.lru_cache(maxsize=256)
+def _edge_function(text):
+    """The float function of ``K`` of an edge value ``F(1-)`` (its ``srepr``)."""
+    from sympy import parse_expr
+    return sp.lambdify(K, parse_expr(text, local_dict=dict(vars(sp))), "numpy")
+
+
 # ---- the evaluator ------------------------------------------------------------------------
 
 class Evaluator:
@@ -495,6 +503,11 @@ class Evaluator:
         # the offsets matrix has one column per breakpoint, in the terms' own order
         assert all(td.breakpoints == tuple(self.breakpoints) for ts in self.terms for td in ts)
         n = len(cm.sums)
+        # F_i(1-): what a neighbour exactly at q = 1 adds with edge="include" (integer lattices)
+        edges = [s.edge_value for s in cm.sums]
+        self.has_edge = any(e != 0 for e in edges)
+        # kept as expressions (a lambdified function does not pickle into the disk cache)
+        self._edge_exprs = [sp.srepr(e) if e != 0 else None for e in edges]
         I_s = sp.symbols(f"I0:{n}")
         D_s = sp.symbols(f"D0:{n}")
         half_origin = [s.origin_value / 2 for s in cm.sums]
@@ -681,7 +694,20 @@ class Evaluator:
     def _lattice_N(self, ph):
         return lattices(ph)[0]
 
-    def _parts(self, Kv, ph):
+    def _edge_terms(self, Kv, ph):
+        """``[phi F_i(1-)]`` on integer lattices (0 elsewhere): the edge neighbour's share of
+        each lattice sum under ``edge="include"``."""
+        N, on, _ = lattices(ph)
+        ph_exact = np.where(on, 1.0 / np.maximum(N, 1), ph)
+        out = []
+        for text in self._edge_exprs:
+            if text is None:
+                out.append(np.zeros_like(ph))
+            else:
+                out.append(np.where(on, ph_exact * np.broadcast_to(_edge_function(text)(Kv), Kv.shape), 0.0))
+        return out
+
+    def _parts(self, Kv, ph, edge="exclude"):
         """``(I_i, D_i, short, L_i)`` with ``L_i = I_i + D_i - phi F_i(0+)/2``.
 
         Regions (per point): ``k dx <= THETA_E``: Euler--Maclaurin series (or, for
@@ -722,6 +748,10 @@ class Evaluator:
                 if eform.any():
                     Ls[eform] = sum(self._term_eform(td, Kv[eform], ph[eform]) for td in ts)
             L_short.append(Ls)
+        if edge == "include" and self.has_edge:
+            for i, e in enumerate(self._edge_terms(Kv, ph)):
+                D[i] = D[i] + e
+                L_short[i] = L_short[i] + e
         return I, D, short, L_short
 
     def _term_moment(self, td, Kv, ph):
@@ -776,9 +806,13 @@ class Evaluator:
         full[np.flatnonzero(mask)[good]] = True
         return full, M[good], B[good]
 
-    def multiplier(self, K_in, phi_in):
-        """``M(K, phi)`` (float64, broadcasting)."""
+    def multiplier(self, K_in, phi_in, edge="exclude"):
+        """``M(K, phi)`` (float64, broadcasting).  ``edge``: whether a neighbour exactly at
+        ``q = 1`` (integer ``1/phi``) interacts with the kernel's inside limits
+        (``"include"``) or not (``"exclude"``, the half-open support)."""
         shape, Kf, pf = self._flat(K_in, phi_in)
+        if edge == "include" and self.has_edge:
+            return self._multiplier_flat(Kf, pf, edge=edge).reshape(shape)
         small = self._small(Kf, pf)
         if small is None:
             return self._multiplier_flat(Kf, pf).reshape(shape)
@@ -791,9 +825,12 @@ class Evaluator:
         M[rest] = self._multiplier_flat(Kf[rest], pf[rest])
         return M.reshape(shape)
 
-    def error(self, K_in, phi_in):
-        """``B = M - 1`` computed without cancellation between ``M`` and 1."""
+    def error(self, K_in, phi_in, edge="exclude"):
+        """``B = M - 1`` computed without cancellation between ``M`` and 1 (``edge`` as in
+        :meth:`multiplier`)."""
         shape, Kf, pf = self._flat(K_in, phi_in)
+        if edge == "include" and self.has_edge:
+            return self._error_flat(Kf, pf, edge=edge).reshape(shape)
         small = self._small(Kf, pf)
         if small is None:
             return self._error_flat(Kf, pf).reshape(shape)
@@ -806,8 +843,8 @@ class Evaluator:
         B[rest] = self._error_flat(Kf[rest], pf[rest])
         return B.reshape(shape)
 
-    def _multiplier_flat(self, Kf, pf, parts=None):
-        I, D, short, L_short = self._parts(Kf, pf) if parts is None else parts
+    def _multiplier_flat(self, Kf, pf, parts=None, edge="exclude"):
+        I, D, short, L_short = self._parts(Kf, pf, edge) if parts is None else parts
         M = np.empty_like(Kf)
         long_ = ~short
         if long_.any():
@@ -820,11 +857,13 @@ class Evaluator:
         few = (N <= N_DIRECT) & long_
         if few.any():
             L = [self._direct_sum(ts, Kf[few], pf[few], N[few]) for ts in self.terms]
+            if edge == "include" and self.has_edge:
+                L = [x + e for x, e in zip(L, self._edge_terms(Kf[few], pf[few]))]
             M[few] = np.broadcast_to(self._E(Kf[few], pf[few], *L), (int(few.sum()),))
         return M
 
-    def _error_flat(self, Kf, pf):
-        parts = self._parts(Kf, pf)
+    def _error_flat(self, Kf, pf, edge="exclude"):
+        parts = self._parts(Kf, pf, edge)
         I, D, short, L_short = parts
         B = np.empty_like(Kf)
         long_ = ~short
@@ -833,7 +872,7 @@ class Evaluator:
             B[long_] = self.continuum_minus_one(Kf[long_], Il) + np.broadcast_to(
                 self._Bdiff(Kf[long_], pf[long_], *Il, *[a[long_] for a in D]), (int(long_.sum()),))
         if short.any():   # short waves: M is far from 1, so M - 1 loses nothing
-            B[short] = self._multiplier_flat(Kf[short], pf[short]) - 1.0
+            B[short] = self._multiplier_flat(Kf[short], pf[short], edge=edge) - 1.0
         return B
 
     def continuum_minus_one(self, Kv, I=None):

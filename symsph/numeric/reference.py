@@ -44,43 +44,49 @@ class ReferenceEvaluator:
         fr, N = exact_phi(ph)
         return mpmath.mpf(fr.numerator) / fr.denominator, N
 
-    def _lattice_sum(self, pieces, Kv, ph, N):
+    def _lattice_sum(self, pieces, Kv, ph, N, edge="exclude"):
         tol = mpmath.mpf(SNAP_ULPS) * mpmath.mpf(2) ** -52
         bounds = [(mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q, f) for a, b, f in pieces]
         total = mpmath.mpf(0)
         for jj in range(1, N + 1):
             x = jj * ph
-            for a, b, f in bounds:
-                # a lattice point within a few ulps of a breakpoint lies on it (right piece)
-                if (x >= a or abs(x - a) <= tol * a) and x < b and not abs(x - b) <= tol * b:
+            for i, (a, b, f) in enumerate(bounds):
+                # a lattice point within a few ulps of a breakpoint lies on it (right piece);
+                # one on the edge q = 1 interacts only with edge="include" (the inside limit)
+                on_b = abs(x - b) <= tol * b
+                if (x >= a or abs(x - a) <= tol * a) and x < b and not on_b:
                     total += f(x, Kv)
+                    break
+                if on_b and edge == "include" and i == len(bounds) - 1 and b == 1:
+                    total += f(b, Kv)
                     break
         return ph * total
 
-    def multiplier(self, K_value, phi_value, dps=50):
+    def multiplier(self, K_value, phi_value, dps=50, edge="exclude"):
         """``M`` to ``dps`` significant digits (scalar).  The ``mpf`` returned carries that
-        precision (it is rounded inside the working precision, not on the way out)."""
+        precision (it is rounded inside the working precision, not on the way out).
+        ``edge="include"``: a neighbour exactly at ``q = 1`` interacts (inside limits)."""
         with mpmath.workdps(dps + 10):
             ph, N = self.exact_phi(phi_value)
             Kv = mpmath.mpf(float(K_value)) if not isinstance(K_value, mpmath.mpf) else K_value
-            sums = [self._lattice_sum(p, Kv, ph, N) for p in self._pieces]
+            sums = [self._lattice_sum(p, Kv, ph, N, edge) for p in self._pieces]
             value = self._E(Kv, ph, *sums)
         with mpmath.workdps(dps):
             return +value
 
-    def error(self, K_value, phi_value, dps=50):
+    def error(self, K_value, phi_value, dps=50, edge="exclude"):
         """``B = M - 1`` to ``dps`` significant digits (precision raised when ``B`` is tiny)."""
         extra = 10
         for _ in range(6):
             with mpmath.workdps(dps + extra):
-                B = self.multiplier(K_value, phi_value, dps + extra) - 1
+                B = self.multiplier(K_value, phi_value, dps + extra, edge) - 1
                 if B == 0 or mpmath.log10(abs(B)) > -extra + 5:
                     break
                 extra = int(-mpmath.log10(abs(B))) + 20
         with mpmath.workdps(dps):
             return +B
 
-    def evaluate(self, K_in, phi_in, dps=50, what="multiplier"):
+    def evaluate(self, K_in, phi_in, dps=50, what="multiplier", edge="exclude"):
         """Vectorised wrapper: an object array of mpmath numbers (or a scalar).
 
         The cost is ``N = floor(1/phi)`` kernel evaluations per point at ``dps`` digits; the
@@ -94,5 +100,5 @@ class ReferenceEvaluator:
         fn = self.multiplier if what == "multiplier" else self.error
         out = np.empty(Kv.shape, dtype=object)
         for idx in np.ndindex(Kv.shape):
-            out[idx] = fn(Kv[idx], ph[idx], dps)
+            out[idx] = fn(Kv[idx], ph[idx], dps, edge)
         return out if out.ndim else out[()]

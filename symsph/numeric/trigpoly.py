@@ -515,12 +515,15 @@ class LatticePolynomial:
                    for ts in self._pieces for td in ts for _, _, kind in td["pieces"])
 
     # -- float coefficients --------------------------------------------------------------
-    def _values(self, td, qs, on_integer, N):
-        """``r(q_j)`` for ``q_j = j phi`` (right-continuous pieces; ``q = 1`` is outside)."""
+    def _values(self, td, qs, on_integer, N, edge="exclude"):
+        """``r(q_j)`` for ``q_j = j phi`` (right-continuous pieces; ``q = 1`` is outside, or
+        with ``edge="include"`` the last piece's inside limit)."""
         out = np.zeros_like(qs)
-        for a, b, (kind, f, _) in td["pieces"]:
+        last = len(td["pieces"]) - 1
+        for i, (a, b, (kind, f, _)) in enumerate(td["pieces"]):
             fa, fb = float(a), float(b)
-            mask = (qs >= fa) & (qs < fb)
+            closed = edge == "include" and i == last and fb == 1.0
+            mask = (qs >= fa) & ((qs <= fb) if closed else (qs < fb))
             if not mask.any():
                 continue
             if kind == "poly":
@@ -529,8 +532,9 @@ class LatticePolynomial:
                 out[mask] = np.broadcast_to(f(qs[mask]), qs[mask].shape)
         return out
 
-    def laurent(self, phi_value):
-        """Laurent coefficients (in ``e^{i theta}``, index ``m + n_i``) of each ``Lambda_i``."""
+    def laurent(self, phi_value, edge="exclude"):
+        """Laurent coefficients (in ``e^{i theta}``, index ``m + n_i``) of each ``Lambda_i``
+        (``edge``: whether a neighbour exactly at ``q = 1`` interacts)."""
         lat = lattice_of(phi_value)
         N = lat.N
         j = np.arange(1, N + 1, dtype=float)
@@ -545,7 +549,7 @@ class LatticePolynomial:
             arr = np.zeros(2 * width + 1, dtype=complex)
             for td in ts:
                 scale = td["scale"] * ph ** (td["power"] + 1)
-                r = scale * self._values(td, qs, lat.on_integer, N)
+                r = scale * self._values(td, qs, lat.on_integer, N, edge)
                 idx = td["nu"] * np.arange(1, N + 1)
                 kind = td["kind"]
                 if kind == "one":
@@ -563,10 +567,10 @@ class LatticePolynomial:
             out.append(arr)
         return out
 
-    def endpoint_values(self, phi_value):
+    def endpoint_values(self, phi_value, edge="exclude"):
         """``(f(pi), f''(0)/2)`` at this spacing in O(N): ``M`` at the Nyquist wave and the
         long-wave limit ``M(K -> oo)`` when ``f(0) = 0``, without forming ``f``'s coefficients."""
-        lams = self.laurent(phi_value)
+        lams = self.laurent(phi_value, edge)
         ph = float(phi_value)
         at_pi, series = [], []
         for lam in lams:
@@ -588,9 +592,9 @@ class LatticePolynomial:
             c2 += poly[2].real
         return f_pi, c2
 
-    def cosine(self, phi_value):
+    def cosine(self, phi_value, edge="exclude"):
         """:class:`CosinePolynomial` of ``f = theta^2 M`` at this spacing (float64)."""
-        lams = self.laurent(phi_value)
+        lams = self.laurent(phi_value, edge)
         ph = float(phi_value)
         total = None
         for exps, coeff in self._monomials:

@@ -42,6 +42,7 @@ import numpy as np
 from ..core import validate
 from ..core.errors import DomainError, UnknownNameError
 from ..core.integrators import invert_increment, method as check_method
+from ..core.geometry import lattice_of
 from .particles import as_kernel, check_resources, increment, neighbours, realise_lattice
 
 __all__ = ["SoundModeResult", "sound_mode", "SoundDecayResult", "sound_decay", "ParticleSystem", "DENSITIES",
@@ -53,6 +54,20 @@ VISCOSITIES = ("direct", "difference", "nested", "brookshaw", "monaghan")
 _EPS = float(np.finfo(float).eps)
 
 
+class _IncludedEdge:
+    """A kernel whose last piece is continued a little past ``q = 1`` (``edge="include"``)."""
+
+    def __init__(self, kern, reach):
+        self._kern, self._reach = kern, reach
+        self.name = kern.name
+
+    def value(self, x, derivative=0):
+        return self._kern.value(x, derivative, edge="include", reach=self._reach)
+
+    def value_rounding(self, x, derivative=0):
+        return self._kern.value_rounding(x, derivative)
+
+
 class ParticleSystem:
     """The nonlinear right-hand side of one formulation on a periodic uniform lattice.
 
@@ -61,7 +76,7 @@ class ParticleSystem:
     the lattice part ``j dx`` exact (so pairs ``j`` and ``-j`` cancel at rest)."""
 
     def __init__(self, kern, n, phi, *, density, pressure, background, viscosity, nu, alpha, hs, eps,
-                 diffusion, reach=1e-9, switch=False, delta_sph="molteni"):
+                 diffusion, reach=1e-9, switch=False, delta_sph="molteni", edge="exclude"):
         self.kernel = kern
         self.n, self.dx = n, phi
         self.m = phi
@@ -73,14 +88,24 @@ class ParticleSystem:
         # is zero beyond q = 1)
         nb = neighbours(x0, self.box, 1.0 + reach)
         keep = ~nb.self_pair
+        # a neighbour exactly at q = 1 (integer 1/phi): "exclude" leaves it out of the pairs
+        # (for an infinitesimal wave it never moves inside); "include" keeps it interacting
+        # with the kernel's inside limits while it moves by less than 1e-3 h (far above the
+        # linearisation's displacements, far below the next neighbour)
+        j = np.rint(nb.xab / phi)
+        on_edge = lattice_of(phi).on_integer & (np.abs(j) == lattice_of(phi).N)
+        if edge == "exclude" and reach <= 1e-6:
+            keep &= ~on_edge
         self.a, self.b = nb.a[keep], nb.b[keep]
-        self.offset = np.rint(nb.xab[keep] / phi) * phi           # exact j dx, +-j symmetric
+        self.offset = j[keep] * (1.0 / lattice_of(phi).N if lattice_of(phi).on_integer else phi)  # exact j dx
         self.density, self.pressure, self.viscosity = density, pressure, viscosity
         self.background, self.nu, self.alpha, self.hs, self.eps, self.D = (
             background, nu, alpha, hs, eps, diffusion)
         # Monaghan's switch: Pi_ab acts on approaching pairs only (v_ab x_ab < 0)
         self.switch = bool(switch)
         self.delta_sph = delta_sph
+        if edge == "include":
+            self.kernel = kern = _IncludedEdge(kern, 1e-3)
         self.fields = ("x", "v") if density == "summation" else ("x", "v", "rho")
         self.w0 = float(kern.value(0.0))
         self.w2_0 = float(kern.value(0.0, 2))
@@ -217,7 +242,7 @@ def _forward(modes):
 
 def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", background=0.0, viscosity=None,
                nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni",
-               amplitude=1e-4, method="rk4", max_particles=200_000):
+               edge="exclude", amplitude=1e-4, method="rk4", max_particles=200_000):
     """Measure the lattice sound wave of length ``K`` (support radii) at spacing ``phi``
     by direct simulation (keywords as :func:`symsph.sound.wave`); see the module docstring.
     Monaghan's viscosity is measured with ``switch="off"`` (acting on every pair): its
@@ -248,7 +273,8 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
     system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=background,
                             viscosity=viscosity, nu=nu, alpha=alpha if viscosity == "monaghan" else 0.0, hs=hs,
                             eps=eps, diffusion=diffusion,
-                            delta_sph=validate.choice(delta_sph, "delta_sph", ("molteni", "antuono")))
+                            delta_sph=validate.choice(delta_sph, "delta_sph", ("molteni", "antuono")),
+                            edge=validate.edge(edge))
     nfield = len(system.fields)
     stages = {"euler": 1, "rk2": 2, "rk4": 4}[method]
     check_resources(n, system.pairs_per_particle, 4 * nfield * stages * (2 if viscosity == "nested" else 1),
@@ -293,7 +319,7 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
     nonlinear = spread * a / max(float(np.max(np.abs(G))), 1e-300)
     accuracy = rounding + nonlinear
     formulation = dict(density=density, pressure=pressure, background=background, viscosity=viscosity, nu=nu,
-                       alpha=alpha, hs=hs, eps=eps, diffusion=diffusion, delta_sph=delta_sph)
+                       alpha=alpha, hs=hs, eps=eps, diffusion=diffusion, delta_sph=delta_sph, edge=edge)
     return SoundModeResult(kern.name, formulation, K, phi, K_real, n, waves, method, dt, a, forward,
                            modes, accuracy, time.perf_counter() - start)
 

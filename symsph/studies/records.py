@@ -169,15 +169,19 @@ def format_sound_table(rows, width=TABLE_WIDTH):
         lines.extend(textwrap.wrap(text, width=width, subsequent_indent="    ", break_on_hyphens=False))
     if stability:
         lines.append("")
-        lines.extend(_columns(["formulation", "kernel", "continuum", "lattice", "grows at 1/phi", "max growth",
-                               "dt_rk4"], stability))
+        lines.extend(_columns(["formulation", "kernel", "long waves", "continuum", "grows at K", "lattice",
+                               "grows at 1/phi", "max growth", "dt_rk4"], stability))
         lines.append("")
         lines.extend(textwrap.wrap(
-            "Stability: continuum = Routh-Hurwitz on the long-wave limit, exact in k (damped, neutral or "
-            "unstable); lattice = certified Routh-Hurwitz conditions (cosine polynomials in k dx) at "
-            "1/phi = " + ", ".join(f"{1 / p:g}" for p in _spacings(rows)) + "; max growth = largest "
-            "Im(omega) h/c there; dt_rk4 = largest stable RK4 step dt c/h at phi = 0.1 (- when a mode grows "
-            "there).", width=width))
+            "Stability: long waves = Routh-Hurwitz on the K -> oo limit, exact in k (damped, neutral or "
+            "unstable); continuum = the SPH continuum (dx -> 0 at fixed h) over every K, scanned down to "
+            "K = 0.01 at a step resolving the kernel's oscillation and sampled to K = 2e-5 (growing bands "
+            "in K: refining the particles at fixed h does not remove them); lattice = certified "
+            "Routh-Hurwitz conditions (cosine polynomials in k dx) at 1/phi = "
+            + ", ".join(f"{1 / p:g}" for p in _spacings(rows)) + ", with a neighbour exactly at q = 1 "
+            "excluded (* : a kernel that does not vanish there, whose verdicts differ with it included: see "
+            "--json edge_include); max growth = largest Im(omega) h/c there; dt_rk4 = largest stable RK4 "
+            "step dt c/h at phi = 0.1 (- when a mode grows there).", width=width))
     return "\n".join(lines)
 
 
@@ -197,9 +201,12 @@ def _spacings(rows):
 
 def _stability_cells(st):
     if isinstance(st, str):
-        return ["-", "refused", "-", "-", "-"]
+        return ["-", "-", "-", "refused", "-", "-", "-"]
     where = _ranges([round(1 / p, 6) for p in st.unstable_spacings], [round(1 / p, 6) for p in st.spacings])
-    return [st.continuum, st.lattice_summary, where or "-",
+    cont = "-" if st.continuum == "stable" else (
+        ", ".join(f"{lo:.3g}-{hi:.3g}" for lo, hi in st.continuum_bands[:2])
+        + (f" +{len(st.continuum_bands) - 2}" if len(st.continuum_bands) > 2 else ""))
+    return [st.long_wave, st.continuum, cont, st.lattice_summary + ("*" if st.edge_include else ""), where or "-",
             f"{st.max_growth:.3g}" if st.unstable_spacings else "-",
             "-" if st.dt_rk4 is None else f"{st.dt_rk4:.4g}"]
 

@@ -619,7 +619,9 @@ def _compute_sound(out, name, kern):
                          "K_growth": None if math.isinf(v.K_growth) else v.K_growth,
                          "dt_rk4": float(w.dt_max(ph, "rk4")) if v.verdict == "stable" else None,
                          "conditions": [list(c) for c in v.conditions]})
-        return {"continuum": w.continuum_stability()[0], "spacings": rows}
+        cont = w.continuum_stability()
+        return {"continuum": cont.verdict, "long_wave": cont.long_wave, "continuum_bands": [list(b) for b in cont.bands],
+                "continuum_growth": cont.max_growth, "spacings": rows}
     if out.kind == "sound_simulation":
         from ..simulate.sound import sound_decay, sound_mode
         f = snd.CATALOGUE[name]
