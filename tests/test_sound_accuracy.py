@@ -6,6 +6,8 @@ import math
 import mpmath
 import numpy as np
 import pytest
+
+import symsph
 import sympy as sp
 
 from symsph import sound
@@ -79,8 +81,14 @@ CASES = [(name, kern) for name in CATALOGUE for kern in ("wendland_c4", "cubic_s
 @pytest.mark.parametrize("name,kern", CASES, ids=lambda v: v)
 def test_phase_and_damping_errors_to_the_stated_accuracy(name, kern):
     w = sound.wave(kern, **CATALOGUE[name])
+    spacings = (1.0, 0.3, 0.05, 0.01, 1e-3)
+    if CATALOGUE[name].get("delta_sph") == "antuono":
+        # its renormalisation divides by sum_b (x_b - x_a) W'_ab V_b: no neighbour at phi = 1
+        with pytest.raises(symsph.SymsphError, match="vanishes"):
+            w.omega(2.5, 1.0)
+        spacings = spacings[1:]
     # 0.05: N = 20, between the small-lattice tables and the series of a regularised term
-    for ph in (1.0, 0.3, 0.05, 0.01, 1e-3):
+    for ph in spacings:
         K = _grid(ph)
         exact = np.atleast_1d(w.exact(K))
         K = K[exact.real > 0]                  # an overdamped exact wave has no phase speed

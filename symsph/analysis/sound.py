@@ -230,10 +230,16 @@ class Wave:
         Y, b = self._blocks_at(Kv, ph) if blocks is None else blocks
         args = (kk, *Y, *b)
         shape = Kv.shape
-        a = [np.broadcast_to(np.asarray(f(*args), dtype=complex), shape) for f in self._a]
+        dens = [np.asarray(d(*args), dtype=complex) for _, d in self._da]
+        if any(np.any(d == 0) for d in dens):
+            # a block the relation divides by vanishes: the renormalisation of Antuono's
+            # delta-SPH (or a summation density) with no neighbour inside the support
+            raise DomainError("the relation divides by a lattice sum that vanishes here (no neighbour inside the "
+                              "support: 1/phi <= 1); use a smaller phi")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            a = [np.broadcast_to(np.asarray(f(*args), dtype=complex), shape) for f in self._a]
         a0 = [np.broadcast_to(np.asarray(f(kk), dtype=complex), shape) for f in self._a0]
-        da = [np.broadcast_to(np.asarray(n(*args), dtype=complex) / np.asarray(d(*args), dtype=complex), shape)
-              for n, d in self._da]
+        da = [np.broadcast_to(np.asarray(n(*args), dtype=complex) / d, shape) for (n, _), d in zip(self._da, dens)]
         return a, a0, da
 
     def _roots(self, a):

@@ -405,7 +405,7 @@ def _analyse(sch, kern, reference_phi, progress=None, edge="exclude"):
             verdicts[p] = _verdict(sch, kern, p, edge=edge)
         return verdicts[p].sign < 0
 
-    def edge(bad_p, limit):
+    def failing_end(bad_p, limit):
         """The failing end next to ``bad_p`` towards the passing sample ``limit``: step out by
         factors 1e-3, 2e-3, 4e-3, ... until a spacing passes, then bisect to EDGE_RTOL."""
         good_p, step = limit, EDGE_RTOL
@@ -438,8 +438,8 @@ def _analyse(sch, kern, reference_phi, progress=None, edge="exclude"):
         j = i
         while j + 1 < phis.size and bad[j + 1]:
             j += 1
-        lo = edge(phis[i], phis[i - 1]) if i > 0 else phis[i]
-        hi = edge(phis[j], phis[j + 1]) if j + 1 < phis.size else phis[j]
+        lo = failing_end(phis[i], phis[i - 1]) if i > 0 else phis[i]
+        hi = failing_end(phis[j], phis[j + 1]) if j + 1 < phis.size else phis[j]
         intervals.append([float(lo), float(hi)])
         i = j + 1
     cont, _ = continuum_margin(sch, kern)
