@@ -7,6 +7,7 @@ changes the ratios fails until the README says what was measured.
 
 import json
 from pathlib import Path
+from stated import stated_text
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -17,7 +18,7 @@ def _rows():
 
 
 def _speed_paragraph():
-    text = (ROOT / "README.md").read_text()
+    text = stated_text()
     start = text.index("Speed (`benchmarks/results/work_precision.json`")
     return " ".join(text[start:text.index("Dependencies: sympy")].split())
 

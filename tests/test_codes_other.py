@@ -14,6 +14,7 @@ import pytest
 
 import symsph
 from symsph import codes
+from stated import stated_text
 
 #: the multiplier's rounding on these lattices: a few hundred terms of size ~1/dx^2
 TOLERANCE = 1e-12
@@ -306,7 +307,7 @@ def test_bad_input_is_refused_in_one_line(call, message):
 def test_the_readme_counts_and_snippet():
     counts = {c: len(codes.code(c).equations) for c in codes.CODES}
     assert counts == {"pysph": 18, "dualsphysics": 5, "sphinxsys": 3, "textbook": 3}     # the README's counts
-    text = (Path(__file__).parent.parent / "README.md").read_text()
+    text = stated_text()
     section = text[text.index("### Real codes' operators"):text.index("## Scenes")]
     blocks = section.split("```python")[1:]
     assert len(blocks) == 2                          # the operators' and the sound waves' snippets

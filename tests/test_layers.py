@@ -15,9 +15,9 @@ LAYERS = [
     ("definitions", ["_integrals", "kernels", "schemes", "systems"]),
     ("derivation", ["lattice", "asymptotics", "linearise"]),
     ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
-    ("analysis", ["dispersion", "stability", "sound_stability", "sound", "sound_dissipation", "codes", "advice"]),
+    ("analysis", ["dispersion", "stability", "sound_stability", "sound", "resolution", "sound_dissipation", "codes", "advice"]),
     ("simulate", ["particles", "diffusion", "sound", "finite_amplitude"]),
-    ("studies", ["console", "latex", "records", "parallel", "figures", "practical", "scenes", "cli", "report_sound", "report"]),
+    ("studies", ["console", "latex", "records", "parallel", "figures", "practical", "claims", "scenes", "cli", "report_sound", "report"]),
 ]
 #: the particle code may use only these (kernel values, the geometry rule, integrators, validator)
 SIMULATE_MAY_USE = {"core", "definitions.kernels", "definitions._integrals"}

@@ -11,6 +11,7 @@ import re
 from pathlib import Path
 
 import pytest
+from stated import stated_text
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "derivations" / "results" / "practical_orders.json"
@@ -25,9 +26,10 @@ def rows():
 
 @pytest.fixture(scope="module")
 def claims():
-    text = (ROOT / "README.md").read_text()
+    text = stated_text()
     start = text.index("* Lagrangian viscous Burgers against Cole-Hopf")
-    return " ".join(text[start:text.index("## Accuracy of the float evaluators")].split())
+    end = text.find("\n# ", start)            # the next page of the documentation
+    return " ".join(text[start:end if end > 0 else len(text)].split())
 
 
 def test_resolutions_are_the_stated_ones(rows, claims):

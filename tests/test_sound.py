@@ -19,6 +19,7 @@ from symsph.derivation.linearise import Omega, k, linearise, pde_polynomial
 
 sys.path.insert(0, str(Path(__file__).parent))
 import sound_reference  # noqa: E402
+from stated import stated_text
 
 # dyadic spacings and whole wavelengths in a dyadic box: every number below is exact in
 # binary, so the float K, phi handed to symsph are the lattice the reference builds
@@ -277,6 +278,6 @@ def test_bad_resolution_is_refused():
 
 
 def test_readme_sound_snippet_runs_as_pasted():
-    text = (Path(__file__).parent.parent / "README.md").read_text()
+    text = stated_text()
     start = text.index("from symsph import simulate, sound")
     exec(compile(text[start:text.index("```", start)], "README", "exec"), {})

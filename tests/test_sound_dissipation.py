@@ -8,6 +8,7 @@ import pytest
 
 from symsph.analysis.sound_dissipation import MODELS, calibrated_wave, cheapest_dissipation, spurious_damping
 from symsph.core.errors import SymsphError
+from stated import stated_text
 
 
 @pytest.mark.parametrize("kern", ["wendland_c2", "wendland_c4", "cubic_spline", "quintic_spline"])
@@ -114,7 +115,7 @@ def test_bad_input_is_refused_in_one_line(call):
 
 def test_readme_dissipation_snippet_runs_as_pasted():
     from pathlib import Path
-    text = (Path(__file__).parent.parent / "README.md").read_text()
+    text = stated_text()
     start = text.index("from symsph.analysis.sound_dissipation import")
     scope = {}
     exec(compile(text[start:text.index("```", start)], "README", "exec"), scope)

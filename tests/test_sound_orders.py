@@ -223,10 +223,13 @@ def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
     assert checked > 0
 
 
-#: two irrational fractional parts of 1/phi; integer parts 240, 480 and 960 agree modulo 12,
+#: two irrational fractional parts of 1/phi; integer parts 240, 480, ... 3840 agree modulo 12,
 #: so every kernel knot (halves, thirds, quarters) has the same lattice offset at each spacing
 GENERIC_FRACTIONS = ("0.2071067811865475244", "0.6180339887498948482")
 GENERIC_K = (5.3, 17.1)
+#: the integer parts of 1/phi: the first three always, the finer ones only while the
+#: Richardson estimate has not converged (see the test's docstring)
+GENERIC_N = (240, 480, 960, 1920, 3840)
 
 
 @pytest.mark.slow
@@ -234,11 +237,16 @@ GENERIC_K = (5.3, 17.1)
 def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
     """Every record of ``derive-orders --sound --json``: the lattice part
     e = omega(K, phi) - omega(K, phi -> 0), both from 50-digit lattice sums (not from the
-    expansion), at 1/phi = n + f (n = 240, 480, 960) for two irrational f and two K.  With
-    e = a phi^p (1 + c phi + ...), the ratios r1 = e(240)/e(480), r2 = e(480)/e(960) give the
-    Richardson-extrapolated order log2(2 r2 - r1) = p + O((c/240)^2): the generic coefficient
-    can be small beside the next term (c ~ 55 for wendland_c2 with a background pressure,
-    where a plain two-point slope is off by 0.1), and the residual is then still below 0.05."""
+    expansion), at 1/phi = n + f for two irrational f and two K.  With
+    e = a phi^p (1 + c phi + ...), the ratios r1 = e(n)/e(2n), r2 = e(2n)/e(4n) give the
+    Richardson-extrapolated order log2(2 r2 - r1) = p + O((c/n)^2).  At n = 240, 480, 960 the
+    residual was measured below 0.025 for every record but one: Monaghan's viscosity with the
+    quintic spline (damping, K = 17.1, f = 0.207), whose phi^5 coefficient nearly vanishes at
+    that fraction (about 170 times smaller than at f = 0.618), so the next term dominates
+    long: plain slopes 5.68, 5.52, 5.35, 5.21, 5.12 over doublings up to n = 7680 (at f = 0.618:
+    5.0000); there the estimate is 5.33 at n = 240..960 and 5.06 at 960..3840.  So the sequence is refined (doubling n, up to 3840) while the estimate is off by
+    0.1 or more; 0.1 tells p from p +- 1 with a wide margin and is above every converged
+    residual measured.  Each refinement costs one 50-digit evaluation at the new n."""
     import mpmath
     from symsph import KERNELS
     checked = 0
@@ -254,14 +262,22 @@ def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
             exact = complex(w.exact(K))
             continuum = w.continuum_omega(K, precision=50)
             for f in GENERIC_FRACTIONS:
-                lattice = [w.omega(K, float(1 / (mpmath.mpf(n) + mpmath.mpf(f))), precision=50) - continuum
-                           for n in (240, 480, 960)]
+                lattice = {}
+
+                def error(n, part):
+                    if n not in lattice:
+                        lattice[n] = w.omega(K, float(1 / (mpmath.mpf(n) + mpmath.mpf(f))), precision=50) - continuum
+                    z = lattice[n]
+                    return float(z.real / exact.real) if part == "phase" else float(z.imag / exact.imag)
+
                 for part, p in parts:
                     assert p is not None, (kernel, part, o.notes)
-                    take = (lambda z: z.real / exact.real) if part == "phase" else (lambda z: z.imag / exact.imag)
-                    e = [float(take(x)) for x in lattice]
-                    r1, r2 = e[0] / e[1], e[1] / e[2]
-                    order = math.log2(2 * r2 - r1)
+                    for start in range(len(GENERIC_N) - 2):
+                        e = [error(n, part) for n in GENERIC_N[start:start + 3]]
+                        r1, r2 = e[0] / e[1], e[1] / e[2]
+                        order = math.log2(2 * r2 - r1)
+                        if abs(order - p) < 0.1:
+                            break
                     assert abs(order - p) < 0.1, (kernel, part, K, f, p, order, e)
                     checked += 1
     assert checked >= 4 * len(KERNELS)
@@ -287,18 +303,25 @@ def test_leading_K_coefficients_are_exact_and_right(name):
                               getattr(o, f"leading_K_{part}_exact"))
             if p is None:
                 continue
-            assert exact, (kernel, part, rec[f"leading_K_{part}"])
-            assert not any(isinstance(a, sp.Float) for a in lead.atoms(sp.Number)), (kernel, part, lead)
-            parsed = sp.sympify(rec[f"leading_K_{part}"])
+            if not exact:
+                # only where a block's moments are quadratures (artificial viscosity times a
+                # Gaussian: no closed form): the number is then a 60-digit decimal
+                assert "monaghan" in name and "gaussian" in kernel, (kernel, part, rec[f"leading_K_{part}"])
+            else:
+                assert not any(isinstance(a, sp.Float) for a in lead.atoms(sp.Number)), (kernel, part, lead)
+            # the record is a string: parse it with symsph's K (positive), not a plain Symbol("K")
+            parsed = sp.sympify(rec[f"leading_K_{part}"], locals={"K": Ksym})
             assert abs(sp.N((parsed - lead).subs(Ksym, 3.7), 50)) < 1e-45 * (1 + abs(sp.N(lead.subs(Ksym, 3.7), 50)))
             coefficient = sp.N(lead * (Ksym / (2 * sp.pi)) ** p, 30)
             assert not coefficient.has(Ksym) and rec[f"leading_K_{part}_coefficient"] == pytest.approx(
                 float(coefficient), rel=1e-15)
             Kv = 2000.0
-            exact_root = complex(w.exact(Kv))
+            # both roots at 50 digits: the relative errors are as small as 1e-28 here
+            exact_root = w.exact(Kv, precision=50)
             om = w.continuum_omega(Kv, precision=50)
-            take = (lambda z: mpmath.re(z) / exact_root.real) if part == "phase" else \
-                (lambda z: mpmath.im(z) / exact_root.imag)
-            err = take(om) - 1
+            take = (lambda z: mpmath.re(z) / mpmath.re(exact_root)) if part == "phase" else \
+                (lambda z: mpmath.im(z) / mpmath.im(exact_root))
+            with mpmath.workdps(60):              # the relative errors reach 1e-28: not at 15 digits
+                err = take(om) - 1
             predicted = mpmath.mpf(str(sp.N(lead.subs(Ksym, Kv), 50)))
             assert abs(err / predicted - 1) < 10 * (2 * math.pi / Kv), (kernel, part, err, predicted)

@@ -927,9 +927,9 @@ def sound(code_name, form, kernel, hdx, switch="averaged", **params):
     >>> s = sound("dualsphysics", "Artificial+DDT", "Wendland", hdx=1.3, alpha=0.01, delta=0.1)
     >>> s.K_phi(20.0)[1] == 1 / 2.6
     True
-    >>> w = complex(s.omega(20.0))          # a wave 20 dx long: 6 % slow, damped
+    >>> w = complex(s.omega(20.0))          # a wave 20 dx long: 6 % slow, damped (switch averaged)
     >>> round(w.real, 4), round(w.imag, 4)
-    (0.9393, -0.0201)
+    (0.9393, -0.0196)
     """
     entry = code(code_name)
     forms = SOUND_FORMS.get(code_name, {})

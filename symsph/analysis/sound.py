@@ -367,11 +367,29 @@ class Wave:
         order = np.argsort(-roots.real - 1e-9 * roots.imag, axis=-1, kind="stable")
         return np.take_along_axis(roots, order, axis=-1)
 
-    def exact(self, K_value):
-        """The continuum PDE's forward root ``omega/(c k)`` at ``K`` (complex)."""
+    def exact(self, K_value, precision=None):
+        """The continuum PDE's forward root ``omega/(c k)`` at ``K`` (complex); with
+        ``precision`` (digits) an mpmath number: the root of the PDE's relation by mpmath's
+        polynomial solver, the float root picking which."""
+        if precision is not None:
+            return self._exact_mp(K_value, validate.precision(precision))
         Kv = validate.wavelength(K_value)
         a0 = [np.broadcast_to(np.asarray(f(2 * np.pi / Kv), dtype=complex), Kv.shape) for f in self._a0]
         out = self._forward_exact(a0)
+        return out if out.ndim else out[()]
+
+    def _exact_mp(self, K_value, dps):
+        Kv = validate.wavelength(K_value)
+        out = np.empty(Kv.shape, dtype=object)
+        guess = np.asarray(self.exact(Kv))
+        for idx in np.ndindex(Kv.shape):
+            with mpmath.workdps(dps + 15):
+                kk = 2 * mpmath.pi / mpmath.mpf(float(Kv[idx]))
+                coeffs = [mpmath.mpmathify(f(kk)) for f in self._a0_mp][self._zero_low:]
+                roots = mpmath.polyroots(coeffs[::-1], maxsteps=200, extraprec=4 * dps)
+                g = complex(guess[idx])
+                root = min(roots, key=lambda z: abs(complex(z) - g))
+            out[idx] = +root
         return out if out.ndim else out[()]
 
     def phase_speed_error(self, K_value, phi_value):
@@ -875,6 +893,8 @@ def _continuum_orders(w):
             out[part] = (None, None, None)
             continue
         exact_c = _exact_leading(w, part, p, c)
+        if exact_c is not None and exact_c.has(sp.Float):
+            exact_c = None                    # a quadrature's decimal in it: not a closed form
         if exact_c is not None:
             scale = (2 * sp.pi / K) ** p
             leading = sp.expand(exact_c * scale) if exact_c.is_Rational else exact_c * scale

@@ -5,16 +5,16 @@ A *dissipation model* is one way an SPH code damps a sound wave; each is calibra
 the same physical kinematic viscosity ``nu`` (in ``c h``), so that its continuum limit
 is linear acoustics with viscosity ``nu``:
 
-=====================  =================================================================
-model                  calibration (derived, not typed in)
-=====================  =================================================================
-``viscosity:<scheme>`` ``nu L(v)`` in the momentum equation with a Laplacian scheme
-``monaghan``           ``alpha = nu / nu_eff(alpha = 1)``, ``nu_eff`` the artificial
-                       viscosity's own long-wave limit (:attr:`Wave.nu_pde`)
-``delta-sph``          ``D = nu``: density diffusion damps sound exactly like a viscosity
-                       in the continuum (same relation ``s^2 + nu k^2 s + c^2 k^2 = 0``,
-                       checked symbolically by :func:`calibrated_wave`)
-=====================  =================================================================
+======================  =================================================================
+model                   calibration (derived, not typed in)
+======================  =================================================================
+``viscosity:<scheme>``  ``nu L(v)`` in the momentum equation with a Laplacian scheme
+``monaghan``            ``alpha = nu / nu_eff(alpha = 1)``, ``nu_eff`` the artificial
+                        viscosity's own long-wave limit (:attr:`Wave.nu_pde`)
+``delta-sph``           ``D = nu``: density diffusion damps sound exactly like a viscosity
+                        in the continuum (same relation ``s^2 + nu k^2 s + c^2 k^2 = 0``,
+                        checked symbolically by :func:`calibrated_wave`)
+======================  =================================================================
 
 :func:`cheapest_dissipation` answers "for a damping error ``|B| <= target`` at
 wavelength ``K``, which model, kernel and ``h/dx`` gets there with the fewest

@@ -81,9 +81,10 @@ class LatticeStability(NamedTuple):
 
 
 def hurwitz_conditions(c):
-    """The closed Routh--Hurwitz conditions ``[(name, value)]`` of ``s^n + c_1 s^(n-1) + ...
-    + c_n`` (``c = [c_1, ..., c_n]``: numbers, arrays or SymPy expressions), ``n <= 3``;
-    each must be ``>= 0``."""
+    """The closed Routh--Hurwitz conditions ``[(name, value)]`` of a monic polynomial.
+
+    The polynomial is ``s^n + c_1 s^(n-1) + ... + c_n`` (``c = [c_1, ..., c_n]``: numbers,
+    arrays or SymPy expressions), ``n <= 3``; each must be ``>= 0``."""
     n = len(c)
     if n == 1:
         return [("c1", c[0])]

@@ -195,7 +195,7 @@ def laplacian_term(scheme, field_a, field_b, coefficient, name):
     return Term(coefficient * inner.summand, self_term=inner.self_term, operand=inner.operand, name=name)
 
 
-#: how a viscosity with a switch (it acts on approaching pairs only, ``v_ab . x_ab < 0``) is
+#: how a viscosity with a switch (it acts on approaching pairs only, ``dot(v_ab, x_ab) < 0``) is
 #: linearised: ``"averaged"``, through the switch's first-harmonic gain (the code's own
 #: behaviour, to leading order); ``"off"``, as if it acted on every pair (an upper bound)
 SWITCHES = ("averaged", "off")
@@ -224,8 +224,8 @@ def delta_sph_term():
     return laplacian_term("brookshaw", rho_a, rho_b, D, "diffusion:delta-sph")
 
 
-#: ``1/L_a``: the sum whose inverse renormalises a kernel gradient (``sum_b (x_b - x_a) W'_ab
-#: m/rho_b``; 1 in the continuum: ``-int x W'(x) dx = int W = 1``)
+#: ``1/L_a``, the sum whose inverse renormalises a kernel gradient.
+#: It is ``sum_b (x_b - x_a) W'_ab m/rho_b``, 1 in the continuum (``-int x W'(x) dx = int W = 1``).
 RENORMALISATION = Term(-x_ab * dW(1) * m / rho_b, name="renormalisation")
 
 #: the delta-SPH density diffusions: Molteni & Colagrossi (2009) and Antuono et al. (2010) /

@@ -3,35 +3,35 @@
 A scene names schemes and kernels and asks for outputs; each output kind needs some
 steps of the pipeline and no others:
 
-============  ========================================================================
-kind          steps it runs (per scheme x kernel)
-============  ========================================================================
-orders        lattice, expansion (+ stability with stability = true)
-adr_curve     lattice, evaluator                 (never the expansion)
-error_map     lattice, evaluator
-stability_map lattice, evaluator                 (sign and log10 |M| over (K, phi))
-cheapest      lattice, evaluator
-stability     lattice, stability
-simulation    lattice, evaluator, simulation     (K, phi or points = [[K, phi], ...])
-============  ========================================================================
+======================  ========================================================================
+kind                    steps it runs (per scheme x kernel)
+======================  ========================================================================
+orders                  lattice, expansion (+ stability with stability = true)
+adr_curve               lattice, evaluator                 (never the expansion)
+error_map               lattice, evaluator
+stability_map           lattice, evaluator                 (sign and ``log10 |M|`` over (K, phi))
+cheapest                lattice, evaluator
+stability               lattice, stability
+simulation              lattice, evaluator, simulation     (K, phi or points = [[K, phi], ...])
+======================  ========================================================================
 
 Sound waves (:mod:`symsph.analysis.sound`) select ``formulations`` (names of
 ``symsph.sound.CATALOGUE``) instead of schemes; their kinds run per formulation x kernel
 (``sound_curve``, ``sound_orders``, ``sound_stability``) or per kernel (``sound_cheapest``,
 ``sound_spurious``):
 
-===============  =====================================================================
-kind             what it computes
-===============  =====================================================================
-sound_curve      phase-speed and damping errors along K (phi fixed) or phi (K fixed)
-sound_orders     the ``derive-orders --sound`` records, stability summary included
-sound_stability  certified lattice verdicts, growth and the RK4 step at each phi
-sound_cheapest   per dissipation model: the fewest neighbours for ``|B| <= target``
-sound_spurious   damping per period of artificial viscosity and delta-SPH on sound
-sound_simulation the particle code's measured omega against the derived one at [K, phi]
+======================  =====================================================================
+kind                    what it computes
+======================  =====================================================================
+sound_curve             phase-speed and damping errors along K (phi fixed) or phi (K fixed)
+sound_orders            the ``derive-orders --sound`` records, stability summary included
+sound_stability         certified lattice verdicts, growth and the RK4 step at each phi
+sound_cheapest          per dissipation model: the fewest neighbours for ``|B| <= target``
+sound_spurious          damping per period of artificial viscosity and delta-SPH on sound
+sound_simulation        the particle code's measured omega against the derived one at [K, phi]
 sound_finite_amplitude  a standing wave of finite amplitude against a spectral solution of the
-                 nonlinear PDE, and the linear theory's prediction of that error
-===============  =====================================================================
+                        nonlinear PDE, and the linear theory's prediction of that error
+======================  =====================================================================
 
 ``lattice`` derives the scheme's lattice multiplier (Fourier substitution) with the
 kernel substituted, ``evaluator`` builds the float evaluators of ``M``, ``expansion`` is
