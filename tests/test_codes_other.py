@@ -308,7 +308,8 @@ def test_the_readme_counts_and_snippet():
     counts = {c: len(codes.code(c).equations) for c in codes.CODES}
     assert counts == {"pysph": 18, "dualsphysics": 5, "sphinxsys": 3, "textbook": 3}     # the README's counts
     text = stated_text()
-    section = text[text.index("### Real codes' operators"):text.index("## Scenes")]
+    start = text.index("# Real codes' operators")
+    section = text[start:text.index("\n# ", start + 1)]           # the guide page on the codes
     blocks = section.split("```python")[1:]
     assert len(blocks) == 2                          # the operators' and the sound waves' snippets
     for block in blocks:
