@@ -6,6 +6,13 @@ symsph.numeric.native loads it (or, in a bare source checkout, compiles it on fi
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("symsph.numeric._kernels", ["symsph/numeric/_kernels.c"],
-                             extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"],
-                             libraries=["m"])])
+setup(
+    ext_modules=[
+        Extension(
+            "symsph.numeric._kernels",
+            ["symsph/numeric/_kernels.c"],
+            extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"],
+            libraries=["m"],
+        )
+    ]
+)

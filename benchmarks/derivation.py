@@ -39,8 +39,10 @@ def fresh(code, env=None, repeat=5):
 
 
 def first_evaluation(env, repeat=5):
-    code = ("import time, symsph; d = symsph.dispersion('difference', 'wendland_c4'); t = time.perf_counter(); "
-            "d.multiplier(20.0, 0.25); print(time.perf_counter() - t)")
+    code = (
+        "import time, symsph; d = symsph.dispersion('difference', 'wendland_c4'); t = time.perf_counter(); "
+        "d.multiplier(20.0, 0.25); print(time.perf_counter() - t)"
+    )
     out = []
     for _ in range(repeat):
         proc = subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True, text=True)
@@ -50,8 +52,9 @@ def first_evaluation(env, repeat=5):
 
 def derive_orders(args, env):
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "symsph.studies.cli", "--quiet", *args], check=True, env=env,
-                   stdout=subprocess.DEVNULL)
+    subprocess.run(
+        [sys.executable, "-m", "symsph.studies.cli", "--quiet", *args], check=True, env=env, stdout=subprocess.DEVNULL
+    )
     return time.perf_counter() - start
 
 
@@ -97,11 +100,11 @@ def main():
         results["slowest_blocks"] = sorted(
             [{"block": f"orders {r[0]} x {r[1]}", "cpu_s": r[2]} for r in rows]
             + [{"block": f"stability {r[0]} x {r[1]}", "cpu_s": r[3]} for r in rows],
-            key=lambda b: -b["cpu_s"])[:8]
+            key=lambda b: -b["cpu_s"],
+        )[:8]
     results["jobs"] = os.cpu_count()
     results["pairs"] = "difference only" if args.quick else "all schemes x all kernels"
-    results["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(),
-                          "platform": platform.platform()}
+    results["machine"] = {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()}
     for key, value in results.items():
         if isinstance(value, float):
             print(f"{key:40s} {value:10.3f}")

@@ -54,25 +54,45 @@ def main():
         def env_for(name):
             env = dict(os.environ, SYMSPH_CACHE_DIR=str(tmp / f"cache-{name}"))
             return env
-        results["one_item_scene_cold_s"] = timed(run + ["run", str(scene), "--out", str(tmp / "o1"), "--quiet"],
-                                                 env_for("one"))
-        results["one_item_scene_warm_s"] = timed(run + ["run", str(scene), "--out", str(tmp / "o1"), "--quiet"],
-                                                 env_for("one"))
-        results["fig1_scene_cold_s"] = timed(run + ["run", str(ROOT / "derivations" / "fig1_seed.toml"), "--out",
-                                                    str(tmp / "o2"), "--quiet"], env_for("fig1"))
-        print(f"one-item scene: cold {results['one_item_scene_cold_s']:.1f} s, "
-              f"warm {results['one_item_scene_warm_s']:.1f} s; fig-1 scene cold {results['fig1_scene_cold_s']:.1f} s",
-              flush=True)
+
+        results["one_item_scene_cold_s"] = timed(
+            run + ["run", str(scene), "--out", str(tmp / "o1"), "--quiet"], env_for("one")
+        )
+        results["one_item_scene_warm_s"] = timed(
+            run + ["run", str(scene), "--out", str(tmp / "o1"), "--quiet"], env_for("one")
+        )
+        results["fig1_scene_cold_s"] = timed(
+            run + ["run", str(ROOT / "derivations" / "fig1_seed.toml"), "--out", str(tmp / "o2"), "--quiet"],
+            env_for("fig1"),
+        )
+        print(
+            f"one-item scene: cold {results['one_item_scene_cold_s']:.1f} s, "
+            f"warm {results['one_item_scene_warm_s']:.1f} s; fig-1 scene cold {results['fig1_scene_cold_s']:.1f} s",
+            flush=True,
+        )
         if not args.skip_report:
-            rep = [sys.executable, "-m", "symsph.studies.report", "--out", str(tmp / "rep"), "--no-pdf", "--quiet",
-                   "--jobs", "2"]
+            rep = [
+                sys.executable,
+                "-m",
+                "symsph.studies.report",
+                "--out",
+                str(tmp / "rep"),
+                "--no-pdf",
+                "--quiet",
+                "--jobs",
+                "2",
+            ]
             results["full_report_cold_s"] = timed(rep, env_for("report"))
             results["full_report_warm_s"] = timed(rep, env_for("report"))
-            results["ratio_full_report_over_one_item"] = (results["full_report_cold_s"]
-                                                          / results["one_item_scene_cold_s"])
-            print(f"full report: cold {results['full_report_cold_s']:.1f} s, warm "
-                  f"{results['full_report_warm_s']:.1f} s; ratio cold full / one-item = "
-                  f"{results['ratio_full_report_over_one_item']:.1f}", flush=True)
+            results["ratio_full_report_over_one_item"] = (
+                results["full_report_cold_s"] / results["one_item_scene_cold_s"]
+            )
+            print(
+                f"full report: cold {results['full_report_cold_s']:.1f} s, warm "
+                f"{results['full_report_warm_s']:.1f} s; ratio cold full / one-item = "
+                f"{results['ratio_full_report_over_one_item']:.1f}",
+                flush=True,
+            )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")

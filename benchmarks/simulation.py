@@ -65,8 +65,11 @@ def main():
     parser.add_argument("--out", default=str(HERE / "results" / "simulation.json"))
     args = parser.parse_args()
     n0, phi0 = (2000, 0.1) if args.quick else (20000, 0.1)
-    result = {"kernel": args.kernel, "schemes": {}, "machine": {"python": platform.python_version(),
-                                                                "cpus": os.cpu_count()}}
+    result = {
+        "kernel": args.kernel,
+        "schemes": {},
+        "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
+    }
     for scheme in simulate.SCHEMES:
         t_move, nbs = moving_step_time(scheme, args.kernel, n0, phi0)
         t_static = static_step_time(scheme, args.kernel, n0, phi0)
@@ -75,24 +78,35 @@ def main():
         phis = [0.4, 0.2, 0.1, 0.05, 0.025]
         t_phi, nb_phi = zip(*[moving_step_time(scheme, args.kernel, n0, p) for p in phis])
         row = {
-            "particles": n0, "phi": phi0, "neighbours_per_particle": nbs,
+            "particles": n0,
+            "phi": phi0,
+            "neighbours_per_particle": nbs,
             "moving_particle_steps_per_s": n0 / t_move,
             "static_particle_steps_per_s": n0 / t_static,
-            "scaling_particles": {"n": ns, "seconds_per_step": t_ns,
-                                  "exponent": float(np.polyfit(np.log(ns), np.log(t_ns), 1)[0]),
-                                  "exponent_largest": float(np.polyfit(np.log(ns[-3:]), np.log(t_ns[-3:]), 1)[0])},
-            "scaling_neighbours": {"phi": phis, "neighbours": list(nb_phi), "seconds_per_step": list(t_phi),
-                                   "exponent": float(np.polyfit(np.log(nb_phi), np.log(t_phi), 1)[0]),
-                                   "exponent_largest": float(np.polyfit(np.log(nb_phi[-3:]), np.log(t_phi[-3:]),
-                                                                        1)[0])},
+            "scaling_particles": {
+                "n": ns,
+                "seconds_per_step": t_ns,
+                "exponent": float(np.polyfit(np.log(ns), np.log(t_ns), 1)[0]),
+                "exponent_largest": float(np.polyfit(np.log(ns[-3:]), np.log(t_ns[-3:]), 1)[0]),
+            },
+            "scaling_neighbours": {
+                "phi": phis,
+                "neighbours": list(nb_phi),
+                "seconds_per_step": list(t_phi),
+                "exponent": float(np.polyfit(np.log(nb_phi), np.log(t_phi), 1)[0]),
+                "exponent_largest": float(np.polyfit(np.log(nb_phi[-3:]), np.log(t_phi[-3:]), 1)[0]),
+            },
         }
         result["schemes"][scheme] = row
-        print(f"{scheme:10s} moving {row['moving_particle_steps_per_s']:10.3g} particle-steps/s, "
-              f"static {row['static_particle_steps_per_s']:10.3g}; "
-              f"cost ~ n^{row['scaling_particles']['exponent']:.2f} "
-              f"(largest three: {row['scaling_particles']['exponent_largest']:.2f}), "
-              f"~ neighbours^{row['scaling_neighbours']['exponent']:.2f} "
-              f"(largest three: {row['scaling_neighbours']['exponent_largest']:.2f})", flush=True)
+        print(
+            f"{scheme:10s} moving {row['moving_particle_steps_per_s']:10.3g} particle-steps/s, "
+            f"static {row['static_particle_steps_per_s']:10.3g}; "
+            f"cost ~ n^{row['scaling_particles']['exponent']:.2f} "
+            f"(largest three: {row['scaling_particles']['exponent_largest']:.2f}), "
+            f"~ neighbours^{row['scaling_neighbours']['exponent']:.2f} "
+            f"(largest three: {row['scaling_neighbours']['exponent_largest']:.2f})",
+            flush=True,
+        )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")

@@ -62,10 +62,10 @@ def run(quick=False):
     n_K = 8 if quick else 20
     rows = []
     for name, kw in CATALOGUE.items():
-        w = sound.wave("wendland_c4", **kw)
+        w = sound.wave(kernel="wendland_c4", **kw)
         for ph in phis:
             K = np.geomspace(2 * ph * 1.0001, 1e6, n_K)
-            K = K[np.atleast_1d(w.exact(K)).real > 0]        # an overdamped exact wave has no phase speed
+            K = K[np.atleast_1d(w.exact(K)).real > 0]  # an overdamped exact wave has no phase speed
             t_sym, phase = _timed(lambda: w.phase_speed_error(K, np.full_like(K, ph)))
             damping = w.damping_error(K, np.full_like(K, ph)) if w.dissipative else None
             t_naive, (phase_n, damping_n) = _timed(lambda: _naive(w, K, ph))
@@ -74,38 +74,71 @@ def run(quick=False):
             exact = np.atleast_1d(w.exact(K))
             with mpmath.workdps(50):
                 ref_phase = [float(mpmath.re(o) / mpmath.mpf(e.real) - 1) for o, e in zip(ref, exact)]
-                ref_damp = [float(mpmath.im(o) / mpmath.mpf(e.imag) - 1) for o, e in zip(ref, exact)] \
-                    if w.dissipative else None
+                ref_damp = (
+                    [float(mpmath.im(o) / mpmath.mpf(e.imag) - 1) for o, e in zip(ref, exact)]
+                    if w.dissipative
+                    else None
+                )
                 mp_phase = [float(mpmath.re(o) / mpmath.mpf(e.real) - 1) for o, e in zip(om16, exact)]
-            row = {"formulation": name, "phi": ph, "points": int(K.size),
-                   "symsph_points_per_s": K.size / t_sym, "naive_points_per_s": K.size / t_naive,
-                   "mpmath16_points_per_s": K.size / t_mp,
-                   "phase_rel_error": {"symsph": _rel(phase, ref_phase), "naive": _rel(phase_n, ref_phase),
-                                       "mpmath16": _rel(mp_phase, ref_phase)}}
+            row = {
+                "formulation": name,
+                "phi": ph,
+                "points": int(K.size),
+                "symsph_points_per_s": K.size / t_sym,
+                "naive_points_per_s": K.size / t_naive,
+                "mpmath16_points_per_s": K.size / t_mp,
+                "phase_rel_error": {
+                    "symsph": _rel(phase, ref_phase),
+                    "naive": _rel(phase_n, ref_phase),
+                    "mpmath16": _rel(mp_phase, ref_phase),
+                },
+            }
             if w.dissipative:
                 row["damping_rel_error"] = {"symsph": _rel(damping, ref_damp), "naive": _rel(damping_n, ref_damp)}
             rows.append(row)
-            print(f"{name:40s} phi={ph:<6g} symsph/naive speed {row['symsph_points_per_s'] / row['naive_points_per_s']:6.2f}"
-                  f"  symsph/mpmath16 {row['symsph_points_per_s'] / row['mpmath16_points_per_s']:8.0f}"
-                  f"  phase err symsph {row['phase_rel_error']['symsph']:.1e} naive {row['phase_rel_error']['naive']:.1e}"
-                  f" mpmath16 {row['phase_rel_error']['mpmath16']:.1e}", flush=True)
+            print(
+                f"{name:40s} phi={ph:<6g} symsph/naive speed {row['symsph_points_per_s'] / row['naive_points_per_s']:6.2f}"
+                f"  symsph/mpmath16 {row['symsph_points_per_s'] / row['mpmath16_points_per_s']:8.0f}"
+                f"  phase err symsph {row['phase_rel_error']['symsph']:.1e} naive {row['phase_rel_error']['naive']:.1e}"
+                f" mpmath16 {row['phase_rel_error']['mpmath16']:.1e}",
+                flush=True,
+            )
     stability = []
-    for name in ("summation/symmetric/P_bg=1", "continuity/difference/brookshaw",
-                 "continuity/symmetric/P_bg=1/delta-sph"):
-        w = sound.wave("wendland_c4", **CATALOGUE[name])
-        for ph in ([0.1] if quick else [0.1, 0.01]):
+    for name in (
+        "summation/symmetric/P_bg=1",
+        "continuity/difference/brookshaw",
+        "continuity/symmetric/P_bg=1/delta-sph",
+    ):
+        w = sound.wave(kernel="wendland_c4", **CATALOGUE[name])
+        for ph in [0.1] if quick else [0.1, 0.01]:
             w.__dict__.pop("_lattice_verdicts", None)
             t_cert, v = _timed(lambda: (w.__dict__.pop("_lattice_verdicts", None), w.lattice_stability(ph))[1], 2)
             theta = np.linspace(1e-6, math.pi, 40001)
             Kv = 2 * math.pi * ph / theta
             t_scan, modes = _timed(lambda: w.modes(Kv, np.full_like(Kv, ph)), 2)
             growth = float(np.max((theta[:, None] * modes).imag))
-            stability.append({"formulation": name, "phi": ph, "verdict": v.verdict, "certified_s": t_cert,
-                              "dense_scan_s": t_scan, "dense_scan_growth_dx": growth})
-            print(f"stability {name:40s} phi={ph:<5g} {v.verdict:9s} certified {t_cert:.3f} s, "
-                  f"dense scan {t_scan:.3f} s (ratio {t_scan / t_cert:.2f})", flush=True)
-    return {"machine": platform.platform(), "python": platform.python_version(), "kernel": "wendland_c4",
-            "evaluators": rows, "stability": stability}
+            stability.append(
+                {
+                    "formulation": name,
+                    "phi": ph,
+                    "verdict": v.verdict,
+                    "certified_s": t_cert,
+                    "dense_scan_s": t_scan,
+                    "dense_scan_growth_dx": growth,
+                }
+            )
+            print(
+                f"stability {name:40s} phi={ph:<5g} {v.verdict:9s} certified {t_cert:.3f} s, "
+                f"dense scan {t_scan:.3f} s (ratio {t_scan / t_cert:.2f})",
+                flush=True,
+            )
+    return {
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+        "kernel": "wendland_c4",
+        "evaluators": rows,
+        "stability": stability,
+    }
 
 
 def main():

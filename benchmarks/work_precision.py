@@ -55,6 +55,7 @@ def _plain_terms(d):
 def compiled_factory(d):
     """The direct lattice sum, compiled (numba), for polynomial kernels; M from E(phi, L)."""
     from numba import njit
+
     terms = _plain_terms(d)
     n_sums = len(d.concrete.sums)
     E = sp.lambdify((Ksym, phisym) + tuple(d.concrete.symbols), d.concrete.combination, "numpy")
@@ -66,7 +67,7 @@ def compiled_factory(d):
     table = np.zeros((len(flat), width))
     meta = np.zeros((len(flat), 8))
     for row, (i, kind, nu, c, p, a, b, coeffs) in enumerate(flat):
-        table[row, :len(coeffs)] = coeffs
+        table[row, : len(coeffs)] = coeffs
         meta[row] = (i, kind, nu, c, p, a, b, len(coeffs))
 
     @njit(cache=False)
@@ -102,6 +103,7 @@ def compiled_factory(d):
         out = np.zeros((n_sums, Kv.size))
         sums(Kv, ph, meta, table, n_sums, out)
         return E(Kv, ph, *out)
+
     return direct
 
 
@@ -118,14 +120,15 @@ def numpy_factory(d):
         chunk = max(1, 4_000_000 // N)
         out = np.empty_like(Kv)
         for s in range(0, Kv.size, chunk):
-            k, p = Kv[s:s + chunk, None], ph[s:s + chunk, None]
+            k, p = Kv[s : s + chunk, None], ph[s : s + chunk, None]
             qq = j[None, :] * p
             L = [np.zeros(k.shape[0]) for _ in range(n_sums)]
             for i, kind, nu, c, pw, pieces in terms:
                 r = sum(np.where((qq >= a) & (qq < b), np.polyval(coeffs, qq), 0.0) for a, b, coeffs in pieces)
                 L[i] = L[i] + c * k[:, 0] ** pw * p[:, 0] * np.sum(trig[kind](nu * 2 * np.pi / k * qq) * r, axis=1)
-            out[s:s + chunk] = E(k[:, 0], p[:, 0], *L)
+            out[s : s + chunk] = E(k[:, 0], p[:, 0], *L)
         return out
+
     return naive
 
 
@@ -164,8 +167,8 @@ def main():
     Ns = [2, 10, 100] if args.quick else [2, 4, 6, 10, 30, 100, 1000, 10000]
     n_k = 12 if args.quick else args.points
     rows = []
-    d.multiplier([10.0], [0.1])                       # load the kernels outside the timings
-    compiled(np.array([10.0]), np.array([0.1]))       # compile the anchor outside the timings
+    d.multiplier([10.0], [0.1])  # load the kernels outside the timings
+    compiled(np.array([10.0]), np.array([0.1]))  # compile the anchor outside the timings
     for N in Ns:
         ph = 1.0 / N
         Ks = np.geomspace(2 * ph, 1e8, n_k)
@@ -188,33 +191,50 @@ def main():
             t0 = time.perf_counter()
             M_mp = [d.multiplier(Kv, ph, precision=15) for Kv in sub]
             t_mp = (time.perf_counter() - t0) / len(sub)
-        idx = list(range(0, n_k, max(1, n_k // 4)))[:len(sub)]
+        idx = list(range(0, n_k, max(1, n_k // 4)))[: len(sub)]
 
         def errors(M, B):
-            return {"max_rel_err_M": rel_err(M, refM), "max_rel_err_M_where_M_ge_1e-8": rel_err(M, refM, 1e-8),
-                    "max_abs_err_M": abs_err(M, refM), "max_rel_err_B": rel_err(B, refB)}
-        row = {"N": N,
-               "symsph": {"points_per_s": Kt.size / t_ev, "points_per_s_error": Kt.size / t_evB,
-                          **errors(M_ev, B_ev)},
-               "compiled": {"points_per_s": ctile * n_k / t_cp, **errors(M_cp, M_cp - 1.0)},
-               "numpy": {"points_per_s": ntile * n_k / t_nv, **errors(M_nv, M_nv - 1.0)},
-               "mpmath15": {"points_per_s": 1.0 / t_mp,
-                            "max_rel_err_M": rel_err([float(v) for v in M_mp], [refM[i] for i in idx]),
-                            "max_rel_err_B": rel_err([float(v) - 1 for v in M_mp], [refB[i] for i in idx])}}
+            return {
+                "max_rel_err_M": rel_err(M, refM),
+                "max_rel_err_M_where_M_ge_1e-8": rel_err(M, refM, 1e-8),
+                "max_abs_err_M": abs_err(M, refM),
+                "max_rel_err_B": rel_err(B, refB),
+            }
+
+        row = {
+            "N": N,
+            "symsph": {"points_per_s": Kt.size / t_ev, "points_per_s_error": Kt.size / t_evB, **errors(M_ev, B_ev)},
+            "compiled": {"points_per_s": ctile * n_k / t_cp, **errors(M_cp, M_cp - 1.0)},
+            "numpy": {"points_per_s": ntile * n_k / t_nv, **errors(M_nv, M_nv - 1.0)},
+            "mpmath15": {
+                "points_per_s": 1.0 / t_mp,
+                "max_rel_err_M": rel_err([float(v) for v in M_mp], [refM[i] for i in idx]),
+                "max_rel_err_B": rel_err([float(v) - 1 for v in M_mp], [refB[i] for i in idx]),
+            },
+        }
         row["ratio_symsph_over_compiled"] = row["symsph"]["points_per_s"] / row["compiled"]["points_per_s"]
-        row["ratio_symsph_error_over_compiled"] = row["symsph"]["points_per_s_error"] / \
-            row["compiled"]["points_per_s"]
+        row["ratio_symsph_error_over_compiled"] = row["symsph"]["points_per_s_error"] / row["compiled"]["points_per_s"]
         row["ratio_symsph_over_numpy"] = row["symsph"]["points_per_s"] / row["numpy"]["points_per_s"]
         rows.append(row)
         for method in ("symsph", "compiled", "numpy", "mpmath15"):
             r = row[method]
-            print(f"  {method:9s} {r['points_per_s']:12.4g} pts/s  errM {r['max_rel_err_M']:.1e}  "
-                  f"errB {r['max_rel_err_B']:.1e}")
-        print(f"  ratios: symsph/compiled M {row['ratio_symsph_over_compiled']:.2f}, B "
-              f"{row['ratio_symsph_error_over_compiled']:.2f}; symsph/numpy {row['ratio_symsph_over_numpy']:.1f}",
-              flush=True)
-    result = {"scheme": args.scheme, "kernel": args.kernel, "K_range": ["2 phi", 1e8], "K_points": n_k,
-              "rows": rows, "machine": {"python": platform.python_version(), "cpus": os.cpu_count()}}
+            print(
+                f"  {method:9s} {r['points_per_s']:12.4g} pts/s  errM {r['max_rel_err_M']:.1e}  "
+                f"errB {r['max_rel_err_B']:.1e}"
+            )
+        print(
+            f"  ratios: symsph/compiled M {row['ratio_symsph_over_compiled']:.2f}, B "
+            f"{row['ratio_symsph_error_over_compiled']:.2f}; symsph/numpy {row['ratio_symsph_over_numpy']:.1f}",
+            flush=True,
+        )
+    result = {
+        "scheme": args.scheme,
+        "kernel": args.kernel,
+        "K_range": ["2 phi", 1e8],
+        "K_points": n_k,
+        "rows": rows,
+        "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
+    }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
@@ -224,8 +244,10 @@ def main():
 
 def plot(result, path):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=False)
     styles = {"symsph": ("o", "C0"), "compiled": ("D", "C3"), "numpy": ("s", "C1"), "mpmath15": ("^", "C2")}
     for ax, key, title in ((axes[0], "max_rel_err_M", "M"), (axes[1], "max_rel_err_B", "B = M - 1")):

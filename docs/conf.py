@@ -27,9 +27,15 @@ extensions = [
     "sphinx_gallery.gen_gallery",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "tutorials/README.rst", "generated_tutorials/*.ipynb",
-                    "generated_tutorials/*.py", "generated_tutorials/*.zip", "generated_tutorials/*.md5",
-                    "generated_tutorials/*.json"]
+exclude_patterns = [
+    "_build",
+    "tutorials/README.rst",
+    "generated_tutorials/*.ipynb",
+    "generated_tutorials/*.py",
+    "generated_tutorials/*.zip",
+    "generated_tutorials/*.md5",
+    "generated_tutorials/*.json",
+]
 myst_heading_anchors = 3
 suppress_warnings = ["myst.xref_missing", "config.cache"]
 

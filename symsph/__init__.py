@@ -29,10 +29,12 @@ Heavy layers load on first use, so ``import symsph`` costs little more than SymP
 
 __version__ = "0.2.0"
 
-import importlib
+import importlib as _importlib
 
 from .core.errors import DomainError, KernelError, ResourceError, SchemeError, SymsphError, UnknownNameError
-from .definitions.kernels import KERNELS, Kernel, kernel, pysph_to_symsph, symsph_to_pysph
+from .core.settings import settings
+from .definitions.kernels import KERNELS, Kernel, kernel
+from .definitions.lattices import LATTICES, Lattice, lattice
 from .definitions.schemes import SCHEMES, NeighbourSum, Scheme, scheme
 
 # name -> (module, attribute or None for the module itself), loaded on first access
@@ -47,25 +49,56 @@ _LAZY = {
     "sound": ("symsph.analysis.sound", None),
     "codes": ("symsph.analysis.codes", None),
     "advise": ("symsph.analysis.advice", "advise"),
+    "pysph_to_symsph": ("symsph.analysis.codes", "pysph_to_symsph"),
+    "monaghan_alpha": ("symsph.analysis.sound_dissipation", "monaghan_alpha"),
+    "monaghan_viscosity": ("symsph.analysis.sound_dissipation", "monaghan_viscosity"),
+    "symsph_to_pysph": ("symsph.analysis.codes", "symsph_to_pysph"),
     "simulate": ("symsph.simulate", None),
     "scenes": ("symsph.studies.scenes", None),
     "cache": ("symsph.core.cache", None),
 }
 
 __all__ = [
-    "dispersion", "Dispersion", "orders",
-    "kernel", "Kernel", "KERNELS", "pysph_to_symsph", "symsph_to_pysph",
-    "scheme", "Scheme", "NeighbourSum", "SCHEMES",
-    "stability_margin", "dt_coefficient", "stability", "sound", "codes", "advise", "simulate", "scenes",
+    "dispersion",
+    "Dispersion",
+    "orders",
+    "kernel",
+    "Kernel",
+    "KERNELS",
+    "lattice",
+    "Lattice",
+    "LATTICES",
+    "pysph_to_symsph",
+    "symsph_to_pysph",
+    "scheme",
+    "Scheme",
+    "NeighbourSum",
+    "SCHEMES",
+    "stability_margin",
+    "dt_coefficient",
+    "stability",
+    "sound",
+    "codes",
+    "advise",
+    "simulate",
+    "scenes",
+    "monaghan_alpha",
+    "monaghan_viscosity",
     "clear_cache",
-    "SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError", "ResourceError",
+    "settings",
+    "SymsphError",
+    "UnknownNameError",
+    "KernelError",
+    "SchemeError",
+    "DomainError",
+    "ResourceError",
 ]
 
 
 def __getattr__(name):
     if name in _LAZY:
         module, attr = _LAZY[name]
-        mod = importlib.import_module(module)
+        mod = _importlib.import_module(module)
         value = mod if attr is None else getattr(mod, attr)
         globals()[name] = value
         return value
@@ -73,4 +106,4 @@ def __getattr__(name):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(__all__) | {"__version__"})

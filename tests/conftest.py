@@ -26,6 +26,7 @@ def pytest_unconfigure(config):
 def fresh_cache(tmp_path, monkeypatch):
     """An empty disk cache and an empty memory cache for one test."""
     from symsph.core import cache
+
     monkeypatch.setenv("SYMSPH_CACHE_DIR", str(tmp_path / "cache"))
     cache.set_cache_dir(None)
     cache.set_enabled(None)
@@ -40,6 +41,7 @@ def fresh_cache(tmp_path, monkeypatch):
 def no_disk_cache():
     """The disk cache switched off (and the memory cache emptied) for one test."""
     from symsph.core import cache
+
     cache.set_enabled(False)
     cache.clear_cache(memory=True, disk=False)
     yield

@@ -24,10 +24,10 @@ def brute_force_multiplier(scheme_name, kern, phi, periods=1, wavelength_cells=N
         out = np.zeros(n, dtype=complex)
         for a in range(n):
             r = x[a] - x
-            r = r - box * np.round(r / box)        # minimum image, x_ab = x_a - x_b
+            r = r - box * np.round(r / box)  # minimum image, x_ab = x_a - x_b
             mask = np.abs(r) < 1.0
             rr = r[mask]
-            w = kern.value(rr, derivative)        # W^(n)(x_ab) with h = 1
+            w = kern.value(rr, derivative)  # W^(n)(x_ab) with h = 1
             out[a] = weight(field[a], field[mask], rr, w)
         return out
 
@@ -36,16 +36,18 @@ def brute_force_multiplier(scheme_name, kern, phi, periods=1, wavelength_cells=N
     elif scheme_name == "difference":
         L = pair_sums(u, 2, lambda ua, ub, r, w: np.sum(dx * (ub - ua) * w))
     elif scheme_name == "brookshaw":
+
         def f(ua, ub, r, w):
             nz = r != 0
             return np.sum(2 * dx * (ua - ub[nz]) * w[nz] / r[nz])
+
         L = pair_sums(u, 1, f)
     elif scheme_name == "nested":
         g = pair_sums(u, 1, lambda ua, ub, r, w: np.sum(dx * (ub - ua) * w))
         L = pair_sums(g, 1, lambda ga, gb, r, w: np.sum(dx * (gb - ga) * w))
     else:
         raise ValueError(scheme_name)
-    M = -L[0] / (k ** 2 * u[0])
+    M = -L[0] / (k**2 * u[0])
     K = (box / periods) / 1.0
     return K, M
 
@@ -53,6 +55,7 @@ def brute_force_multiplier(scheme_name, kern, phi, periods=1, wavelength_cells=N
 def continuum_mp(cm, K_value, dps=50):
     """M_0(K) from mpmath quadrature of the derived integrands (no closed form)."""
     from symsph.core.symbols import phi
+
     with mpmath.workdps(dps):
         Kv = mpmath.mpf(K_value)
         vals = []
@@ -69,18 +72,21 @@ def continuum_mp(cm, K_value, dps=50):
 def lattice_mp(cm, K_value, phi_value, dps=50):
     """M(K, phi) by direct mpmath summation of the derived integrands; phi exact (mpf/rational)."""
     from symsph.core.symbols import phi
+
     with mpmath.workdps(dps):
         Kv = mpmath.mpf(K_value)
-        if isinstance(phi_value, (sp.Rational, int)):       # exact rationals converted here,
-            phi_value = sp.Rational(phi_value)               # at the working precision
+        if isinstance(phi_value, (sp.Rational, int)):  # exact rationals converted here,
+            phi_value = sp.Rational(phi_value)  # at the working precision
             ph = mpmath.mpf(phi_value.p) / phi_value.q
         else:
             ph = phi_value
         N = int(mpmath.floor(1 / ph + mpmath.mpf(10) ** (-dps + 5)))
         vals = []
         for s in cm.sums:
-            pieces = [(mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q,
-                       sp.lambdify(q, expr.subs(Ksym, Kv), "mpmath")) for a, b, expr in s.integrand_pieces()]
+            pieces = [
+                (mpmath.mpf(a.p) / a.q, mpmath.mpf(b.p) / b.q, sp.lambdify(q, expr.subs(Ksym, Kv), "mpmath"))
+                for a, b, expr in s.integrand_pieces()
+            ]
             tot = mpmath.mpf(0)
             eps = mpmath.mpf(10) ** (-dps + 8)
             for jj in range(1, N + 1):

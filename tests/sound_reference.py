@@ -28,10 +28,17 @@ class Kernel:
     """``W^(n)(x)`` (even extension, support 1) at mpmath precision from the pieces."""
 
     def __init__(self, kern):
-        self.pieces = {n: [(mpmath.mpf(sp.Rational(a).p) / sp.Rational(a).q,
-                            mpmath.mpf(sp.Rational(b).p) / sp.Rational(b).q,
-                            sp.lambdify(q, e, "mpmath"))
-                           for a, b, e in kern.derivative_pieces(n)] for n in (0, 1, 2)}
+        self.pieces = {
+            n: [
+                (
+                    mpmath.mpf(sp.Rational(a).p) / sp.Rational(a).q,
+                    mpmath.mpf(sp.Rational(b).p) / sp.Rational(b).q,
+                    sp.lambdify(q, e, "mpmath"),
+                )
+                for a, b, e in kern.derivative_pieces(n)
+            ]
+            for n in (0, 1, 2)
+        }
 
     def __call__(self, x, n=0):
         s = abs(x)
@@ -76,7 +83,7 @@ def rhs(state, lat, W, f):
         rho = list(rho_state)
     R = f["rho_bg"]
     beta = f["background"]
-    P = [beta * R + (rho[a] - R) for a in range(n)]           # c = 1
+    P = [beta * R + (rho[a] - R) for a in range(n)]  # c = 1
     a = 0
     acc = mpmath.mpf(0)
     for b, r in pairs[a]:
@@ -106,9 +113,11 @@ def rhs(state, lat, W, f):
             def grad(c):
                 L = 1 / sum(-r * W(r, 1) * m / rho[b] for b, r in pairs[c])
                 return L * sum((rho[b] - rho[c]) * W(r, 1) * m / rho[b] for b, r in pairs[c])
+
             gs = {c: grad(c) for c in {b for b, _ in pairs[a]} | {a}}
-            drho += f["diffusion"] * sum((-2 * (rho[b] - rho[a]) / r - (gs[a] + gs[b])) * W(r, 1) * m / rho[b]
-                                         for b, r in pairs[a])
+            drho += f["diffusion"] * sum(
+                (-2 * (rho[b] - rho[a]) / r - (gs[a] + gs[b])) * W(r, 1) * m / rho[b] for b, r in pairs[a]
+            )
         elif f.get("diffusion", 0):
             drho += f["diffusion"] * laplacian("brookshaw", rho, rho, pairs, m, W, a)
     return v[a], acc, drho
@@ -116,8 +125,10 @@ def rhs(state, lat, W, f):
 
 def laplacian(scheme, u, rho, pairs, m, W, a):
     """The seed's four SPH Laplacians with the particle volume ``m / rho_b``."""
+
     def vol(b):
         return m / rho[b]
+
     if scheme == "direct":
         return vol(a) * u[a] * W(0, 2) + sum(vol(b) * u[b] * W(r, 2) for b, r in pairs[a])
     if scheme == "difference":
@@ -125,8 +136,10 @@ def laplacian(scheme, u, rho, pairs, m, W, a):
     if scheme == "brookshaw":
         return sum(2 * vol(b) * (u[a] - u[b]) * W(r, 1) / r for b, r in pairs[a])
     if scheme == "nested":
+
         def g(c):
             return sum(vol(b) * (u[b] - u[c]) * W(r, 1) for b, r in pairs[c])
+
         needed = {b for b, _ in pairs[a]} | {a}
         gs = {c: g(c) for c in needed}
         return sum(vol(b) * (gs[b] - gs[a]) * W(r, 1) for b, r in pairs[a])
@@ -145,8 +158,11 @@ def symbol_matrix(kern, formulation, K, phi, n_particles):
         f.setdefault("background", 0)
         for key in ("hs", "eps", "nu", "alpha", "background", "diffusion"):
             if key in f:
-                f[key] = mpmath.mpf(Fraction(repr(f[key])).numerator) / Fraction(repr(f[key])).denominator \
-                    if not isinstance(f[key], mpmath.mpf) else f[key]
+                f[key] = (
+                    mpmath.mpf(Fraction(repr(f[key])).numerator) / Fraction(repr(f[key])).denominator
+                    if not isinstance(f[key], mpmath.mpf)
+                    else f[key]
+                )
         n = lat.n
         zero = [mpmath.mpf(0)] * n
         if f["density"] == "summation":
@@ -160,7 +176,7 @@ def symbol_matrix(kern, formulation, K, phi, n_particles):
         A = mpmath.matrix(len(fields), len(fields))
         for col, name in enumerate(fields):
             for part, wave in ((1, mpmath.cos), (1j, mpmath.sin)):
-                mode = [wave(k * a * lat.dx) for a in range(n)]
+                mode = [wave(kernel=k * a * lat.dx) for a in range(n)]
                 plus = [list(s) for s in base]
                 minus = [list(s) for s in base]
                 for a in range(n):

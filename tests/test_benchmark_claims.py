@@ -20,7 +20,7 @@ def _rows():
 def _speed_paragraph():
     text = stated_text()
     start = text.index("Speed (`benchmarks/results/work_precision.json`")
-    return " ".join(text[start:text.index("Dependencies: sympy")].split())
+    return " ".join(text[start : text.index("Dependencies: sympy")].split())
 
 
 def _sig(v, digits):
@@ -43,5 +43,7 @@ def test_speed_ratios_are_the_measured_ones():
 def test_accuracy_at_N_1000_is_the_measured_one():
     r = _rows()[1000]
     prose = _speed_paragraph()
-    assert f"`{r['symsph']['max_rel_err_B']:.0e}` against `{r['compiled']['max_rel_err_B']:.0e}`" \
-        .replace("e-0", "e-") in prose
+    assert (
+        f"`{r['symsph']['max_rel_err_B']:.0e}` against `{r['compiled']['max_rel_err_B']:.0e}`".replace("e-0", "e-")
+        in prose
+    )

@@ -1,6 +1,5 @@
 """The disk cache: content keys per step, integrity, and safety of the user's files."""
 
-import pickle
 import warnings
 
 import pytest
@@ -21,29 +20,36 @@ def test_hit_from_memory_then_disk(fresh_cache):
     assert cache.cached("unit", ("a",), compute) == {"value": 42}
     assert len(calls) == 1
     cache.clear_cache(memory=True, disk=False)
-    assert cache.cached("unit", ("a",), compute) == {"value": 42}     # from disk
+    assert cache.cached("unit", ("a",), compute) == {"value": 42}  # from disk
     assert len(calls) == 1
     assert list(fresh_cache.glob("*/*.pkl")) and (fresh_cache / cache.MARKER).is_file()
 
 
 def test_key_depends_on_content_and_on_the_declared_code_only():
-    parts = ("difference", symsph.scheme("difference").content_key, "wendland_c2",
-             symsph.kernel("wendland_c2").content_key)
+    parts = (
+        "difference",
+        symsph.scheme("difference").content_key,
+        "wendland_c2",
+        symsph.kernel("wendland_c2").content_key,
+    )
     k1 = cache.content_key("orders", parts, ("symsph.derivation.asymptotics",))
-    k2 = cache.content_key("orders", parts[:3] + (symsph.kernel("wendland_c4").content_key,),
-                           ("symsph.derivation.asymptotics",))
+    k2 = cache.content_key(
+        "orders", parts[:3] + (symsph.kernel("wendland_c4").content_key,), ("symsph.derivation.asymptotics",)
+    )
     assert k1 != k2
     assert symsph.scheme("nested").content_key != symsph.scheme("direct").content_key
     # the key hashes the step's own modules, not the whole tree: the report's code is not in it
     k3 = cache.content_key("orders", parts, ("symsph.derivation.asymptotics", "symsph.studies.report"))
     assert k3 != k1
     from symsph.analysis.dispersion import ORDERS_DEPEND
+
     assert not any(m.startswith("symsph.studies") for m in ORDERS_DEPEND)
 
 
 def test_editing_an_unrelated_module_keeps_the_key(tmp_path, monkeypatch):
     """A key depends on the bytes of the declared modules: another file may change freely."""
     import importlib.util
+
     real = importlib.util.find_spec
     parts = ("x",)
     before = cache.content_key("unit", parts, ("symsph.core.geometry",))
@@ -55,12 +61,14 @@ def test_editing_an_unrelated_module_keeps_the_key(tmp_path, monkeypatch):
         if name == "symsph.studies.report":
             spec.origin = str(fake)
         return spec
+
     monkeypatch.setattr(importlib.util, "find_spec", find_spec)
     cache._fingerprints.clear()
     try:
         assert cache.content_key("unit", parts, ("symsph.core.geometry",)) == before
-        assert cache.content_key("unit", parts, ("symsph.core.geometry", "symsph.studies.report")) != \
-            cache.content_key("unit", parts, ("symsph.core.geometry",))
+        assert cache.content_key("unit", parts, ("symsph.core.geometry", "symsph.studies.report")) != cache.content_key(
+            "unit", parts, ("symsph.core.geometry",)
+        )
     finally:
         cache._fingerprints.clear()
 
@@ -112,11 +120,12 @@ def test_orders_are_cached_on_disk(fresh_cache):
 
 def test_results_are_sympy_objects_not_strings(fresh_cache):
     import sympy as sp
+
     o = symsph.orders("difference", "quartic_spline")
     assert isinstance(o.leading_term, sp.Basic) and isinstance(o.leading_term_large_K, sp.Basic)
     assert set(o.order_phi_by_residue) == set(range(o.residue_modulus))
     assert all(isinstance(k, int) for k in o.leading_term_by_residue)
-    assert isinstance(o.as_record()["leading_term"], str)          # strings only at the edge
+    assert isinstance(o.to_dict()["leading_term"], str)  # strings only at the edge
 
 
 def test_clear_deletes_only_what_symsph_wrote(fresh_cache):
@@ -155,11 +164,15 @@ def test_a_folder_that_is_not_a_cache_is_refused(tmp_path):
 def test_size_cap_prunes_least_recently_used(fresh_cache, monkeypatch):
     import os
     import time
+
     blob = b"x" * 200_000
     for i in range(6):
         cache.store("unit", (f"big{i}",), blob)
-        path = next(p for p in fresh_cache.glob("*/*.pkl") if os.path.getmtime(p) >= 0 and
-                    cache.content_key("unit", (f"big{i}",))[:32] == p.stem)
+        path = next(
+            p
+            for p in fresh_cache.glob("*/*.pkl")
+            if os.path.getmtime(p) >= 0 and cache.content_key("unit", (f"big{i}",))[:32] == p.stem
+        )
         os.utime(path, (time.time() - 100 + i, time.time() - 100 + i))
     info = cache.info()
     assert info["entries"] == 6 and info["steps"]["unit"]["entries"] == 6
@@ -183,6 +196,7 @@ def test_ledger_separates_computed_and_cached(fresh_cache):
 
 def test_cache_command_info_prune_clear(fresh_cache, capsys):
     from symsph.studies.cli import symsph_main
+
     cache.cached("unit", ("cmd",), lambda: list(range(10)))
     assert symsph_main(["cache", "--info", "--cache-dir", str(fresh_cache)]) == 0
     out = capsys.readouterr().out

@@ -6,17 +6,45 @@ import pytest
 
 from symsph.studies.cli import derive_orders_main
 
-REQUIRED = {"scheme", "kernel", "order_phi", "order_phi_generic", "order_K", "unconditional", "leading_term",
-            "stable", "failing_phi_intervals", "dt_coefficient", "dt_coefficient_phi"}
+REQUIRED = {
+    "scheme",
+    "kernel",
+    "order_phi",
+    "order_phi_generic",
+    "order_K",
+    "unconditional",
+    "leading_term",
+    "stable",
+    "failing_phi_intervals",
+    "dt_coefficient",
+    "dt_coefficient_phi",
+}
 
 
 def test_json_subset(capsys):
-    assert derive_orders_main(["--scheme", "difference", "--kernel", "wendland_c2",
-                               "--kernel", "cubic_spline", "--json", "--quiet", "--jobs", "1"]) == 0
+    assert (
+        derive_orders_main(
+            [
+                "--scheme",
+                "difference",
+                "--kernel",
+                "wendland_c2",
+                "--kernel",
+                "cubic_spline",
+                "--json",
+                "--quiet",
+                "--jobs",
+                "1",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     records = json.loads(out)
-    assert [(r["scheme"], r["kernel"]) for r in records] == [("difference", "wendland_c2"),
-                                                             ("difference", "cubic_spline")]
+    assert [(r["scheme"], r["kernel"]) for r in records] == [
+        ("difference", "wendland_c2"),
+        ("difference", "cubic_spline"),
+    ]
     for r in records:
         assert REQUIRED <= set(r)
         assert isinstance(r["unconditional"], bool) and isinstance(r["leading_term"], str)
@@ -25,13 +53,19 @@ def test_json_subset(capsys):
 
 
 def test_json_unstable_pair_and_no_stability_flag(capsys):
-    assert derive_orders_main(["--scheme", "difference", "--kernel", "quartic_spline", "--json", "--quiet",
-                               "--jobs", "1"]) == 0
+    assert (
+        derive_orders_main(["--scheme", "difference", "--kernel", "quartic_spline", "--json", "--quiet", "--jobs", "1"])
+        == 0
+    )
     (rec,) = json.loads(capsys.readouterr().out)
     assert rec["stable"] is False and rec["failing_phi_intervals"][0][0] == 0.0
     assert rec["continuum_stable"] is False
-    assert derive_orders_main(["--scheme", "difference", "--kernel", "wendland_c2", "--json", "--quiet",
-                               "--jobs", "1", "--no-stability"]) == 0
+    assert (
+        derive_orders_main(
+            ["--scheme", "difference", "--kernel", "wendland_c2", "--json", "--quiet", "--jobs", "1", "--no-stability"]
+        )
+        == 0
+    )
     (rec,) = json.loads(capsys.readouterr().out)
     assert "stable" not in rec
 
@@ -42,8 +76,9 @@ def test_table_default_format(capsys):
     assert "order_phi" in out.splitlines()[0] and "brookshaw" in out
 
 
-@pytest.mark.parametrize("args,word", [(["--scheme", "laplace"], "scheme"), (["--kernel", "m4"], "kernel"),
-                                       (["--jobs", "0"], "jobs")])
+@pytest.mark.parametrize(
+    "args,word", [(["--scheme", "laplace"], "scheme"), (["--kernel", "m4"], "kernel"), (["--jobs", "0"], "jobs")]
+)
 def test_bad_names_one_line_and_nonzero(args, word, capsys):
     code = derive_orders_main(args + ["--quiet"]) if "--jobs" not in args else None
     if code is None:
@@ -63,6 +98,9 @@ def test_console_script_runs():
     assert proc.returncode == 2 and proc.stdout == ""
     assert "Traceback" not in proc.stderr and "valid schemes" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
-    proc = subprocess.run([exe, "--scheme", "difference", "--kernel", "wendland_c2", "--no-stability", "--quiet",
-                           "--jobs", "1"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [exe, "--scheme", "difference", "--kernel", "wendland_c2", "--no-stability", "--quiet", "--jobs", "1"],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0 and "difference" in proc.stdout and proc.stderr == ""

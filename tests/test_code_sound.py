@@ -25,25 +25,25 @@ GAMMA = 7.0
 
 
 def _tait(rho, c0=1.0, rho0=1.0):
-    B = c0 ** 2 * rho0 / GAMMA
+    B = c0**2 * rho0 / GAMMA
     return B * ((rho / rho0) ** GAMMA - 1)
 
 
 def _ds_wendland_fac(r, h):
     # DualSPHysics FunSphKernel.h: fac = (dW/dr)/r = bwenh (1 - q/2)^3, bwenh = -5 awen/h^2
     q = r / h
-    return np.where(q < 2, -5 * (3 / (4 * h)) / h ** 2 * np.clip(1 - q / 2, 0, None) ** 3, 0.0)
+    return np.where(q < 2, -5 * (3 / (4 * h)) / h**2 * np.clip(1 - q / 2, 0, None) ** 3, 0.0)
 
 
 def _pysph_cubic(r, h):
     q = r / h
-    w = np.where(q <= 1, 1 - 1.5 * q ** 2 * (1 - 0.5 * q), np.where(q <= 2, 0.25 * (2 - q) ** 3, 0.0))
+    w = np.where(q <= 1, 1 - 1.5 * q**2 * (1 - 0.5 * q), np.where(q <= 2, 0.25 * (2 - q) ** 3, 0.0))
     return 2 / (3 * h) * w
 
 
 def _pysph_cubic_dwdr(r, h):
     q = r / h
-    d = np.where(q <= 1, -3 * q + 2.25 * q ** 2, np.where(q <= 2, -0.75 * (2 - q) ** 2, 0.0))
+    d = np.where(q <= 1, -3 * q + 2.25 * q**2, np.where(q <= 2, -0.75 * (2 - q) ** 2, 0.0))
     return 2 / (3 * h) * d / h
 
 
@@ -65,11 +65,11 @@ def _dualsphysics_rates(x, v, rho, h, n, dx, alpha, delta, c0=1.0):
     eta2 = (h * 0.1) ** 2
     ar = np.sum(m * dvx * frx * (rho[:, None] / rho[None, :]), axis=1)
     ddtkh = 2 * h * delta
-    visc_densi = ddtkh * c0 * (rho[:, None] / rho[None, :] - 1) / (r ** 2 + eta2)
+    visc_densi = ddtkh * c0 * (rho[:, None] / rho[None, :] - 1) / (r**2 + eta2)
     ar += np.sum(np.where(inside, visc_densi * (X * frx) * m, 0.0), axis=1)
     prs = (p[:, None] + p[None, :]) / (rho[:, None] * rho[None, :])
     ace = np.sum(-prs * m * frx, axis=1)
-    amubar = h * (X * dvx) / (r ** 2 + eta2)
+    amubar = h * (X * dvx) / (r**2 + eta2)
     robar = (rho[:, None] + rho[None, :]) * 0.5
     pi_visc = (-alpha * c0 * amubar / robar) * m
     ace -= np.sum(np.where(inside, pi_visc * frx, 0.0), axis=1)
@@ -84,7 +84,7 @@ def _pysph_rates(x, v, rho, h, n, dx, alpha, summation, c0=1.0, beta=1.0):
     inside = (r > 1e-12) & (r < 2 * h)
     rho0 = 1.0
     if summation:
-        rho = np.sum(m * _pysph_cubic(r, h), axis=1)       # the self term (r = 0) included
+        rho = np.sum(m * _pysph_cubic(r, h), axis=1)  # the self term (r = 0) included
         # TaitEOS's rho0 is the lattice's own summation density (no background pressure)
         x0 = np.arange(n) * dx
         rho0 = float(np.sum(m * _pysph_cubic(np.abs(_separations(x0, n, dx)[0]), h)))
@@ -94,7 +94,7 @@ def _pysph_rates(x, v, rho, h, n, dx, alpha, summation, c0=1.0, beta=1.0):
     p = _tait(rho, c0, rho0)
     tmp = p[:, None] / rho[:, None] ** 2 + p[None, :] / rho[None, :] ** 2
     HIJ, EPS = h, 0.01 * h * h
-    muij = HIJ * VIJ * X / (r ** 2 + EPS)
+    muij = HIJ * VIJ * X / (r**2 + EPS)
     RHOIJ1 = 1 / (0.5 * (rho[:, None] + rho[None, :]))
     piij = (-alpha * c0 * muij + beta * muij * muij) * RHOIJ1
     au = np.sum(-m * (tmp + piij) * DWIJ, axis=1)
@@ -114,10 +114,10 @@ def _pysph_delta_sph_rates(x, v, rho, h, n, dx, delta, c0=1.0):
     VIJ = v[:, None] - v[None, :]
     Vj = m / rho[None, :]
     arho = np.sum(m * VIJ * DWIJ, axis=1)
-    L = 1.0 / np.sum(Vj * (-X) * DWIJ, axis=1)                      # GradientCorrection's matrix, 1D
+    L = 1.0 / np.sum(Vj * (-X) * DWIJ, axis=1)  # GradientCorrection's matrix, 1D
     gradrho = np.sum((rho[None, :] - rho[:, None]) * (L[:, None] * DWIJ) * Vj, axis=1)
     HIJ, EPS = h, 0.01 * h * h
-    fac = -2.0 * (rho[None, :] - rho[:, None]) / (r ** 2 + EPS)
+    fac = -2.0 * (rho[None, :] - rho[:, None]) / (r**2 + EPS)
     psi = fac * X - gradrho[:, None] - gradrho[None, :]
     arho += np.sum(delta * HIJ * c0 * psi * DWIJ * Vj, axis=1)
     p = _tait(rho, c0)
@@ -146,7 +146,7 @@ def _mode_matrix(rates, fields, n, dx, wl):
 
 
 def _forward(A, k, expected):
-    omegas = 1j * np.linalg.eigvals(A) / k        # lambda = -i omega
+    omegas = 1j * np.linalg.eigvals(A) / k  # lambda = -i omega
     return omegas[np.argmin(np.abs(omegas - expected))]
 
 
@@ -156,8 +156,9 @@ def test_dualsphysics_sound_is_its_loop(hdx, wl):
     # the loop has no switch (central differences linearise the term acting on every pair)
     s = codes.sound("dualsphysics", "Artificial+DDT", "Wendland", hdx, alpha=alpha, delta=delta, switch="off")
     n = int(wl) * 4
-    A, k = _mode_matrix(lambda x, v, rho: _dualsphysics_rates(x, v, rho, hdx, n, 1.0, alpha, delta),
-                        ("x", "v", "rho"), n, 1.0, wl)
+    A, k = _mode_matrix(
+        lambda x, v, rho: _dualsphysics_rates(x, v, rho, hdx, n, 1.0, alpha, delta), ("x", "v", "rho"), n, 1.0, wl
+    )
     expected = complex(s.omega(wl))
     measured = _forward(A, k, expected)
     assert abs(measured - expected) <= TOLERANCE * abs(expected), (measured, expected)
@@ -168,8 +169,11 @@ def test_dualsphysics_sound_is_its_loop(hdx, wl):
 @pytest.mark.parametrize("hdx, wl", [(1.3, 20.0), (2.1, 12.0)])
 def test_pysph_sound_is_its_loop(summation, hdx, wl):
     alpha = 0.1
-    form = ("basic_equations.SummationDensity+wc.basic.MomentumEquation" if summation
-            else "basic_equations.ContinuityEquation+wc.basic.MomentumEquation")
+    form = (
+        "basic_equations.SummationDensity+wc.basic.MomentumEquation"
+        if summation
+        else "basic_equations.ContinuityEquation+wc.basic.MomentumEquation"
+    )
     s = codes.sound("pysph", form, "CubicSpline", hdx, alpha=alpha, switch="off")
     n = int(wl) * 4
     fields = ("x", "v") if summation else ("x", "v", "rho")
@@ -181,12 +185,17 @@ def test_pysph_sound_is_its_loop(summation, hdx, wl):
 
 def test_sound_forms_refuse_bad_input_in_one_line():
     for call, message in (
-            (lambda: codes.sound("dualsphysics", "Artificial+DDT", "Cubic", 1.3), "Wendland only"),
-            (lambda: codes.sound("dualsphysics", "Laminar", "Wendland", 1.3), "unknown DualSPHysics sound form"),
-            (lambda: codes.sound("pysph", "basic_equations.ContinuityEquation+wc.basic.MomentumEquation",
-                                 "CubicSpline", 1.3, c0=10.0), "takes no parameter 'c0'"),
-            (lambda: codes.sound("sphinxsys", "anything", "KernelWendlandC2", 1.3), "unknown SPHinXsys sound form"),
-            (lambda: codes.sound("dualsphysics", "Artificial+DDT", "Wendland", 0.2), "fewer than one")):
+        (lambda: codes.sound("dualsphysics", "Artificial+DDT", "Cubic", 1.3), "Wendland only"),
+        (lambda: codes.sound("dualsphysics", "Laminar", "Wendland", 1.3), "unknown DualSPHysics sound form"),
+        (
+            lambda: codes.sound(
+                "pysph", "basic_equations.ContinuityEquation+wc.basic.MomentumEquation", "CubicSpline", 1.3, c0=10.0
+            ),
+            "takes no parameter 'c0'",
+        ),
+        (lambda: codes.sound("sphinxsys", "anything", "KernelWendlandC2", 1.3), "unknown SPHinXsys sound form"),
+        (lambda: codes.sound("dualsphysics", "Artificial+DDT", "Wendland", 0.2), "fewer than one"),
+    ):
         with pytest.raises(symsph.SymsphError) as info:
             call()
         assert "\n" not in str(info.value) and message in str(info.value)
@@ -201,8 +210,9 @@ def test_pysph_delta_sph_sound_is_its_loop(hdx, wl):
     loop's mode matrix is the catalogue's."""
     s = codes.sound("pysph", PYSPH_DELTA, "CubicSpline", hdx, delta=0.1)
     n = int(wl) * 4
-    A, k = _mode_matrix(lambda x, v, rho: _pysph_delta_sph_rates(x, v, rho, hdx, n, 1.0, 0.1),
-                        ("x", "v", "rho"), n, 1.0, wl)
+    A, k = _mode_matrix(
+        lambda x, v, rho: _pysph_delta_sph_rates(x, v, rho, hdx, n, 1.0, 0.1), ("x", "v", "rho"), n, 1.0, wl
+    )
     expected = complex(s.omega(wl))
     measured = _forward(A, k, expected)
     assert abs(measured - expected) <= TOLERANCE * abs(expected), (measured, expected)
@@ -218,8 +228,9 @@ def test_pysph_delta_sph_without_viscosity_grows_at_long_waves():
     assert s.wave.lattice_stability(s.phi).verdict == "unstable"
     wl = 400.0
     n = int(wl)
-    A, k = _mode_matrix(lambda x, v, rho: _pysph_delta_sph_rates(x, v, rho, 1.3, n, 1.0, 0.1),
-                        ("x", "v", "rho"), n, 1.0, wl)
+    A, k = _mode_matrix(
+        lambda x, v, rho: _pysph_delta_sph_rates(x, v, rho, 1.3, n, 1.0, 0.1), ("x", "v", "rho"), n, 1.0, wl
+    )
     expected = complex(s.omega(wl))
     growing = _forward(A, k, expected)
     assert expected.imag > 0 and growing.imag > 0

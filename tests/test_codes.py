@@ -19,12 +19,13 @@ from symsph import codes
 
 # ---- PySPH's kernels, 1D, as pysph/base/kernels.py writes them -----------------------------
 
+
 def _cubic(qq):
-    return np.where(qq <= 1, 1 - 1.5 * qq ** 2 * (1 - 0.5 * qq), np.where(qq <= 2, 0.25 * (2 - qq) ** 3, 0.0))
+    return np.where(qq <= 1, 1 - 1.5 * qq**2 * (1 - 0.5 * qq), np.where(qq <= 2, 0.25 * (2 - qq) ** 3, 0.0))
 
 
 def _cubic_dq(qq):
-    return np.where(qq <= 1, -3 * qq + 2.25 * qq ** 2, np.where(qq <= 2, -0.75 * (2 - qq) ** 2, 0.0))
+    return np.where(qq <= 1, -3 * qq + 2.25 * qq**2, np.where(qq <= 2, -0.75 * (2 - qq) ** 2, 0.0))
 
 
 def _wendland_c2_dq(qq):
@@ -40,7 +41,7 @@ def _quintic_dq(qq):
 
 
 def _gaussian_dq(qq):
-    return np.where(qq < 3, -2 * qq * np.exp(-qq ** 2), 0.0)
+    return np.where(qq < 3, -2 * qq * np.exp(-(qq**2)), 0.0)
 
 
 #: class -> (radius scale, 1D factor, dW/dq)
@@ -62,6 +63,7 @@ def _gradient(kern, x, hp):
 
 # ---- the loops (uniform lattice at rest: rho = rho0 = 1, m = dx, V = rho/m = 1/dx) ----------
 
+
 def _pairs(kern, hdx, wl, waves=3):
     """Particle d = 0 and its neighbours s on a periodic lattice of whole wavelengths."""
     rs = PYSPH_KERNELS[kern][0]
@@ -71,14 +73,24 @@ def _pairs(kern, hdx, wl, waves=3):
     while n * dx <= 2 * rs * hp + 2:
         n += int(wl)
     x = np.arange(n) * dx
-    XIJ = 0.0 - x                        # x_d - x_s with d = 0, minimum image
+    XIJ = 0.0 - x  # x_d - x_s with d = 0, minimum image
     XIJ = XIJ - n * dx * np.round(XIJ / (n * dx))
     k = 2 * math.pi / (wl * dx)
-    u = np.sin(k * x + 0.7)              # a phase so that u_d != 0
+    u = np.sin(k * x + 0.7)  # a phase so that u_d != 0
     VIJ = u[0] - u
     keep = (np.abs(XIJ) > 0) & (np.abs(XIJ) < rs * hp)
-    return dict(dx=dx, hp=hp, k=k, ud=u[0], X=XIJ[keep], V=VIJ[keep], DW=_gradient(kern, XIJ[keep], hp),
-                m=dx, rho=1.0, Vinv=1.0 / dx)
+    return dict(
+        dx=dx,
+        hp=hp,
+        k=k,
+        ud=u[0],
+        X=XIJ[keep],
+        V=VIJ[keep],
+        DW=_gradient(kern, XIJ[keep], hp),
+        m=dx,
+        rho=1.0,
+        Vinv=1.0 / dx,
+    )
 
 
 def _laminar(P, nu, eta=0.01):
@@ -90,7 +102,7 @@ def _tvf(P, nu):
     Vd = Vs = 1 / P["Vinv"]
     eta = nu * P["rho"]
     etaij = 2 * eta * eta / (eta + eta)
-    return np.sum(1 / P["m"] * (Vd ** 2 + Vs ** 2) * etaij * P["X"] * P["DW"] / (P["X"] ** 2 + eps) * P["V"])
+    return np.sum(1 / P["m"] * (Vd**2 + Vs**2) * etaij * P["X"] * P["DW"] / (P["X"] ** 2 + eps) * P["V"])
 
 
 def _gtvf(P, nu):
@@ -106,20 +118,29 @@ def _iisph(P, nu):
 
 
 def _morris(P, nu, eta=0.01):
-    return np.sum(P["m"] * (nu + nu) / (P["rho"] * P["rho"]) * P["X"] * P["DW"]
-                  / (P["X"] ** 2 + eta * eta * P["hp"] ** 2) * P["V"])
+    return np.sum(
+        P["m"]
+        * (nu + nu)
+        / (P["rho"] * P["rho"])
+        * P["X"]
+        * P["DW"]
+        / (P["X"] ** 2 + eta * eta * P["hp"] ** 2)
+        * P["V"]
+    )
 
 
 def _delta_laminar(P, nu, dim=1):
     eps = 0.01 * P["hp"] ** 2
-    return np.sum(2 * (dim + 2) * nu * 1.0 * P["V"] * P["X"] / (P["X"] ** 2 + eps) * P["DW"] * P["m"]
-                  / (P["rho"] * P["rho"]))
+    return np.sum(
+        2 * (dim + 2) * nu * 1.0 * P["V"] * P["X"] / (P["X"] ** 2 + eps) * P["DW"] * P["m"] / (P["rho"] * P["rho"])
+    )
 
 
 def _delta_momentum(P, c0, alpha=1.0):
     eps = 0.01 * P["hp"] ** 2
-    return np.sum(alpha * P["hp"] * c0 * 1.0 * P["V"] * P["X"] / (P["X"] ** 2 + eps) * P["DW"] * P["m"]
-                  / (P["rho"] * P["rho"]))
+    return np.sum(
+        alpha * P["hp"] * c0 * 1.0 * P["V"] * P["X"] / (P["X"] ** 2 + eps) * P["DW"] * P["m"] / (P["rho"] * P["rho"])
+    )
 
 
 def _cleary(P, c0, alpha=1.0):
@@ -158,22 +179,32 @@ TOLERANCE = 1e-12
 
 def test_every_catalogue_equation_has_its_loop_here():
     # the six that hold a length unit or a mass, or apply a gradient twice: test_codes_other.py
-    others = {"wc.viscosity.MonaghanSignalViscosityFluids", "surface_tension.ShadlooViscosity",
-              "gas_dynamics.basic.MPMAccelerations", "basic_equations.VelocityGradient2D.twice",
-              "wc.gtvf.VelocityGradient.twice", "gas_dynamics.gsph.GSPHGradients.twice"}
-    assert set(LOOPS) | others == set(codes.PYSPH_EQUATIONS) and len(codes.PYSPH_EQUATIONS) == 18   # README
+    others = {
+        "wc.viscosity.MonaghanSignalViscosityFluids",
+        "surface_tension.ShadlooViscosity",
+        "gas_dynamics.basic.MPMAccelerations",
+        "basic_equations.VelocityGradient2D.twice",
+        "wc.gtvf.VelocityGradient.twice",
+        "gas_dynamics.gsph.GSPHGradients.twice",
+    }
+    assert set(LOOPS) | others == set(codes.PYSPH_EQUATIONS) and len(codes.PYSPH_EQUATIONS) == 18  # README
     # seven kernel classes; the 2D/3D Wendland names are aliases of the *_1D classes
-    classes = {k for k in codes.PYSPH_KERNELS if not (k + "_1D") in codes.PYSPH_KERNELS}
+    classes = {k for k in codes.PYSPH_KERNELS if (k + "_1D") not in codes.PYSPH_KERNELS}
     assert len(classes) == 7
 
 
 def test_five_viscosities_are_laminar_viscosity_and_morris_squares_eta():
     def name(eq):
         return codes.pysph(eq, "CubicSpline", 1.3, nu=0.01).scheme.name
+
     laminar = name("wc.viscosity.LaminarViscosity")
-    for eq in ("wc.transport_velocity.MomentumEquationViscosity", "wc.gtvf.MomentumEquationViscosity",
-               "wc.pcisph.MomentumEquationViscosity", "iisph.ViscosityAcceleration",
-               "surface_tension.MomentumEquationViscosityAdami"):
+    for eq in (
+        "wc.transport_velocity.MomentumEquationViscosity",
+        "wc.gtvf.MomentumEquationViscosity",
+        "wc.pcisph.MomentumEquationViscosity",
+        "iisph.ViscosityAcceleration",
+        "surface_tension.MomentumEquationViscosityAdami",
+    ):
         assert name(eq) == laminar, eq
     # 1e-4 h_code^2 = 1e-4 (h/2)^2 = h^2/40000
     assert "h**2/40000" in name("surface_tension.MomentumEquationViscosityMorris")
@@ -188,7 +219,7 @@ def test_catalogue_multiplier_is_the_codes_own_loop(equation, kern):
         P = _pairs(kern, hdx, wl)
         measured = loop(P, **kw) / (-nu(P) * P["k"] ** 2 * P["ud"])
         op = codes.pysph(equation, kern, hdx, **kw)
-        assert abs(op.multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (hdx, wl, measured)
+        assert abs(op.wavelength_multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (hdx, wl, measured)
 
 
 def test_conventions_are_converted_not_mixed():
@@ -213,19 +244,25 @@ def test_findings_are_derived_from_the_multiplier():
     cleary = codes.pysph("wc.viscosity.ClearyArtificialViscosity", "WendlandQuinticC2_1D", 3.0, c0=10.0)
     delta = codes.pysph("wc.viscosity.LaminarViscosityDeltaSPH", "WendlandQuinticC2_1D", 3.0, nu=0.01)
     for wl in (6.0, 40.0, 1e5):
-        M = laminar.multiplier(wl)
-        assert M > 0 and cleary.multiplier(wl) < 0
-        assert abs(cleary.multiplier(wl) / M + 4) < 1e-13 and abs(delta.multiplier(wl) / M - 3) < 1e-13
+        M = laminar.wavelength_multiplier(wl)
+        assert M > 0 and cleary.wavelength_multiplier(wl) < 0
+        assert (
+            abs(cleary.wavelength_multiplier(wl) / M + 4) < 1e-13
+            and abs(delta.wavelength_multiplier(wl) / M - 3) < 1e-13
+        )
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda: codes.pysph("wc.viscosity.Nope", "CubicSpline", 1.3, nu=0.01), "unknown PySPH equation"),
-    (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "Spline", 1.3, nu=0.01), "unknown PySPH kernel"),
-    (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", -1.0, nu=0.01), "hdx"),
-    (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 0.3, nu=0.01), "fewer than one"),
-    (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, mu=0.01), "no parameter 'mu'"),
-    (lambda: codes.pysph("wc.basic.MomentumEquationDeltaSPH", "CubicSpline", 1.3), "needs 'c0'"),
-])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: codes.pysph("wc.viscosity.Nope", "CubicSpline", 1.3, nu=0.01), "unknown PySPH equation"),
+        (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "Spline", 1.3, nu=0.01), "unknown PySPH kernel"),
+        (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", -1.0, nu=0.01), "hdx"),
+        (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 0.3, nu=0.01), "fewer than one"),
+        (lambda: codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, mu=0.01), "no parameter 'mu'"),
+        (lambda: codes.pysph("wc.basic.MomentumEquationDeltaSPH", "CubicSpline", 1.3), "needs 'c0'"),
+    ],
+)
 def test_bad_input_is_refused_in_one_line(call, message):
     with pytest.raises(symsph.SymsphError) as info:
         call()
@@ -238,4 +275,4 @@ def test_a_parameter_the_equation_does_not_take_is_refused():
     # rho0 is the equation's own argument; on the lattice at rho = rho0 it cancels
     a = codes.pysph("wc.viscosity.LaminarViscosityDeltaSPH", "CubicSpline", 1.3, nu=0.01, rho0=2.0)
     b = codes.pysph("wc.viscosity.LaminarViscosityDeltaSPH", "CubicSpline", 1.3, nu=0.01)
-    assert a.multiplier(20.0) == b.multiplier(20.0)
+    assert a.wavelength_multiplier(20.0) == b.wavelength_multiplier(20.0)

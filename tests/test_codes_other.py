@@ -7,7 +7,6 @@ The multiplier is the rate on ``u = sin(k x + 0.7)`` at particle 0 over ``-nu k^
 """
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,21 +21,21 @@ TOLERANCE = 1e-12
 
 # ---- kernels, each in its code's own form: dW/dr as a function of r and the code's h --------
 
+
 def _ds_wendland_dwdr(r, h):
     # DualSPHysics FunSphKernel.h: fac = bwenh (1 - q/2)^3 = (dW/dr)/r with bwenh = -5 awen/h^2;
     # awen = 3/(4h) normalises (1 + 2q)(1 - q/2)^4 in 1D
     q = r / h
     awen = 3 / (4 * h)
-    return np.where(q < 2, -5 * awen / h ** 2 * np.clip(1 - q / 2, 0, None) ** 3 * r, 0.0)
+    return np.where(q < 2, -5 * awen / h**2 * np.clip(1 - q / 2, 0, None) ** 3 * r, 0.0)
 
 
 def _ds_cubic_dwdr(r, h):
     # DualSPHysics FunSphKernel.h, cubic: fac = (c1 q + d1 q^2)/r (q <= 1), c2 (2 - q)^2/r (q < 2),
     # c1 = -3 aa, d1 = 9 aa/4, c2 = -3 aa/4, aa = a1/h^2 with the 1D a1 = 2/3
     q = r / h
-    aa = (2 / 3) / h ** 2
-    return np.where(q <= 1, -3 * aa * q + 9 * aa / 4 * q ** 2,
-                    np.where(q < 2, -3 * aa / 4 * (2 - q) ** 2, 0.0))
+    aa = (2 / 3) / h**2
+    return np.where(q <= 1, -3 * aa * q + 9 * aa / 4 * q**2, np.where(q < 2, -3 * aa / 4 * (2 - q) ** 2, 0.0))
 
 
 def _sx_wendland_dwdr(r, h):
@@ -48,7 +47,7 @@ def _sx_wendland_dwdr(r, h):
 def _pysph_cubic_dwdr(r, h):
     # pysph/base/kernels.py CubicSpline, 1D factor 2/(3h), dwdq/h
     q = r / h
-    d = np.where(q <= 1, -3 * q + 2.25 * q ** 2, np.where(q <= 2, -0.75 * (2 - q) ** 2, 0.0))
+    d = np.where(q <= 1, -3 * q + 2.25 * q**2, np.where(q <= 2, -0.75 * (2 - q) ** 2, 0.0))
     return 2 / (3 * h) * d / h
 
 
@@ -63,9 +62,9 @@ KERNELS = {
     ("dualsphysics", "Wendland"): (2, _ds_wendland_dwdr),
     ("dualsphysics", "Cubic"): (2, _ds_cubic_dwdr),
     ("sphinxsys", "KernelWendlandC2"): (2, _sx_wendland_dwdr),
-    ("sphinxsys", "KernelCubicBSpline"): (2, _pysph_cubic_dwdr),      # the same B-spline, 2/(3h) in 1D
+    ("sphinxsys", "KernelCubicBSpline"): (2, _pysph_cubic_dwdr),  # the same B-spline, 2/(3h) in 1D
     ("textbook", "cubic_spline"): (2, _pysph_cubic_dwdr),
-    ("textbook", "wendland_c2"): (2, _pysph_wendland_dwdr),      # the 1D Wendland C2
+    ("textbook", "wendland_c2"): (2, _pysph_wendland_dwdr),  # the 1D Wendland C2
     ("pysph", "CubicSpline"): (2, _pysph_cubic_dwdr),
     ("pysph", "WendlandQuinticC2_1D"): (2, _pysph_wendland_dwdr),
 }
@@ -91,10 +90,11 @@ def _lattice(code, kern, hdx, wl, dx=1.0, waves=3):
 
 # ---- the loops -----------------------------------------------------------------------------------
 
+
 def _ds_laminar(P, visco):
     eta2 = (0.1 * P["h"]) ** 2
     temp = 4 * visco / ((P["r"] ** 2 + eta2) * (P["rho"] + P["rho"]))
-    grad = P["dW"] * P["X"] / P["r"]                      # frx = fac drx
+    grad = P["dW"] * P["X"] / P["r"]  # frx = fac drx
     return np.sum(P["m"] * temp * P["X"] * grad * P["v"])
 
 
@@ -128,8 +128,8 @@ def _ds_ddt_fourtakas(P, c0, delta=0.1):
 
 def _sx_viscous(P, mu):
     vel_derivative = P["v"] / (P["r"] + 0.01 * P["h"])
-    force = np.sum(2 * mu * vel_derivative * P["dW"] * P["dx"])       # e.(2e) mu vel_derivative dW V_j
-    return force * P["dx"] / P["m"]                                  # viscous_force = force V_i; a = F/m
+    force = np.sum(2 * mu * vel_derivative * P["dW"] * P["dx"])  # e.(2e) mu vel_derivative dW V_j
+    return force * P["dx"] / P["m"]  # viscous_force = force V_i; a = F/m
 
 
 def _sx_viscous_ck(P, mu):
@@ -144,14 +144,24 @@ def _sx_diffusion(P, D):
 
 def _tb_morris(P, mu):
     grad = P["dW"] * P["X"] / P["r"]
-    return np.sum(P["m"] * (mu + mu) * P["X"] * grad / (P["rho"] * P["rho"] * (P["r"] ** 2 + 0.01 * P["h"] ** 2))
-                  * P["v"])
+    return np.sum(
+        P["m"] * (mu + mu) * P["X"] * grad / (P["rho"] * P["rho"] * (P["r"] ** 2 + 0.01 * P["h"] ** 2)) * P["v"]
+    )
 
 
 def _tb_cleary(P, k):
     grad = P["dW"] * P["X"] / P["r"]
-    return np.sum(4 * P["m"] * k * k / (P["rho"] * P["rho"] * (k + k)) * P["v"] * P["X"] * grad
-                  / (P["r"] ** 2 + 0.01 * P["h"] ** 2))
+    return np.sum(
+        4
+        * P["m"]
+        * k
+        * k
+        / (P["rho"] * P["rho"] * (k + k))
+        * P["v"]
+        * P["X"]
+        * grad
+        / (P["r"] ** 2 + 0.01 * P["h"] ** 2)
+    )
 
 
 def _tb_espanol(P, eta, zeta=0.0):
@@ -175,7 +185,7 @@ def _monaghan_signal(P, alpha):
 def _shadloo(P, alpha):
     mu = 0.125 * alpha * P["h"] * 1.0 * P["rho"]
     mu12 = 2 * mu * mu / (mu + mu)
-    V = P["rho"] / P["m"]                                  # d_V, s_V: the inverse volume
+    V = P["rho"] / P["m"]  # d_V, s_V: the inverse volume
     piij = 8 * mu12 * P["v"] * P["X"] / (V * V * (P["r"] ** 2 + 0.01 * P["h"] ** 2))
     return np.sum(-piij * P["dW"] * P["X"] / P["r"])
 
@@ -189,8 +199,12 @@ LOOPS = {
     ("dualsphysics", "Laminar"): (_ds_laminar, dict(visco=1e-3), lambda P: 1e-3, {}),
     ("dualsphysics", "LaminarSPS"): (_ds_laminar, dict(visco=1e-3), lambda P: 1e-3, {}),
     # the loop is the term acting on every pair: the catalogue's switch="off"
-    ("dualsphysics", "Artificial"): (_ds_artificial, dict(alpha=0.1, c0=20.0), lambda P: 0.1 * P["h"] * 20.0 / 2,
-                                     {"switch": "off"}),
+    ("dualsphysics", "Artificial"): (
+        _ds_artificial,
+        dict(alpha=0.1, c0=20.0),
+        lambda P: 0.1 * P["h"] * 20.0 / 2,
+        {"switch": "off"},
+    ),
     ("dualsphysics", "DDT.Molteni"): (_ds_ddt_molteni, dict(c0=20.0), lambda P: 0.1 * P["h"] * 20.0, {}),
     ("dualsphysics", "DDT.Fourtakas"): (_ds_ddt_fourtakas, dict(c0=20.0), lambda P: 0.1 * P["h"] * 20.0, {}),
     ("sphinxsys", "fluid_dynamics.ViscousForceInner"): (_sx_viscous, dict(mu=1e-2), lambda P: 1e-2, {}),
@@ -198,8 +212,7 @@ LOOPS = {
     ("sphinxsys", "diffusion_reaction.DiffusionRelaxationInner"): (_sx_diffusion, dict(D=0.5), lambda P: 0.5, {}),
     ("textbook", "morris1997"): (_tb_morris, dict(mu=1e-2), lambda P: 1e-2, {}),
     ("textbook", "cleary_monaghan1999"): (_tb_cleary, dict(k=0.3), lambda P: 0.3, {}),
-    ("textbook", "espanol_revenga2003"): (_tb_espanol, dict(eta=1e-2, zeta=4e-3),
-                                          lambda P: (4 / 3 * 1e-2 + 4e-3), {}),
+    ("textbook", "espanol_revenga2003"): (_tb_espanol, dict(eta=1e-2, zeta=4e-3), lambda P: 4 / 3 * 1e-2 + 4e-3, {}),
 }
 
 
@@ -222,7 +235,7 @@ def test_catalogue_multiplier_is_the_codes_own_loop(code, equation):
             P = _lattice(code, kern, hdx, wl)
             measured = loop(P, **kw) / (-nu(P) * P["k"] ** 2 * P["ua"])
             op = codes.operator(code, equation, kern, hdx, **_catalogue_kw(code, equation, kw), **extra)
-            assert abs(op.multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (kern, hdx, wl)
+            assert abs(op.wavelength_multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (kern, hdx, wl)
 
 
 @pytest.mark.slow
@@ -236,16 +249,21 @@ def test_length_unit_dependent_terms_follow_the_codes_loop_at_every_scale(kern):
         for dx in (1.0, 0.01):
             P = _lattice("pysph", kern, hdx, wl, dx=dx)
             for name, loop, nu, kw in (
-                    ("wc.viscosity.MonaghanSignalViscosityFluids", lambda P: _monaghan_signal(P, 1.0),
-                     0.125 * P["h"], dict(alpha=1.0)),
-                    ("gas_dynamics.basic.MPMAccelerations", _mpm_del2e, 1.0, {})):
+                (
+                    "wc.viscosity.MonaghanSignalViscosityFluids",
+                    lambda P: _monaghan_signal(P, 1.0),
+                    0.125 * P["h"],
+                    dict(alpha=1.0),
+                ),
+                ("gas_dynamics.basic.MPMAccelerations", _mpm_del2e, 1.0, {}),
+            ):
                 measured = loop(P) / (-nu * P["k"] ** 2 * P["ua"])
                 op = codes.pysph(name, kern, hdx, h=P["h"], **kw)
                 assert not op.scale_free
-                assert abs(op.multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (name, dx)
+                assert abs(op.wavelength_multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (name, dx)
                 seen.setdefault(name, []).append(measured)
         for name, (at_1, at_001) in seen.items():
-            assert abs(at_1 - at_001) > 1e-3 * abs(at_1), name        # the length unit shows
+            assert abs(at_1 - at_001) > 1e-3 * abs(at_1), name  # the length unit shows
 
 
 def test_shadloo_is_a_force_with_the_wrong_sign():
@@ -254,16 +272,22 @@ def test_shadloo_is_a_force_with_the_wrong_sign():
         P = _lattice("pysph", "CubicSpline", 1.3, 20.0, dx=dx)
         measured = _shadloo(P, 1.0) / (-0.125 * P["h"] * P["k"] ** 2 * P["ua"])
         op = codes.pysph("surface_tension.ShadlooViscosity", "CubicSpline", 1.3, alpha=1.0, m=P["m"])
-        assert abs(op.multiplier(20.0) - measured) <= TOLERANCE * max(abs(measured), 1)
+        assert abs(op.wavelength_multiplier(20.0) - measured) <= TOLERANCE * max(abs(measured), 1)
         laminar = codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0)
-        assert op.multiplier(20.0) / laminar.multiplier(20.0) == pytest.approx(-4 * P["m"], rel=1e-13)
+        assert op.wavelength_multiplier(20.0) / laminar.wavelength_multiplier(20.0) == pytest.approx(
+            -4 * P["m"], rel=1e-13
+        )
 
 
 def test_scale_free_is_decided_from_the_formula():
-    free = {name: codes.pysph(name, "CubicSpline", 1.3, **{r: 1.0 for r in eq.required}).scale_free
-            for name, eq in codes.PYSPH_EQUATIONS.items()}
-    assert {n for n, f in free.items() if not f} == {"wc.viscosity.MonaghanSignalViscosityFluids",
-                                                     "gas_dynamics.basic.MPMAccelerations"}
+    free = {
+        name: codes.pysph(name, "CubicSpline", 1.3, **{r: 1.0 for r in eq.required}).scale_free
+        for name, eq in codes.PYSPH_EQUATIONS.items()
+    }
+    assert {n for n, f in free.items() if not f} == {
+        "wc.viscosity.MonaghanSignalViscosityFluids",
+        "gas_dynamics.basic.MPMAccelerations",
+    }
     # SPHinXsys's r + 0.01 h is a length plus a length: scale free
     assert codes.sphinxsys("fluid_dynamics.ViscousForceInner", "KernelWendlandC2", 1.3, mu=1.0).scale_free
     with pytest.raises(symsph.SchemeError, match="needs 'h'"):
@@ -273,14 +297,15 @@ def test_scale_free_is_decided_from_the_formula():
 def test_check_findings_are_derived():
     found = {(f.equation, f.kind): f for f in codes.check("pysph", "CubicSpline", 1.3)}
     kinds = {}
-    for (eq, kind) in found:
+    for eq, kind in found:
         kinds.setdefault(kind, set()).add(eq)
     assert kinds["anti-diffusive"] == {"wc.viscosity.ClearyArtificialViscosity", "surface_tension.ShadlooViscosity"}
-    assert kinds["length-unit"] == {"wc.viscosity.MonaghanSignalViscosityFluids",
-                                    "gas_dynamics.basic.MPMAccelerations"}
+    assert kinds["length-unit"] == {"wc.viscosity.MonaghanSignalViscosityFluids", "gas_dynamics.basic.MPMAccelerations"}
     assert {"wc.viscosity.LaminarViscosityDeltaSPH", "wc.basic.MomentumEquationDeltaSPH"} <= kinds["scaled"]
     assert found[("wc.viscosity.LaminarViscosityDeltaSPH", "scaled")].value == pytest.approx(
-        3 * codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0).multiplier(1e4), rel=1e-12)
+        3 * codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0).wavelength_multiplier(1e4),
+        rel=1e-12,
+    )
     # Shadloo's factor -4 m takes the mass: it is not "the same operator" as Cleary's by coincidence of m = 1
     same = found[("wc.viscosity.LaminarViscosity", "same-operator")].text
     assert "iisph.ViscosityAcceleration" in same and "ShadlooViscosity" not in same
@@ -288,16 +313,21 @@ def test_check_findings_are_derived():
     tb = {(f.equation, f.kind): f for f in codes.check("textbook", "cubic_spline", 1.3)}
     # Espanol & Revenga is Brookshaw's form times (5/3 + 2 zeta/eta)/(4/3 + zeta/eta) = 5/4 at zeta = 0
     brookshaw = codes.sphinxsys("diffusion_reaction.DiffusionRelaxationInner", "KernelCubicBSpline", 1.3, D=1.0)
-    assert tb[("espanol_revenga2003", "scaled")].value == pytest.approx(1.25 * brookshaw.multiplier(1e4), rel=1e-12)
+    assert tb[("espanol_revenga2003", "scaled")].value == pytest.approx(
+        1.25 * brookshaw.wavelength_multiplier(1e4), rel=1e-12
+    )
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda: codes.dualsphysics("Laminar", "Gaussian", 1.3, visco=1e-3), "unknown DualSPHysics kernel"),
-    (lambda: codes.sphinxsys("ViscousForce", "KernelWendlandC2", 1.3, mu=1.0), "unknown SPHinXsys equation"),
-    (lambda: codes.textbook("morris1997", "cubic_spline", 0.0, mu=1.0), "hdx"),
-    (lambda: codes.code("gadget"), "unknown code"),
-    (lambda: codes.resolve_equation("pysph", "MomentumEquationViscosity"), "ambiguous"),
-])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: codes.dualsphysics("Laminar", "Gaussian", 1.3, visco=1e-3), "unknown DualSPHysics kernel"),
+        (lambda: codes.sphinxsys("ViscousForce", "KernelWendlandC2", 1.3, mu=1.0), "unknown SPHinXsys equation"),
+        (lambda: codes.textbook("morris1997", "cubic_spline", 0.0, mu=1.0), "hdx"),
+        (lambda: codes.code("gadget"), "unknown code"),
+        (lambda: codes.resolve_equation("pysph", "MomentumEquationViscosity"), "ambiguous"),
+    ],
+)
 def test_bad_input_is_refused_in_one_line(call, message):
     with pytest.raises(symsph.SymsphError) as info:
         call()
@@ -306,22 +336,24 @@ def test_bad_input_is_refused_in_one_line(call, message):
 
 def test_the_readme_counts_and_snippet():
     counts = {c: len(codes.code(c).equations) for c in codes.CODES}
-    assert counts == {"pysph": 18, "dualsphysics": 5, "sphinxsys": 3, "textbook": 3}     # the README's counts
+    assert counts == {"pysph": 18, "dualsphysics": 5, "sphinxsys": 3, "textbook": 3}  # the README's counts
     text = stated_text()
     start = text.index("# Real codes' operators")
-    section = text[start:text.index("\n# ", start + 1)]           # the guide page on the codes
+    section = text[start : text.index("\n# ", start + 1)]  # the guide page on the codes
     blocks = section.split("```python")[1:]
-    assert len(blocks) == 2                          # the operators' and the sound waves' snippets
+    assert len(blocks) == 2  # the operators' and the sound waves' snippets
     for block in blocks:
-        exec(compile(block[:block.index("```")], "README", "exec"), {})
+        exec(compile(block[: block.index("```")], "README", "exec"), {})
 
 
 def test_sphinxsys_linear_regulariser_biases_less_and_brookshaw_converges():
     inner = codes.sphinxsys("fluid_dynamics.ViscousForceInner", "KernelWendlandC2", 1.3, mu=1.0)
     ck = codes.sphinxsys("fluid_dynamics.ViscousForceCK", "KernelWendlandC2", 1.3, mu=1.0)
     diffusion = codes.sphinxsys("diffusion_reaction.DiffusionRelaxationInner", "KernelWendlandC2", 1.3, D=1.0)
-    bias = {name: op.dispersion.continuum_error(1e8) for name, op in
-            (("inner", inner), ("ck", ck), ("diffusion", diffusion))}
+    bias = {
+        name: op.dispersion.continuum_error(1e8)
+        for name, op in (("inner", inner), ("ck", ck), ("diffusion", diffusion))
+    }
     assert bias["ck"] < bias["inner"] < 0 and abs(bias["inner"]) < abs(bias["ck"])
     # without a regulariser the continuum limit is the kernel's: B ~ K^-2 -> 0
     assert abs(bias["diffusion"]) < 1e-12
@@ -342,9 +374,14 @@ def _gradient_loop(u, X_all, dwdr, hc, dx, sign):
     return out
 
 
-@pytest.mark.parametrize("name, sign", [("basic_equations.VelocityGradient2D.twice", 1),
-                                        ("wc.gtvf.VelocityGradient.twice", -1),
-                                        ("gas_dynamics.gsph.GSPHGradients.twice", 1)])
+@pytest.mark.parametrize(
+    "name, sign",
+    [
+        ("basic_equations.VelocityGradient2D.twice", 1),
+        ("wc.gtvf.VelocityGradient.twice", -1),
+        ("gas_dynamics.gsph.GSPHGradients.twice", 1),
+    ],
+)
 def test_gradient_applied_twice_is_the_codes_loop_twice(name, sign):
     for kern in ("CubicSpline", "WendlandQuinticC2_1D"):
         dwdr = KERNELS[("pysph", kern)][1]
@@ -357,17 +394,20 @@ def test_gradient_applied_twice_is_the_codes_loop_twice(name, sign):
             k = 2 * math.pi / wl
             u = np.sin(k * xs + 0.7)
             second = _gradient_loop(_gradient_loop(u, X_all, dwdr, hc, dx, sign), X_all, dwdr, hc, dx, sign)
-            measured = second[0] / (-k ** 2 * u[0])
+            measured = second[0] / (-(k**2) * u[0])
             op = codes.pysph(name, kern, hdx)
-            assert abs(op.multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (kern, hdx, wl)
+            assert abs(op.wavelength_multiplier(wl) - measured) <= TOLERANCE * max(abs(measured), 1), (kern, hdx, wl)
     assert codes.pysph("basic_equations.VelocityGradient2D.twice", "CubicSpline", 1.3).scheme.name == "nested"
 
 
 def test_two_gradients_leave_the_shortest_wave_undamped():
     found = {(f.equation, f.kind) for f in codes.check("pysph", "CubicSpline", 1.3)}
     undamped = {eq for eq, kind in found if kind == "undamped-nyquist"}
-    assert undamped == {"basic_equations.VelocityGradient2D.twice", "wc.gtvf.VelocityGradient.twice",
-                        "gas_dynamics.gsph.GSPHGradients.twice"}
+    assert undamped == {
+        "basic_equations.VelocityGradient2D.twice",
+        "wc.gtvf.VelocityGradient.twice",
+        "gas_dynamics.gsph.GSPHGradients.twice",
+    }
 
 
 #: one of each distinct operator (regularisers r^2 + EPS, r^2 + 1e-4 h^2, r + 0.01 h, r + 0.01 h^2, none,
@@ -405,10 +445,15 @@ def test_float_multiplier_of_the_codes_operators_to_the_stated_accuracy(code, eq
 def test_the_same_operator_findings_of_the_readme():
     found = {(f.equation, f.kind): f.text for f in codes.check("pysph", "CubicSpline", 1.3)}
     same = found[("wc.viscosity.LaminarViscosity", "same-operator")]
-    for eq in ("wc.transport_velocity.MomentumEquationViscosity", "wc.gtvf.MomentumEquationViscosity",
-               "wc.pcisph.MomentumEquationViscosity", "iisph.ViscosityAcceleration",
-               "surface_tension.MomentumEquationViscosityAdami", "wc.edac.EDACEquation",
-               "gas_dynamics.basic.ADKEAccelerations"):
+    for eq in (
+        "wc.transport_velocity.MomentumEquationViscosity",
+        "wc.gtvf.MomentumEquationViscosity",
+        "wc.pcisph.MomentumEquationViscosity",
+        "iisph.ViscosityAcceleration",
+        "surface_tension.MomentumEquationViscosityAdami",
+        "wc.edac.EDACEquation",
+        "gas_dynamics.basic.ADKEAccelerations",
+    ):
         assert eq in same, eq
     twice = found[("basic_equations.VelocityGradient2D.twice", "same-operator")]
     assert "wc.gtvf.VelocityGradient.twice" in twice and "gas_dynamics.gsph.GSPHGradients.twice" in twice
@@ -417,8 +462,10 @@ def test_the_same_operator_findings_of_the_readme():
         assert eq in ds[("Laminar", "same-operator")], eq
     # the artificial viscosity with its switch (approaching pairs only): half the operator
     assert "Artificial" not in ds[("Laminar", "same-operator")]
-    laminar_M = float(codes.dualsphysics("Laminar", "Wendland", 1.3, visco=1.0).multiplier(1e4))
-    artificial_M = float(codes.dualsphysics("Artificial", "Wendland", 1.3, alpha=1.0, c0=1.0).multiplier(1e4))
+    laminar_M = float(codes.dualsphysics("Laminar", "Wendland", 1.3, visco=1.0).wavelength_multiplier(1e4))
+    artificial_M = float(
+        codes.dualsphysics("Artificial", "Wendland", 1.3, alpha=1.0, c0=1.0).wavelength_multiplier(1e4)
+    )
     assert abs(artificial_M / laminar_M - 0.5) < 1e-14 and "the operator is 0.475 times" in ds[("Artificial", "scaled")]
     off = codes.dualsphysics("Artificial", "Wendland", 1.3, switch="off", alpha=1.0, c0=1.0)
     assert off.scheme.name == codes.dualsphysics("Laminar", "Wendland", 1.3, visco=1.0).scheme.name and off.factor == 1
@@ -431,31 +478,37 @@ def test_the_same_operator_findings_of_the_readme():
     delta = codes.pysph("wc.basic.MomentumEquationDeltaSPH", "CubicSpline", 1.3, c0=1.0)
     base = codes.pysph("wc.viscosity.LaminarViscosity", "CubicSpline", 1.3, nu=1.0)
     for wl in (7.0, 40.0, 1e4):
-        assert delta.multiplier(wl) == pytest.approx(3 * base.multiplier(wl), rel=1e-13)
+        assert delta.wavelength_multiplier(wl) == pytest.approx(3 * base.wavelength_multiplier(wl), rel=1e-13)
 
 
 def test_d_del2e_is_half_brookshaw_when_the_length_unit_is_small():
     # with h = 1e-5 in the code's unit, r + 0.01 h^2 is r to 1e-7 relative: W'/r, half of 2 W'/r
     mpm = codes.pysph("gas_dynamics.basic.MPMAccelerations", "CubicSpline", 1.3, h=1e-5)
-    brookshaw = codes.textbook("espanol_revenga2003", "cubic_spline", 1.3, eta=1.0)     # 5/4 Brookshaw
+    brookshaw = codes.textbook("espanol_revenga2003", "cubic_spline", 1.3, eta=1.0)  # 5/4 Brookshaw
     for wl in (7.0, 40.0, 1e4):
-        assert mpm.multiplier(wl) == pytest.approx(0.5 * brookshaw.multiplier(wl) / 1.25, rel=1e-6)
+        assert mpm.wavelength_multiplier(wl) == pytest.approx(
+            0.5 * brookshaw.wavelength_multiplier(wl) / 1.25, rel=1e-6
+        )
 
 
 def test_where_the_float_evaluator_switches_to_its_series():
     """A regulariser's pole at distance d (support radii) from the lattice: direct sums up to
     N = 7/d (the README's 1400 for Morris's form, 1.4e5 for MonaghanSignalViscosityFluids at
     h = 0.01; 2100 for support-3 kernels)."""
+
     def n_em(op):
         return op.dispersion.evaluator.N_em
+
     assert n_em(codes.pysph("surface_tension.MomentumEquationViscosityMorris", "CubicSpline", 1.3, nu=1.0)) == 1400
     assert n_em(codes.pysph("surface_tension.MomentumEquationViscosityMorris", "QuinticSpline", 1.3, nu=1.0)) == 2100
-    assert n_em(codes.pysph("wc.viscosity.MonaghanSignalViscosityFluids", "CubicSpline", 1.3, alpha=1.0,
-                            h=0.01)) == 140000
+    assert (
+        n_em(codes.pysph("wc.viscosity.MonaghanSignalViscosityFluids", "CubicSpline", 1.3, alpha=1.0, h=0.01)) == 140000
+    )
 
 
 def test_a_summand_with_an_extra_h_is_refused_with_the_way_to_declare_it():
     from symsph.definitions.schemes import NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
-    bad = Scheme("av_times_h", NeighbourSum(h * 2 * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab ** 2 + (h / 20) ** 2)))
+
+    bad = Scheme("av_times_h", NeighbourSum(h * 2 * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab**2 + (h / 20) ** 2)))
     with pytest.raises(symsph.SchemeError, match=r"scales as h\^-1 \(declare a rate over its diffusivity"):
         symsph.dispersion(bad, "cubic_spline").multiplier(20.0, 0.1)

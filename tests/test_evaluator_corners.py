@@ -36,11 +36,23 @@ def _sample(scheme, kern):
     K = np.exp(rng.uniform(np.log(2 * phi), np.log(1e8)))
     # very long waves on integer lattices (the knots of every built-in kernel are on the
     # lattice when 60 | N) and on spacings within 1e-3 and 1e-7 of them and of half-lattices
-    special = [1 / 60, 1 / 120, 1 / 15, 1 / 20, 1 / 300,
-               1 / (15 * (1 + 1e-3)), 1 / (60 * (1 - 1e-7)), 2 / (15 * (1 + 1e-4)), 2 / 75.0, 1 / 7.5,
-               1 / 3 * (1 + 1e-6), 0.0363523608923544,
-               # a single neighbour near the support's end, |M| ~ 1e-4 (w'(q)/q ~ (1 - q)^4 there)
-               0.9614627949151157, 0.9605159165426036]
+    special = [
+        1 / 60,
+        1 / 120,
+        1 / 15,
+        1 / 20,
+        1 / 300,
+        1 / (15 * (1 + 1e-3)),
+        1 / (60 * (1 - 1e-7)),
+        2 / (15 * (1 + 1e-4)),
+        2 / 75.0,
+        1 / 7.5,
+        1 / 3 * (1 + 1e-6),
+        0.0363523608923544,
+        # a single neighbour near the support's end, |M| ~ 1e-4 (w'(q)/q ~ (1 - q)^4 there)
+        0.9614627949151157,
+        0.9605159165426036,
+    ]
     for ph in special:
         for Kv in (1e4, 1e6, 1e8):
             phi = np.append(phi, ph)
@@ -62,7 +74,7 @@ def test_error_relative_to_its_parts(scheme, kern):
     K, phi = _sample(scheme, kern)
     B = d.error(K, phi)
     M = d.multiplier(K, phi)
-    B0 = d.continuum_error(K)            # exact kappa series (relative 1e-15): a scale, not the claim
+    B0 = d.continuum_error(K)  # exact kappa series (relative 1e-15): a scale, not the claim
     _, on_int, _ = lattices(phi)
     smallest = np.inf
     for Kv, ph, b, m, b0, integer in zip(K, phi, B, M, B0, on_int):
@@ -89,8 +101,11 @@ def test_a_snapped_spacing_is_the_integer_lattice(scheme):
     for kern, N in (("wendland_c2_ho4", 60), ("cubic_spline_ho4", 20)):
         d = symsph.dispersion(scheme, kern)
         exact = 1.0 / N
-        near = [np.nextafter(exact, 0.0), np.nextafter(np.nextafter(exact, 1.0), 1.0), 0.01666666666666665
-                if N == 60 else 0.05000000000000006]
+        near = [
+            np.nextafter(exact, 0.0),
+            np.nextafter(np.nextafter(exact, 1.0), 1.0),
+            0.01666666666666665 if N == 60 else 0.05000000000000006,
+        ]
         assert all(lattices(np.array(near))[1])
         for Kv in (1e4, 1e8):
             assert all(float(d.error(Kv, ph)) == float(d.error(Kv, exact)) for ph in near), (kern, Kv)

@@ -26,10 +26,10 @@ def _standing(s, t):
 def linear_error(K, phi, T):
     """The linear theory's error of the SPH velocity at ``T``: the lattice roots (derived)
     against the continuum PDE's, both through :func:`_standing`."""
-    w = sound.wave("wendland_c4", **FORM)
+    w = sound.wave(kernel="wendland_c4", **FORM)
     kk = 2 * math.pi / K
     sph = w.modes(K, phi)
-    sph = sph[np.argsort(-np.abs(sph))][:2]                 # drop the displacement mode Omega = 0
+    sph = sph[np.argsort(-np.abs(sph))][:2]  # drop the displacement mode Omega = 0
     coeffs = sp.Poly(w.exact_polynomial.as_expr(), Omega).all_coeffs()
     exact = np.roots([complex(sp.N(c.subs(ksym, kk))) for c in coeffs])
     exact = exact[np.argsort(-np.abs(exact))][:2]
@@ -41,7 +41,7 @@ def test_spectral_reference_is_accurate_and_conserves_mass(n):
     """Odd particle counts included (an odd transform grid would be shortened by one)."""
     L, A, nu = 8.0, 1e-2, 0.05
     v, rho, err = spectral_reference(L, n, A, 2 * math.pi / L, nu, 10.0)
-    assert err < 1e-8        # against errors of 1e-3 and more in the SPH runs
+    assert err < 1e-8  # against errors of 1e-3 and more in the SPH runs
     # mass per unit m is 1/rho integrated: the Lagrangian volume L is conserved
     assert abs(np.mean(1 / rho) - 1) < 1e-12
 
@@ -52,7 +52,7 @@ def test_practical_order_in_K_and_agreement_with_the_linear_theory():
     phase error counts at first order), differs from the nonlinear continuum solution by the
     linear theory's prediction to 1e-3 relative, and that error falls as K^-2: the derived
     order of the phase-speed error in 1/K."""
-    w = sound.wave("wendland_c4", **FORM)
+    w = sound.wave(kernel="wendland_c4", **FORM)
     assert w.orders.order_K_phase == 2
     errors = []
     for K in (8.0, 16.0, 32.0):
@@ -78,9 +78,18 @@ def test_the_nonlinear_part_of_the_error_grows_with_the_amplitude():
     assert d_large / d_small > 10 and d_large < 1e-2
 
 
-@pytest.mark.parametrize("kwargs", [dict(amplitude=0.5), dict(periods=-1.0), dict(density="summation"),
-                                    dict(K=8.0, phi=0.3), dict(K=1.0, phi=0.25), dict(viscosity=None),
-                                    dict(viscosity="monaghan")])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(amplitude=0.5),
+        dict(periods=-1.0),
+        dict(density="summation"),
+        dict(K=8.0, phi=0.3),
+        dict(K=1.0, phi=0.25),
+        dict(viscosity=None),
+        dict(viscosity="monaghan"),
+    ],
+)
 def test_bad_input_is_refused_in_one_line(kwargs):
     args = dict(kernel="wendland_c4", K=8.0, phi=0.125)
     args.update(kwargs)

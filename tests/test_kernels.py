@@ -1,13 +1,10 @@
-import math
-
-import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
 import symsph
 from symsph.core.errors import KernelError, UnknownNameError
-from symsph.definitions.kernels import Kernel, high_order, kernel, pysph_to_symsph, symsph_to_pysph
+from symsph.definitions.kernels import Kernel, kernel, pysph_to_symsph, symsph_to_pysph
 from symsph.core.symbols import q
 
 
@@ -39,7 +36,7 @@ def test_numeric_normalisation_and_second_moment(name):
         xs = 0.5 * (b - a) * x + 0.5 * (a + b)
         vals = kern.value(xs)
         total += 0.5 * (b - a) * np.dot(w, vals)
-        second += 0.5 * (b - a) * np.dot(w, vals * xs ** 2)
+        second += 0.5 * (b - a) * np.dot(w, vals * xs**2)
     assert 2 * total == pytest.approx(1.0, abs=1e-13)
     assert 2 * second == pytest.approx(float(kern.moment(2)), abs=1e-13)
 
@@ -49,15 +46,25 @@ def test_seed_constants():
     c2 = kernel("wendland_c2").pieces[0].expr
     c4 = kernel("wendland_c4").pieces[0].expr
     assert sp.expand(c2 - sp.Rational(5, 4) * (1 - q) ** 3 * (1 + 3 * q)) == 0
-    assert sp.expand(c4 - sp.Rational(3, 2) * (1 - q) ** 5 * (1 + 5 * q + 8 * q ** 2)) == 0
+    assert sp.expand(c4 - sp.Rational(3, 2) * (1 - q) ** 5 * (1 + 5 * q + 8 * q**2)) == 0
 
 
-@pytest.mark.parametrize("name,expected", [
-    ("wendland_c2", 2), ("wendland_c4", 4), ("wendland_c6", 6),
-    ("cubic_spline", 2), ("quartic_spline", 3), ("quintic_spline", 4),   # M_n is C^(n-2)
-    ("wendland_c2_ho4", 2), ("wendland_c4_ho4", 4), ("cubic_spline_ho4", 2),
-    ("gaussian", -1), ("super_gaussian", -1),                           # truncation jump
-])
+@pytest.mark.parametrize(
+    "name,expected",
+    [
+        ("wendland_c2", 2),
+        ("wendland_c4", 4),
+        ("wendland_c6", 6),
+        ("cubic_spline", 2),
+        ("quartic_spline", 3),
+        ("quintic_spline", 4),  # M_n is C^(n-2)
+        ("wendland_c2_ho4", 2),
+        ("wendland_c4_ho4", 4),
+        ("cubic_spline_ho4", 2),
+        ("gaussian", -1),
+        ("super_gaussian", -1),  # truncation jump
+    ],
+)
 def test_smoothness(name, expected):
     assert kernel(name).smoothness == expected
 
@@ -139,15 +146,18 @@ def test_user_kernel_normalise():
     assert k == kernel("wendland_c2")
 
 
-@pytest.mark.parametrize("pieces,message", [
-    ((1 - q ** 2) ** 2, "not normalised"),
-    ([(0, sp.Rational(1, 2), 1)], "support must end at q=1"),
-    ([(sp.Rational(1, 4), 1, 1)], "contiguous"),
-    (sp.sqrt(1 - q) * sp.Rational(3, 4), "not finite"),
-    ((1 - q) ** 2 * sp.Rational(3, 2) * 0 + (1 - q) * 1, "w'(0)"),
-    (sp.Symbol("a") * q, "depends on"),
-    ([(0, 1, 1), (1, 1, 2)], "empty"),
-])
+@pytest.mark.parametrize(
+    "pieces,message",
+    [
+        ((1 - q**2) ** 2, "not normalised"),
+        ([(0, sp.Rational(1, 2), 1)], "support must end at q=1"),
+        ([(sp.Rational(1, 4), 1, 1)], "contiguous"),
+        (sp.sqrt(1 - q) * sp.Rational(3, 4), "not finite"),
+        ((1 - q) ** 2 * sp.Rational(3, 2) * 0 + (1 - q) * 1, "w'(0)"),
+        (sp.Symbol("a") * q, "depends on"),
+        ([(0, 1, 1), (1, 1, 2)], "empty"),
+    ],
+)
 def test_bad_user_kernels(pieces, message):
     with pytest.raises(KernelError) as err:
         Kernel("bad", pieces)

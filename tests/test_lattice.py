@@ -26,10 +26,14 @@ def test_derived_forms_are_canonical():
 
 
 CASES = [
-    ("direct", "wendland_c2", 0.1, 80, 1), ("direct", "cubic_spline", 1 / 7.3, 73, 2),
-    ("difference", "wendland_c4", 0.125, 64, 1), ("difference", "quartic_spline", 1 / 6.5, 65, 3),
-    ("nested", "wendland_c2", 0.1, 60, 1), ("nested", "wendland_c4_ho4", 1 / 5.5, 55, 4),
-    ("brookshaw", "cubic_spline", 0.2, 50, 2), ("brookshaw", "gaussian", 1 / 8.5, 85, 1),
+    ("direct", "wendland_c2", 0.1, 80, 1),
+    ("direct", "cubic_spline", 1 / 7.3, 73, 2),
+    ("difference", "wendland_c4", 0.125, 64, 1),
+    ("difference", "quartic_spline", 1 / 6.5, 65, 3),
+    ("nested", "wendland_c2", 0.1, 60, 1),
+    ("nested", "wendland_c4_ho4", 1 / 5.5, 55, 4),
+    ("brookshaw", "cubic_spline", 0.2, 50, 2),
+    ("brookshaw", "gaussian", 1 / 8.5, 85, 1),
     ("difference", "super_gaussian", 0.1, 90, 7),
 ]
 
@@ -45,8 +49,7 @@ def test_multiplier_matches_brute_force_operator(scheme, kern, phi, n, periods):
 
 
 def _morris(eta):
-    return Scheme(f"morris_{eta}", NeighbourSum(
-        2 * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab ** 2 + (eta * h) ** 2)))
+    return Scheme(f"morris_{eta}", NeighbourSum(2 * dx * (u_a - u_b) * x_ab * dW(1) / (x_ab**2 + (eta * h) ** 2)))
 
 
 def test_fifth_scheme_is_a_declaration():
@@ -66,9 +69,8 @@ def test_fifth_scheme_is_a_declaration():
     r = -x
     r = r - n * dx_ * np.round(r / (n * dx_))
     mask = (np.abs(r) < 1) & (r != 0)
-    L = np.sum(2 * dx_ * (1 - np.exp(1j * k * x[mask])) * r[mask] * kern.value(r[mask], 1)
-               / (r[mask] ** 2 + 0.01))
-    M_brute = -L / k ** 2
+    L = np.sum(2 * dx_ * (1 - np.exp(1j * k * x[mask])) * r[mask] * kern.value(r[mask], 1) / (r[mask] ** 2 + 0.01))
+    M_brute = -L / k**2
     assert d.multiplier(n * dx_, phi) == pytest.approx(M_brute.real, rel=1e-10)
 
 
@@ -82,13 +84,16 @@ def test_gradient_variants_give_the_same_nested_multiplier():
         assert a.multiplier(K, phi) == pytest.approx(b.multiplier(K, phi), rel=1e-13)
 
 
-@pytest.mark.parametrize("summand,self_term,message", [
-    (dx * u_b ** 2 * dW(2), False, "not linear"),
-    (dx * u_b * dW(2) / x_ab, True, "self term"),
-    (dx * (u_b - u_a) * sp.Symbol("c") * dW(2), False, "unknown symbols"),
-    (dx * (u_b - u_a) * dW(1), False, "second derivative"),
-    (dx * (u_b - u_a), False, "does not use the kernel"),
-])
+@pytest.mark.parametrize(
+    "summand,self_term,message",
+    [
+        (dx * u_b**2 * dW(2), False, "not linear"),
+        (dx * u_b * dW(2) / x_ab, True, "self term"),
+        (dx * (u_b - u_a) * sp.Symbol("c") * dW(2), False, "unknown symbols"),
+        (dx * (u_b - u_a) * dW(1), False, "second derivative"),
+        (dx * (u_b - u_a), False, "does not use the kernel"),
+    ],
+)
 def test_bad_declarations(summand, self_term, message):
     with pytest.raises(SchemeError) as err:
         derive(Scheme("bad", NeighbourSum(summand, self_term=self_term)))

@@ -11,13 +11,31 @@ ROOT = Path(symsph.__file__).resolve().parent
 #: bottom to top; a module may import modules of lower layers and the modules listed before it
 #: in its own layer
 LAYERS = [
-    ("core", ["errors", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache"]),
-    ("definitions", ["_integrals", "kernels", "schemes", "systems"]),
+    ("core", ["errors", "values", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache", "settings"]),
+    ("definitions", ["_integrals", "kernels", "lattices", "schemes", "systems"]),
     ("derivation", ["lattice", "asymptotics", "linearise"]),
     ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
-    ("analysis", ["dispersion", "stability", "sound_stability", "sound", "resolution", "sound_dissipation", "codes", "advice"]),
+    (
+        "analysis",
+        ["dispersion", "stability", "sound_stability", "sound", "resolution", "sound_dissipation", "codes", "advice"],
+    ),
     ("simulate", ["particles", "diffusion", "sound", "finite_amplitude"]),
-    ("studies", ["console", "latex", "records", "parallel", "figures", "practical", "claims", "scenes", "cli", "report_sound", "report"]),
+    (
+        "studies",
+        [
+            "console",
+            "latex",
+            "records",
+            "parallel",
+            "figures",
+            "practical",
+            "claims",
+            "scenes",
+            "cli",
+            "report_sound",
+            "report",
+        ],
+    ),
 ]
 #: the particle code may use only these (kernel values, the geometry rule, integrators, validator)
 SIMULATE_MAY_USE = {"core", "definitions.kernels", "definitions._integrals"}
@@ -28,7 +46,7 @@ def _order():
     for rank, (pkg, modules) in enumerate(LAYERS):
         for pos, mod in enumerate(modules):
             order[f"{pkg}.{mod}"] = (rank, pos)
-        order[pkg] = (rank, -1)          # the package's __init__
+        order[pkg] = (rank, -1)  # the package's __init__
     return order
 
 
@@ -57,7 +75,7 @@ def _imports(name, path):
             else:
                 continue
             if node.module is None or (node.level and not node.module):
-                for alias in node.names:            # from . import x / from .. import x
+                for alias in node.names:  # from . import x / from .. import x
                     found.add(".".join(target + [alias.name]))
             else:
                 found.add(".".join(target))
@@ -98,7 +116,7 @@ def test_imports_point_down():
             rank = _rank(target, order)
             assert rank is not None, (name, target)
             if target.startswith(name + "."):
-                continue                     # a package's __init__ gathers its own modules
+                continue  # a package's __init__ gathers its own modules
             if rank[0] > mine[0] or (rank[0] == mine[0] and rank[1] >= mine[1] and target != name.split(".")[0]):
                 upward.append(f"{name} -> {target}")
     assert not upward, "imports that point up or sideways: " + ", ".join(upward)
@@ -111,14 +129,18 @@ def test_particle_code_shares_no_derivation_code():
         for target in _imports(name, path):
             if target.startswith("simulate"):
                 continue
-            assert target == "core" or target.startswith("core.") or target in SIMULATE_MAY_USE, \
+            assert target == "core" or target.startswith("core.") or target in SIMULATE_MAY_USE, (
                 f"{name} imports {target}"
+            )
 
 
 def test_import_does_not_load_the_heavy_layers():
     import subprocess
     import sys
-    code = ("import sys, symsph; heavy = [m for m in sys.modules if m.startswith(('symsph.numeric', "
-            "'symsph.analysis', 'symsph.studies', 'symsph.simulate', 'numba', 'matplotlib'))]; print(heavy)")
+
+    code = (
+        "import sys, symsph; heavy = [m for m in sys.modules if m.startswith(('symsph.numeric', "
+        "'symsph.analysis', 'symsph.studies', 'symsph.simulate', 'numba', 'matplotlib'))]; print(heavy)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out

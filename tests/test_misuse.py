@@ -7,7 +7,6 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
@@ -44,7 +43,7 @@ API_CASES = [
     (lambda: D.continuum_error(0), "positive"),
     (lambda: D.continuum_error(-1), "positive"),
     (lambda: D.continuum_error(float("nan")), "finite"),
-    (lambda: D.closed_form(-0.1, 20), "phi"),
+    (lambda: D.closed_form(20, -0.1), "phi"),
     (lambda: D.closed_form(0.1), "both"),
     (lambda: symsph.dispersion("laplace", "wendland_c2"), "valid schemes"),
     (lambda: symsph.dispersion("difference", "wendland_c9"), "valid kernels"),
@@ -56,12 +55,16 @@ API_CASES = [
     (lambda: symsph.pysph_to_symsph("cubic_spline", 0.4, 20.0), "fewer than one neighbour"),
     (lambda: symsph.pysph_to_symsph("cubic_spline", 1.3, -1.0), "wavelength_over_h"),
     (lambda: symsph.Kernel("n", None), "give an expression"),
-    (lambda: symsph.Kernel("g3", sp.Piecewise((sp.exp(-q ** 2), q < 3), (0, True)), normalise=True),
-     "nonzero up to q = 3"),
-    (lambda: symsph.Kernel("neg", -(1 - q ** 2) ** 2, normalise=True), "< 0"),
+    (
+        lambda: symsph.Kernel("g3", sp.Piecewise((sp.exp(-(q**2)), q < 3), (0, True)), normalise=True),
+        "nonzero up to q = 3",
+    ),
+    (lambda: symsph.Kernel("neg", -((1 - q**2) ** 2), normalise=True), "< 0"),
     (lambda: symsph.Kernel("irr", [(0, 1 / sp.sqrt(2), 1), (1 / sp.sqrt(2), 1, 1)], normalise=True), "rational"),
-    (lambda: symsph.Kernel("irr2", sp.Piecewise(((1 - q ** 2) ** 2, q < 1 / sp.sqrt(2)), (0, True)), normalise=True),
-     "rational"),
+    (
+        lambda: symsph.Kernel("irr2", sp.Piecewise(((1 - q**2) ** 2, q < 1 / sp.sqrt(2)), (0, True)), normalise=True),
+        "rational",
+    ),
     (lambda: simulate.mode_multiplier("difference", "wendland_c2", 10.0, 1.0), "operator is zero"),
     (lambda: simulate.mode_multiplier("difference", "wendland_c2", 10.0, 0.1, A=1e200), "A must be"),
     (lambda: simulate.mode_multiplier("difference", "wendland_c2", 10.0, 0.1, safety=0), "safety"),
@@ -95,7 +98,7 @@ def test_the_zero_operator_has_an_infinite_time_step():
 def test_user_kernel_keeps_its_name():
     """A kernel with Wendland C2's expression but its own name is not the cached built-in."""
     mine = symsph.Kernel("my_wendland", symsph.kernel("wendland_c2").expression)
-    assert mine == symsph.kernel("wendland_c2")                   # same content
+    assert mine == symsph.kernel("wendland_c2")  # same content
     d = symsph.dispersion("difference", mine)
     assert d.kernel.name == "my_wendland" and d.orders.kernel == "my_wendland"
     assert symsph.dispersion("difference", "wendland_c2").kernel.name == "wendland_c2"
@@ -113,7 +116,7 @@ def test_simulation_refused_before_it_starts_when_memory_would_not_fit(monkeypat
     start = time.perf_counter()
     with pytest.raises(ResourceError) as exc:
         simulate.mode_multiplier("brookshaw", "wendland_c4", 10.0, 1e-3)
-    assert time.perf_counter() - start < 1.0            # refused up front, nothing allocated
+    assert time.perf_counter() - start < 1.0  # refused up front, nothing allocated
     assert "memory budget" in str(exc.value) and "larger phi" in str(exc.value)
 
 
@@ -151,14 +154,31 @@ SCRIPT_CASES = [
     (["derive-orders", "--jobs", "0"], "jobs"),
     (["derive-orders", "--jobs", "many"], "jobs"),
     (["derive-orders", "--cache-dir", "{project}"], "not a symsph cache"),
-    (["symsph-simulate", "--scheme", "difference", "--kernel", "wendland_c2", "--K", "10", "--phi", "1"],
-     "operator is zero"),
-    (["symsph-simulate", "--scheme", "brookshaw", "--kernel", "wendland_c4", "--K", "10", "--phi", "1e-4"],
-     "memory budget"),
-    (["symsph-simulate", "--scheme", "difference", "--kernel", "wendland_c2", "--K", "nan", "--phi", "0.1"],
-     "finite"),
-    (["symsph-simulate", "--scheme", "difference", "--kernel", "wendland_c2", "--K", "10", "--phi", "0.1",
-      "--A", "1e200"], "A must be"),
+    (
+        ["symsph-simulate", "--scheme", "difference", "--kernel", "wendland_c2", "--K", "10", "--phi", "1"],
+        "operator is zero",
+    ),
+    (
+        ["symsph-simulate", "--scheme", "brookshaw", "--kernel", "wendland_c4", "--K", "10", "--phi", "1e-4"],
+        "memory budget",
+    ),
+    (["symsph-simulate", "--scheme", "difference", "--kernel", "wendland_c2", "--K", "nan", "--phi", "0.1"], "finite"),
+    (
+        [
+            "symsph-simulate",
+            "--scheme",
+            "difference",
+            "--kernel",
+            "wendland_c2",
+            "--K",
+            "10",
+            "--phi",
+            "0.1",
+            "--A",
+            "1e200",
+        ],
+        "A must be",
+    ),
     (["symsph", "run", "{binary}"], "binary"),
     (["symsph", "run", "{latin1}"], "UTF-8"),
     (["symsph", "run", "{missing}"], "no such file"),
@@ -177,19 +197,28 @@ def script_env(tmp_path):
     (project / "model.pkl").write_bytes(b"user data")
     (tmp_path / "binary.toml").write_bytes(b"\x00\x01\x02 not text")
     (tmp_path / "latin1.toml").write_bytes("[scene]\ntitle = 'caf\xe9'\n".encode("latin-1"))
-    (tmp_path / "scene.toml").write_text("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n"
-                                         "[[output]]\nkind = 'orders'\nfile = 'o.json'\n")
+    (tmp_path / "scene.toml").write_text(
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n"
+    )
     (tmp_path / "bigmap.toml").write_text(
         "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'error_map'\n"
         "file = 'm.json'\nK = {min = 2.0, max = 1000.0, points = 100000}\n"
-        "phi = {min = 0.01, max = 1.0, points = 100000}\n")
+        "phi = {min = 0.01, max = 1.0, points = 100000}\n"
+    )
     readonly = tmp_path / "readonly"
     readonly.mkdir()
     readonly.chmod(0o500)
     (tmp_path / "file").write_text("x")
-    names = {"project": project, "binary": tmp_path / "binary.toml", "latin1": tmp_path / "latin1.toml",
-             "missing": tmp_path / "nope.toml", "scene": tmp_path / "scene.toml", "readonly": readonly,
-             "bigmap": tmp_path / "bigmap.toml", "file": tmp_path / "file"}
+    names = {
+        "project": project,
+        "binary": tmp_path / "binary.toml",
+        "latin1": tmp_path / "latin1.toml",
+        "missing": tmp_path / "nope.toml",
+        "scene": tmp_path / "scene.toml",
+        "readonly": readonly,
+        "bigmap": tmp_path / "bigmap.toml",
+        "file": tmp_path / "file",
+    }
     yield tmp_path, {k: str(v) for k, v in names.items()}
     readonly.chmod(0o700)
 
@@ -219,12 +248,28 @@ def test_ctrl_c_stops_parallel_work_at_once(tmp_path):
     """SIGINT to a run with two workers and a queue of long blocks exits within seconds."""
     exe = shutil.which("derive-orders")
     env = dict(os.environ, SYMSPH_CACHE_DIR=str(tmp_path / "cache"))
-    proc = subprocess.Popen([exe, "--jobs", "2", "--no-cache", "--quiet", "--kernel", "cubic_spline",
-                             "--kernel", "quintic_spline", "--kernel", "cubic_spline_ho4"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            exe,
+            "--jobs",
+            "2",
+            "--no-cache",
+            "--quiet",
+            "--kernel",
+            "cubic_spline",
+            "--kernel",
+            "quintic_spline",
+            "--kernel",
+            "cubic_spline_ho4",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,
+    )
     time.sleep(4.0)
-    os.killpg(proc.pid, signal.SIGINT)          # what Ctrl-C in a terminal does: the whole group
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole group
     start = time.perf_counter()
     out, err = proc.communicate(timeout=30)
     assert time.perf_counter() - start < 5.0, "the workers finished the queue instead of stopping"

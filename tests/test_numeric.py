@@ -1,4 +1,3 @@
-import math
 import zlib
 
 import mpmath
@@ -11,8 +10,16 @@ from symsph.core.errors import DomainError
 
 from helpers import lattice_mp
 
-KERNEL_SAMPLE = ["wendland_c2", "wendland_c6", "cubic_spline", "quartic_spline", "quintic_spline",
-                 "gaussian", "wendland_c4_ho4", "cubic_spline_ho4"]
+KERNEL_SAMPLE = [
+    "wendland_c2",
+    "wendland_c6",
+    "cubic_spline",
+    "quartic_spline",
+    "quintic_spline",
+    "gaussian",
+    "wendland_c4_ho4",
+    "cubic_spline_ho4",
+]
 
 
 def _points(rng, n, integer):
@@ -43,24 +50,33 @@ def test_float_evaluator_matches_reference(scheme, kern, integer):
         # The direct form is ill-conditioned: O(1) lattice terms times (K/2 pi)^2 cancel
         # down to B, so float64 carries an absolute error ~ eps (K/2 pi)^2 phi there.
         amplification = (Kv / (2 * np.pi)) ** 2 * ph if scheme == "direct" else 0.0
-        assert abs(m - float(ref)) <= 1e-10 * abs(float(ref)) + 1e-15 + 1e-14 * amplification, \
-            (Kv, ph, m, ref)
-        assert abs(b - float(refB)) <= 1e-9 * abs(float(refB)) + 1e-15 + 1e-14 * amplification, \
-            (Kv, ph, b, refB)
+        assert abs(m - float(ref)) <= 1e-10 * abs(float(ref)) + 1e-15 + 1e-14 * amplification, (Kv, ph, m, ref)
+        assert abs(b - float(refB)) <= 1e-9 * abs(float(refB)) + 1e-15 + 1e-14 * amplification, (Kv, ph, b, refB)
 
 
-@pytest.mark.parametrize("scheme,kern", [("difference", "wendland_c2"), ("nested", "wendland_c4"),
-                                         ("direct", "cubic_spline"), ("brookshaw", "wendland_c6"),
-                                         ("difference", "quartic_spline"), ("brookshaw", "cubic_spline"),
-                                         ("brookshaw", "cubic_spline_ho4")])
+@pytest.mark.parametrize(
+    "scheme,kern",
+    [
+        ("difference", "wendland_c2"),
+        ("nested", "wendland_c4"),
+        ("direct", "cubic_spline"),
+        ("brookshaw", "wendland_c6"),
+        ("difference", "quartic_spline"),
+        ("brookshaw", "cubic_spline"),
+        ("brookshaw", "cubic_spline_ho4"),
+    ],
+)
 def test_closed_form_equals_direct_sum(scheme, kern):
     """The closed form in N, phi, K is the lattice sum exactly (integer and non-integer 1/phi)."""
     d = symsph.dispersion(scheme, kern)
-    for ph, Kv in ((sp.Rational(1, 7), sp.Rational(13, 4)), (sp.Rational(2, 23), sp.Integer(40)),
-                   (sp.Rational(10, 37), sp.Rational(3, 5))):
+    for ph, Kv in (
+        (sp.Rational(1, 7), sp.Rational(13, 4)),
+        (sp.Rational(2, 23), sp.Integer(40)),
+        (sp.Rational(10, 37), sp.Rational(3, 5)),
+    ):
         with mpmath.workdps(50):
-            value = sp.N(d.closed_form(ph, Kv), 50)
-            assert abs(sp.im(value)) < 1e-40            # real up to rounding of complex parts
+            value = sp.N(d.closed_form(Kv, ph), 50)
+            assert abs(sp.im(value)) < 1e-40  # real up to rounding of complex parts
             closed = mpmath.mpf(str(sp.re(value)))
             direct = lattice_mp(d.concrete, mpmath.mpf(Kv.p) / Kv.q, mpmath.mpf(ph.p) / ph.q)
             assert abs(closed - direct) < mpmath.mpf(10) ** -40 * max(1, abs(direct))
@@ -74,7 +90,7 @@ def test_error_has_no_cancellation_at_large_K():
     assert abs(float(ref)) < 1e-7
     assert d.error(Kv, ph) == pytest.approx(float(ref), rel=1e-10)
     naive = d.multiplier(Kv, ph) - 1.0
-    assert abs(naive - float(ref)) > 1e-12 * abs(float(ref))   # what the naive form loses
+    assert abs(naive - float(ref)) > 1e-12 * abs(float(ref))  # what the naive form loses
 
 
 def test_broadcasting_and_scalars():
@@ -84,17 +100,24 @@ def test_broadcasting_and_scalars():
     M = d.multiplier(Ks, phis)
     assert M.shape == (2, 3)
     assert M[1, 2] == d.multiplier(50.0, 1 / 30)
-    scalar = d.multiplier(50.0, 0.1)           # scalar in, a 0-d float64 array out (NumPy's convention)
-    assert np.shape(scalar) == () and scalar.dtype == np.float64
-    assert float(scalar) == d.multiplier([50.0], [0.1])[0]
+    scalar = d.multiplier(50.0, 0.1)  # scalar in, a Python float out (the API convention)
+    assert type(scalar) is float
+    assert scalar == d.multiplier([50.0], [0.1])[0]
     assert d.multiplier([50.0], [0.1]).shape == (1,)
-    assert d.multiplier(np.float32(50.0), np.float32(0.1)).dtype == np.float64
+    assert type(d.multiplier(np.float32(50.0), np.float32(0.1))) is float
 
 
-@pytest.mark.parametrize("K,phi,message", [
-    (10.0, 0.0, "phi"), (10.0, -0.1, "phi"), (10.0, 1.5, "phi"), (0.1, 0.1, "resolvable"),
-    (float("nan"), 0.1, "finite"), (10.0, float("inf"), "finite"),
-])
+@pytest.mark.parametrize(
+    "K,phi,message",
+    [
+        (10.0, 0.0, "phi"),
+        (10.0, -0.1, "phi"),
+        (10.0, 1.5, "phi"),
+        (0.1, 0.1, "resolvable"),
+        (float("nan"), 0.1, "finite"),
+        (10.0, float("inf"), "finite"),
+    ],
+)
 def test_bad_inputs(K, phi, message):
     d = symsph.dispersion("difference", "wendland_c2")
     for fn in (d.multiplier, d.error):
@@ -105,7 +128,7 @@ def test_bad_inputs(K, phi, message):
 
 def test_nyquist_is_resolvable():
     d = symsph.dispersion("nested", "wendland_c2")
-    assert abs(d.multiplier(0.2, 0.1)) < 1e-14      # sin(j pi) = 0: M vanishes at k dx = pi
+    assert abs(d.multiplier(0.2, 0.1)) < 1e-14  # sin(j pi) = 0: M vanishes at k dx = pi
     assert np.isfinite(d.error(0.2, 0.1))
 
 

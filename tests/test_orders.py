@@ -71,9 +71,8 @@ def test_order_phi_generic(scheme, kern):
         if abs(slope - p) < 0.3:
             # D / phi^p = C + c1 phi + c2 phi^2 + c3 phi^3, C from the derived formula
             A = np.vander([float(x) for x in phis], 4, increasing=True)
-            fitted = np.linalg.lstsq(A, np.array([float(e / x ** p) for e, x in zip(errs, phis)]),
-                                     rcond=None)[0][0]
-            exact = float(sp.N((generic / phisym ** p).subs({phisym: 1 / (ns[0] + f), Ksym: K_TEST}), 20))
+            fitted = np.linalg.lstsq(A, np.array([float(e / x**p) for e, x in zip(errs, phis)]), rcond=None)[0][0]
+            exact = float(sp.N((generic / phisym**p).subs({phisym: 1 / (ns[0] + f), Ksym: K_TEST}), 20))
             assert fitted == pytest.approx(exact, rel=2e-3, abs=1e-9), (rho, fitted, exact)
     assert min(slopes) == pytest.approx(p, abs=0.3), slopes
     assert all(sl > p - 0.3 for sl in slopes), slopes
@@ -83,15 +82,23 @@ def _leading_coefficient_numeric(d, K, Ns, p):
     """Fit (M - M_0)/phi^p = C + c1 phi + c2 phi^2 + c3 phi^3 and return C."""
     with mpmath.workdps(50):
         phis = [mpmath.mpf(1) / n for n in Ns]
-        ys = [_disc_error(d, K, ph) / ph ** p for ph in phis]
+        ys = [_disc_error(d, K, ph) / ph**p for ph in phis]
     A = np.vander([float(x) for x in phis], 4, increasing=True)
     return float(np.linalg.lstsq(A, np.array([float(y) for y in ys]), rcond=None)[0][0])
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scheme,kern", [("difference", "wendland_c2"), ("brookshaw", "wendland_c4"),
-                                         ("nested", "wendland_c2"), ("direct", "wendland_c4"),
-                                         ("difference", "cubic_spline"), ("brookshaw", "quintic_spline")])
+@pytest.mark.parametrize(
+    "scheme,kern",
+    [
+        ("difference", "wendland_c2"),
+        ("brookshaw", "wendland_c4"),
+        ("nested", "wendland_c2"),
+        ("direct", "wendland_c4"),
+        ("difference", "cubic_spline"),
+        ("brookshaw", "quintic_spline"),
+    ],
+)
 def test_leading_term_value(scheme, kern):
     """The exact K-dependent leading coefficient matches the lattice sums at K = 10."""
     d = symsph.dispersion(scheme, kern)
@@ -102,7 +109,7 @@ def test_leading_term_value(scheme, kern):
         if o.order_phi_by_residue[rho] != o.order_phi:
             continue
         Ns = _N_values(L, rho, base=(60, 90, 120, 180, 240))
-        coeff = lead.subs({Nsym: Ns[0], Ksym: K_TEST}) / phisym ** o.order_phi
+        coeff = lead.subs({Nsym: Ns[0], Ksym: K_TEST}) / phisym**o.order_phi
         exact = float(sp.N(sp.simplify(coeff), 20))
         numeric = _leading_coefficient_numeric(d, K_TEST, Ns, o.order_phi)
         assert numeric == pytest.approx(exact, rel=1e-4, abs=1e-9)
@@ -121,7 +128,7 @@ def test_conditional_or_unconditional(scheme):
     if d.unconditional:
         assert 0.8 < ratio < 1.25
     else:
-        assert d.condition == Ksym ** 2 * phisym ** d.order_phi
+        assert d.condition == Ksym**2 * phisym**d.order_phi
         assert d.orders.verdict == f"K**2*phi**{d.order_phi} -> 0"
         assert 0.5e4 < ratio < 2e4
 
@@ -155,7 +162,7 @@ def test_truncated_gaussian_bias():
     kern = symsph.kernel("gaussian")
     expected = kern.value(1 - 1e-15, 1) - 2 * kern.value(1 - 1e-15)
     with mpmath.workdps(40):
-        bias = continuum_mp(d.concrete, 10 ** 5) - 1
+        bias = continuum_mp(d.concrete, 10**5) - 1
     assert float(bias) == pytest.approx(expected, rel=1e-6)
     assert not d.orders.converges and d.order_K == 0
 

@@ -28,15 +28,15 @@ def rows():
 def claims():
     text = stated_text()
     start = text.index("* Lagrangian viscous Burgers against Cole-Hopf")
-    end = text.find("\n# ", start)            # the next page of the documentation
-    return " ".join(text[start:end if end > 0 else len(text)].split())
+    end = text.find("\n# ", start)  # the next page of the documentation
+    return " ".join(text[start : end if end > 0 else len(text)].split())
 
 
 def test_resolutions_are_the_stated_ones(rows, claims):
     for r in rows.values():
         assert r["order_in_K"]["K"] == [4, 8, 16, 32] and r["order_in_K"]["phi"] == 1 / 32
         assert r["order_in_phi"]["K"] == 16 and len(r["order_in_phi"]["local_orders"]) == 3
-        assert len(r["order_in_phi"]["difference_max"]) == 4     # four differences of successive phi
+        assert len(r["order_in_phi"]["difference_max"]) == 4  # four differences of successive phi
     assert "`K = 4 ... 32` at `phi = 1/32`" in claims and "`n = 64 ... 1024`" in claims
 
 
@@ -55,7 +55,7 @@ def test_orders_in_inverse_K(rows, claims):
     diff = rows[("difference", "wendland_c4_ho4")]["order_in_K"]
     brook = rows[("brookshaw", "wendland_c4_ho4")]["order_in_K"]["local_orders"]
     assert f"reach {max(diff['local_orders']):.2f} and {max(brook):.2f}" in claims
-    assert abs(diff["local_orders"][-1]) < 0.1                     # the error stops falling at K = 16
+    assert abs(diff["local_orders"][-1]) < 0.1  # the error stops falling at K = 16
     assert all(abs(v + 2) < 0.15 for v in rows[("direct", "wendland_c4_ho4")]["order_in_K"]["local_orders"][1:])
 
 
@@ -63,6 +63,7 @@ def test_disorder_factors(rows, claims):
     def factor(s, k):
         dis = rows[(s, k)]["disorder"]
         return dis["perturbed_error_max"]["0.3"] / dis["regular_error_max"]
+
     ho4 = {s: factor(s, "wendland_c4_ho4") for s in ("direct", "brookshaw", "nested", "difference")}
     stated = "(" + ", ".join(f"{s} {v:.0f}" for s, v in ho4.items()) + ")"
     assert stated in claims, stated

@@ -34,7 +34,7 @@ def test_files_exist_are_nontrivial_and_referenced(built):
         assert "{" + name + "}" in tex
     for name in re.findall(r"\\includegraphics\[[^]]*\]\{([^}]+)\}", tex):
         assert (built / name).exists()
-    assert not list(built.glob(".symsph-report-*"))     # the build folder is gone
+    assert not list(built.glob(".symsph-report-*"))  # the build folder is gone
 
 
 @pytest.mark.skipif(not (shutil.which("latexmk") or shutil.which("pdflatex")), reason="no TeX installation")
@@ -45,20 +45,18 @@ def test_pdf_compiles(built):
 
 def test_tex_is_deterministic(built, tmp_path):
     report.build_report(tmp_path, jobs=1, pdf=False, **SUBSET)
-    assert (tmp_path / f"{report.REPORT_NAME}.tex").read_bytes() == \
-        (built / f"{report.REPORT_NAME}.tex").read_bytes()
+    assert (tmp_path / f"{report.REPORT_NAME}.tex").read_bytes() == (built / f"{report.REPORT_NAME}.tex").read_bytes()
 
 
 def test_table_equals_derive_orders_json(built, capsys):
-    args = sum((["--scheme", s] for s in SUBSET["schemes"]), []) + \
-        sum((["--kernel", k] for k in SUBSET["kernels"]), [])
+    args = sum((["--scheme", s] for s in SUBSET["schemes"]), []) + sum((["--kernel", k] for k in SUBSET["kernels"]), [])
     assert derive_orders_main(args + ["--json", "--quiet", "--jobs", "1"]) == 0
     cli = json.loads(capsys.readouterr().out)
     assert json.loads((built / "orders.json").read_text()) == cli
     tex = (built / f"{report.REPORT_NAME}.tex").read_text()
     for scheme in SUBSET["schemes"]:
-        table = tex[tex.index("\\caption{Scheme \\texttt{" + scheme + "}.}"):]
-        table = table[:table.index("\\end{tabular}")]
+        table = tex[tex.index("\\caption{Scheme \\texttt{" + scheme + "}.}") :]
+        table = table[: table.index("\\end{tabular}")]
         rows = [line for line in table.splitlines() if line.startswith("\\texttt{")]
         mine = [r for r in cli if r["scheme"] == scheme]
         assert len(rows) == len(mine)
@@ -72,7 +70,7 @@ def test_table_equals_derive_orders_json(built, capsys):
 
 def test_claims_section_is_computed(built):
     tex = (built / f"{report.REPORT_NAME}.tex").read_text()
-    claims = tex[tex.index("against the seed's claims"):]
+    claims = tex[tex.index("against the seed's claims") :]
     assert "derived minus seed $= 0$" in claims
     assert "Order in $\\phi$ equals the kernel's smoothness" in claims
 
@@ -93,6 +91,7 @@ def test_bad_output_folders(tmp_path, capsys):
 def test_failed_build_leaves_nothing_that_looks_complete(tmp_path, monkeypatch):
     def boom(*a, **k):
         raise SymsphError("simulated failure in the last section")
+
     monkeypatch.setattr(report, "_section_claims", boom)
     with pytest.raises(SymsphError):
         report.build_report(tmp_path, jobs=1, pdf=False, schemes=["difference"], kernels=["wendland_c2"])
@@ -105,11 +104,12 @@ def test_every_legend_matches_its_plotted_series(built):
 
 def test_legend_problems_are_found():
     from symsph.studies.figures import legend_problems, pyplot
+
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2)
     a.plot([1, 2], [1, 2], label="shown")
     a.plot([1, 2], [2, 1], label="missing")
-    b.plot([1, 2], [1, 1], label="shown")              # the same series in the other panel
+    b.plot([1, 2], [1, 1], label="shown")  # the same series in the other panel
     a.legend(handles=a.get_lines()[:1])
     assert legend_problems(fig) == ["series 'missing' is in no legend"]
     fig2, ax = plt.subplots()
@@ -121,8 +121,10 @@ def test_legend_problems_are_found():
     plt.close(fig2)
 
 
-@pytest.mark.skipif(not (shutil.which("latexmk") or shutil.which("pdflatex")) or not shutil.which("pdftoppm"),
-                    reason="no TeX installation or no poppler-utils (.ci/run installs both)")
+@pytest.mark.skipif(
+    not (shutil.which("latexmk") or shutil.which("pdflatex")) or not shutil.which("pdftoppm"),
+    reason="no TeX installation or no poppler-utils (.ci/run installs both)",
+)
 def test_every_page_renders_and_nothing_is_overfull_or_missing(built, tmp_path):
     """The log of the build: no table wider than the text, no character the fonts lack; and
     every page of the PDF renders (pdftoppm) to a page with ink on it."""
@@ -137,8 +139,8 @@ def test_every_page_renders_and_nothing_is_overfull_or_missing(built, tmp_path):
     assert len(rendered) == pages >= 5
     for page in rendered:
         data = page.read_bytes()
-        header = re.match(rb"P5\s+(\d+)\s+(\d+)\s+255\s", data)        # binary PGM
-        pixels = data[header.end():]
+        header = re.match(rb"P5\s+(\d+)\s+(\d+)\s+255\s", data)  # binary PGM
+        pixels = data[header.end() :]
         # some ink on every page: a few lines of text at 30 dpi are a few hundred grey pixels
         assert sum(1 for p in pixels if p < 220) > 100, page.name
 
@@ -153,8 +155,10 @@ def test_a_residue_with_a_higher_order_is_listed_not_dropped(built):
 def test_nyquist_table_separates_zero_rounding_and_damping():
     """The shortest wave's damping: exact zeros read 0, values below the scan's resolution are not
     given a sign they do not have, real damping is printed."""
-    records = [{"scheme": "nested", "kernel": "wendland_c4", "M_nyquist_by_N": [0.0] * 3 + [0.0] + [-1.2e-39] * 96},
-               {"scheme": "brookshaw", "kernel": "wendland_c4", "M_nyquist_by_N": [0.5] * 3 + [0.17] + [2.8e-4] * 96}]
+    records = [
+        {"scheme": "nested", "kernel": "wendland_c4", "M_nyquist_by_N": [0.0] * 3 + [0.0] + [-1.2e-39] * 96},
+        {"scheme": "brookshaw", "kernel": "wendland_c4", "M_nyquist_by_N": [0.5] * 3 + [0.17] + [2.8e-4] * 96},
+    ]
     tex = report._nyquist_table(records)
     row = next(line for line in tex.splitlines() if line.startswith(r"\texttt{Wc4}"))
     cells = [c.strip() for c in row.rstrip("\\ ").split("&")[1:]]

@@ -57,6 +57,7 @@ def test_one_order_derives_nothing_else(tmp_path, no_disk_cache):
 def test_steps_say_what_ran_and_what_came_from_the_cache(tmp_path, fresh_cache, monkeypatch):
     """With a cold cache the expansion runs; with a warm one it does not, and the steps say so."""
     import symsph.derivation.asymptotics as asym
+
     calls = []
     real = asym.analyse
     monkeypatch.setattr(asym, "analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
@@ -65,7 +66,7 @@ def test_steps_say_what_ran_and_what_came_from_the_cache(tmp_path, fresh_cache, 
     assert calls == [1] and "expansion:brookshaw/wendland_c2" in cold.steps and not cold.cached
     cache._memory.clear()
     warm = run_scene(path, tmp_path / "b")
-    assert calls == [1]                                  # the expansion did not run again
+    assert calls == [1]  # the expansion did not run again
     assert not any(s.startswith("expansion") for s in warm.steps)
     assert warm.cached == ["block:brookshaw/wendland_c2"]
     # a new block whose orders are cached: the expansion is listed as cached, not as run
@@ -82,7 +83,7 @@ def test_rerun_reuses_the_cached_block(tmp_path, fresh_cache, monkeypatch):
     first = run_scene(path, tmp_path / "a")
     assert "evaluator:difference/wendland_c4" in first.steps
     monkeypatch.setattr(scenes, "_run_block", lambda *a, **k: pytest.fail("recomputed a cached block"))
-    cache._memory.clear()                      # from disk, not from this process's memory
+    cache._memory.clear()  # from disk, not from this process's memory
     second = run_scene(path, tmp_path / "b")
     assert second.steps == [] and second.cached == ["block:difference/wendland_c4"]
     assert (tmp_path / "a" / "c.json").read_bytes() == (tmp_path / "b" / "c.json").read_bytes()
@@ -93,6 +94,7 @@ def test_numeric_curves_never_run_the_expansion(tmp_path, monkeypatch, no_disk_c
 
     def forbidden(*a, **k):
         raise AssertionError("the asymptotic expansion ran")
+
     monkeypatch.setattr(asym, "analyse", forbidden)
     result = run_scene(write(tmp_path, CURVE), tmp_path / "out")
     assert kinds(result.steps) == {"lattice", "evaluator"}
@@ -100,7 +102,11 @@ def test_numeric_curves_never_run_the_expansion(tmp_path, monkeypatch, no_disk_c
 
 
 def test_simulations_run_only_when_asked(tmp_path, no_disk_cache):
-    stab = run_scene(out=tmp_path / "a", scene=write(tmp_path, """
+    stab = run_scene(
+        out=tmp_path / "a",
+        scene=write(
+            tmp_path,
+            """
         [select]
         schemes = ["nested"]
         kernels = ["wendland_c2"]
@@ -108,9 +114,15 @@ def test_simulations_run_only_when_asked(tmp_path, no_disk_cache):
         kind = "stability"
         phi = [0.5, 0.25]
         file = "s.json"
-    """))
+    """,
+        ),
+    )
     assert "simulation" not in kinds(stab.steps) and "stability" in kinds(stab.steps)
-    sim = run_scene(out=tmp_path / "b", scene=write(tmp_path, """
+    sim = run_scene(
+        out=tmp_path / "b",
+        scene=write(
+            tmp_path,
+            """
         [select]
         schemes = ["nested"]
         kernels = ["wendland_c2"]
@@ -119,32 +131,71 @@ def test_simulations_run_only_when_asked(tmp_path, no_disk_cache):
         K = 5.0
         phi = 0.25
         file = "m.json"
-    """, "m.toml"))
+    """,
+            "m.toml",
+        ),
+    )
     assert "simulation" in kinds(sim.steps) and "expansion" not in kinds(sim.steps)
 
 
 BAD = [
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n"
-     "colour = 'red'\n", "output[0].colour", "unknown key"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c9']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
-     "select.kernels", "unknown kernel"),
-    ("[select]\nschemes = ['laplace']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
-     "select.schemes", "unknown scheme"),
-    ("[select]\nschemes = 'difference'\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
-     "select.schemes", "array"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
-     "file = 'm.json'\nK = 0.1\nphi = 0.25\n", "output[0].K", "resolvable limit"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
-     "file = 'm.json'\nK = 10.0\nphi = 1.5\n", "output[0]", "must lie in (0, 1]"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'error_map'\n"
-     "file = 'e.pdf'\nK = {min = 10, max = 10, points = 5}\nphi = {min = 0.1, max = 0.5, points = 4}\n",
-     "output[0].K", "empty range"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'adr_curve'\n"
-     "file = 'c.json'\nK = '500'\nphi = {min = 0.1, max = 0.5, points = 4}\n", "output[0].K", "must be"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'stability'\n"
-     "file = 'x.json'\nphi = [0.5, 0.0]\n", "output[0].phi", "must lie in (0, 1]"),
-    ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\n"
-     "file = '../o.json'\n", "output[0].file", "plain file name"),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n"
+        "colour = 'red'\n",
+        "output[0].colour",
+        "unknown key",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c9']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
+        "select.kernels",
+        "unknown kernel",
+    ),
+    (
+        "[select]\nschemes = ['laplace']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
+        "select.schemes",
+        "unknown scheme",
+    ),
+    (
+        "[select]\nschemes = 'difference'\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\nfile = 'o.json'\n",
+        "select.schemes",
+        "array",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
+        "file = 'm.json'\nK = 0.1\nphi = 0.25\n",
+        "output[0].K",
+        "resolvable limit",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'simulation'\n"
+        "file = 'm.json'\nK = 10.0\nphi = 1.5\n",
+        "output[0]",
+        "must lie in (0, 1]",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'error_map'\n"
+        "file = 'e.pdf'\nK = {min = 10, max = 10, points = 5}\nphi = {min = 0.1, max = 0.5, points = 4}\n",
+        "output[0].K",
+        "empty range",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'adr_curve'\n"
+        "file = 'c.json'\nK = '500'\nphi = {min = 0.1, max = 0.5, points = 4}\n",
+        "output[0].K",
+        "must be",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'stability'\n"
+        "file = 'x.json'\nphi = [0.5, 0.0]\n",
+        "output[0].phi",
+        "must lie in (0, 1]",
+    ),
+    (
+        "[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n[[output]]\nkind = 'orders'\n"
+        "file = '../o.json'\n",
+        "output[0].file",
+        "plain file name",
+    ),
     ("[select]\nschemes = ['difference']\nkernels = ['wendland_c2']\n", "output", "at least one"),
     ("[selec]\n", "selec", "unknown key"),
     ("[select\nschemes = 1", None, "not valid TOML"),
@@ -218,7 +269,7 @@ def test_clear_cache_command(tmp_path, capsys):
     try:
         cache.cached("unit", ("clear-cache",), lambda: 1)
         (folder / "ab").mkdir(exist_ok=True)
-        (folder / "ab" / "abcd.pkl").write_bytes(b"x")            # not written by symsph: kept
+        (folder / "ab" / "abcd.pkl").write_bytes(b"x")  # not written by symsph: kept
         assert symsph_main(["clear-cache", "--cache-dir", str(folder)]) == 0
         assert [p.name for p in folder.glob("*/*.pkl")] == ["abcd.pkl"]
         project = tmp_path / "project"
@@ -245,7 +296,11 @@ def test_stability_map_carries_the_damping(tmp_path, no_disk_cache):
 
     import numpy as np
 
-    result = run_scene(out=tmp_path / "out", scene=write(tmp_path, """
+    result = run_scene(
+        out=tmp_path / "out",
+        scene=write(
+            tmp_path,
+            """
         [select]
         schemes = ["nested", "difference"]
         kernels = ["wendland_c4_ho4"]
@@ -254,7 +309,9 @@ def test_stability_map_carries_the_damping(tmp_path, no_disk_cache):
         K = {min = 0.02, max = 100.0, points = 12}
         phi = {min = 0.01, max = 1.0, points = 9}
         file = "map.json"
-    """))
+    """,
+        ),
+    )
     data = json.loads(next(p for p in result.files if p.suffix == ".json").read_text())["results"]
     for label, r in data.items():
         scheme, kern = label.split("/")
@@ -266,7 +323,7 @@ def test_stability_map_carries_the_damping(tmp_path, no_disk_cache):
                     assert value is None and r["sign"][i][j] == 0
                     continue
                 M = float(d.multiplier(Kv, ph))
-                assert value == pytest.approx(np.log10(max(abs(M), 1e-300)), abs=1e-3)   # stored to 3 decimals
+                assert value == pytest.approx(np.log10(max(abs(M), 1e-300)), abs=1e-3)  # stored to 3 decimals
                 assert r["sign"][i][j] == (-1 if M < -1e-13 else 1)
     # nested's shortest resolvable waves are barely damped; difference with this kernel grows somewhere
     assert min(v for row in data["nested/wendland_c4_ho4"]["log10_abs_M"] for v in row if v is not None) < -6

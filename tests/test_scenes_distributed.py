@@ -40,8 +40,9 @@ def test_local_cluster_run_is_identical_to_serial_and_shares_the_cache(tmp_path,
 def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, no_disk_cache):
     path = tmp_path / "scene.toml"
     path.write_text(SCENE)
-    status = symsph_main(["run", str(path), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9",
-                          "--quiet"])
+    status = symsph_main(
+        ["run", str(path), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9", "--quiet"]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and "cannot reach the Dask scheduler" in err[0]
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
@@ -50,7 +51,7 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, no_disk_cache):
 def test_without_dask_the_scheduler_option_says_what_to_install(tmp_path, capsys, monkeypatch, no_disk_cache):
     path = tmp_path / "scene.toml"
     path.write_text(SCENE)
-    monkeypatch.setitem(sys.modules, "dask.distributed", None)      # import fails as if not installed
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails as if not installed
     status = symsph_main(["run", str(path), "--out", str(tmp_path / "out"), "--scheduler", "local", "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and "pip install 'symsph[distributed]'" in err[0]

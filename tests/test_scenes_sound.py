@@ -52,11 +52,11 @@ def test_sound_scene_outputs_match_the_api(tmp_path, no_disk_cache):
     assert not any(s.startswith(("lattice:", "expansion:")) for s in result.steps)
     curve = json.loads((tmp_path / "out" / "curve.json").read_text())["results"]
     r = curve["continuity/difference/brookshaw/wendland_c4"]
-    w = sound.wave("wendland_c4", **CATALOGUE["continuity/difference/brookshaw"])
+    w = sound.wave(kernel="wendland_c4", **CATALOGUE["continuity/difference/brookshaw"])
     K = np.array(r["K"])
     assert np.array_equal(r["phase_error"], w.phase_speed_error(K, np.full_like(K, 0.1)))
     assert np.array_equal(r["damping_error"], w.damping_error(K, np.full_like(K, 0.1)))
-    assert curve["summation/symmetric/wendland_c4"]["damping_error"] is None     # inviscid: undefined
+    assert curve["summation/symmetric/wendland_c4"]["damping_error"] is None  # inviscid: undefined
     st = json.loads((tmp_path / "out" / "stability.json").read_text())["results"]
     rows = st["continuity/difference/brookshaw/wendland_c4"]["spacings"]
     assert [row["verdict"] for row in rows] == ["stable", "stable"]
@@ -74,14 +74,18 @@ def test_sound_scene_outputs_match_the_api(tmp_path, no_disk_cache):
 def test_sound_orders_records_are_derive_orders_records(tmp_path, no_disk_cache):
     from symsph.studies.cli import sound_orders_table
     from symsph.studies.records import sound_record
-    path = write(tmp_path, """
+
+    path = write(
+        tmp_path,
+        """
         [select]
         formulations = ["continuity/difference"]
         kernels = ["wendland_c4"]
         [[output]]
         kind = "sound_orders"
         file = "orders.json"
-    """)
+    """,
+    )
     run_scene(path, tmp_path / "out")
     records = json.loads((tmp_path / "out" / "orders.json").read_text())
     assert records == [sound_record(r) for r in sound_orders_table(["continuity/difference"], ["wendland_c4"])]
@@ -92,7 +96,7 @@ def test_rerun_of_a_sound_scene_comes_from_the_cache(tmp_path, fresh_cache):
     path = write(tmp_path, SCENE)
     run_scene(path, tmp_path / "a")
     again = run_scene(path, tmp_path / "b")
-    assert again.steps == [] and len(again.cached) == 3      # two formulation blocks, one per-kernel block
+    assert again.steps == [] and len(again.cached) == 3  # two formulation blocks, one per-kernel block
     for name in ("curve.json", "cheapest.json"):
         assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
 
@@ -102,14 +106,19 @@ def test_a_model_that_cannot_be_analysed_is_recorded_not_fatal(tmp_path, no_disk
     other models are still answered.  Without the refusal the Gaussian's artificial
     viscosity is analysed too (its moments are 60-digit quadratures)."""
     from symsph.analysis import sound_dissipation
+
     calibrated = sound_dissipation.calibrated_wave
 
     def refuse_monaghan(model, kern, nu):
         if model == "monaghan":
             raise symsph.SchemeError("Monaghan refused for the test")
         return calibrated(model, kern, nu)
+
     monkeypatch.setattr(sound_dissipation, "calibrated_wave", refuse_monaghan)
-    run_scene(write(tmp_path, """
+    run_scene(
+        write(
+            tmp_path,
+            """
         [select]
         kernels = ["gaussian"]
         [[output]]
@@ -119,7 +128,10 @@ def test_a_model_that_cannot_be_analysed_is_recorded_not_fatal(tmp_path, no_disk
         nu = 0.01
         models = ["monaghan", "viscosity:brookshaw"]
         file = "c.json"
-    """), tmp_path / "out")
+    """,
+        ),
+        tmp_path / "out",
+    )
     rows = json.loads((tmp_path / "out" / "c.json").read_text())["results"]
     assert rows[0]["model"] == "viscosity:brookshaw" and rows[0]["N"] is not None
     assert rows[1]["model"] == "monaghan" and rows[1]["refused"] == "Monaghan refused for the test"
@@ -129,31 +141,72 @@ def test_a_model_that_cannot_be_analysed_is_recorded_not_fatal(tmp_path, no_disk
 
 
 BAD = [
-    ("[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_orders'\nfile = 'o.json'\n",
-     "select.formulations", "non-empty array"),
-    ("[select]\nformulations = ['eulerian']\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_orders'\n"
-     "file = 'o.json'\n", "select.formulations", "unknown formulation"),
-    ("[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
-     "kind = 'orders'\nfile = 'o.json'\n", "select.schemes", "non-empty array"),
-    ("[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
-     "kind = 'sound_curve'\nfile = 'c.json'\nK = {min = 2, max = 10, points = 4}\n"
-     "phi = {min = 0.1, max = 0.5, points = 4}\n", "output[0]", "one of K and phi as a range"),
-    ("[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
-     "kind = 'sound_curve'\nfile = 'c.json'\nK = 0.1\nphi = {min = 0.1, max = 0.5, points = 4}\n",
-     "output[0].K", "resolvable limit"),
-    ("[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_cheapest'\nfile = 'c.json'\nK = 10.0\n"
-     "target = 1e-3\nnu = 0.01\nmodels = ['xsph']\n", "output[0].models", "unknown dissipation model"),
-    ("[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_cheapest'\nfile = 'c.json'\nK = 10.0\n"
-     "target = 1e-3\nnu = -0.01\n", "output[0].nu", "must lie in"),
-    ("[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_spurious'\nfile = 's.json'\n"
-     "K = {min = 2, max = 10, points = 4}\nphi = [0.1]\nalpha = 0\n", "output[0].alpha", "must lie in"),
-    ("[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
-     "kind = 'sound_stability'\nfile = 's.json'\nphi = [0.5, 0.0]\n", "output[0].phi", "must lie in (0, 1]"),
-    ("[select]\nformulations = ['continuity/difference/brookshaw']\nkernels = ['wendland_c4']\n[[output]]\n"
-     "kind = 'sound_finite_amplitude'\nfile = 'f.json'\nK = [8.0]\nphi = 0.3\n", "output[0].K", "integer"),
-    ("[select]\nformulations = ['continuity/difference/brookshaw']\nkernels = ['wendland_c4']\n[[output]]\n"
-     "kind = 'sound_finite_amplitude'\nfile = 'f.json'\nK = [8.0]\nphi = 0.125\namplitude = 0.5\n",
-     "output[0].amplitude", "must lie in"),
+    (
+        "[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_orders'\nfile = 'o.json'\n",
+        "select.formulations",
+        "non-empty array",
+    ),
+    (
+        "[select]\nformulations = ['eulerian']\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_orders'\n"
+        "file = 'o.json'\n",
+        "select.formulations",
+        "unknown formulation",
+    ),
+    (
+        "[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
+        "kind = 'orders'\nfile = 'o.json'\n",
+        "select.schemes",
+        "non-empty array",
+    ),
+    (
+        "[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
+        "kind = 'sound_curve'\nfile = 'c.json'\nK = {min = 2, max = 10, points = 4}\n"
+        "phi = {min = 0.1, max = 0.5, points = 4}\n",
+        "output[0]",
+        "one of K and phi as a range",
+    ),
+    (
+        "[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
+        "kind = 'sound_curve'\nfile = 'c.json'\nK = 0.1\nphi = {min = 0.1, max = 0.5, points = 4}\n",
+        "output[0].K",
+        "resolvable limit",
+    ),
+    (
+        "[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_cheapest'\nfile = 'c.json'\nK = 10.0\n"
+        "target = 1e-3\nnu = 0.01\nmodels = ['xsph']\n",
+        "output[0].models",
+        "unknown dissipation model",
+    ),
+    (
+        "[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_cheapest'\nfile = 'c.json'\nK = 10.0\n"
+        "target = 1e-3\nnu = -0.01\n",
+        "output[0].nu",
+        "must lie in",
+    ),
+    (
+        "[select]\nkernels = ['wendland_c4']\n[[output]]\nkind = 'sound_spurious'\nfile = 's.json'\n"
+        "K = {min = 2, max = 10, points = 4}\nphi = [0.1]\nalpha = 0\n",
+        "output[0].alpha",
+        "must lie in",
+    ),
+    (
+        "[select]\nformulations = ['summation/symmetric']\nkernels = ['wendland_c4']\n[[output]]\n"
+        "kind = 'sound_stability'\nfile = 's.json'\nphi = [0.5, 0.0]\n",
+        "output[0].phi",
+        "must lie in (0, 1]",
+    ),
+    (
+        "[select]\nformulations = ['continuity/difference/brookshaw']\nkernels = ['wendland_c4']\n[[output]]\n"
+        "kind = 'sound_finite_amplitude'\nfile = 'f.json'\nK = [8.0]\nphi = 0.3\n",
+        "output[0].K",
+        "integer",
+    ),
+    (
+        "[select]\nformulations = ['continuity/difference/brookshaw']\nkernels = ['wendland_c4']\n[[output]]\n"
+        "kind = 'sound_finite_amplitude'\nfile = 'f.json'\nK = [8.0]\nphi = 0.125\namplitude = 0.5\n",
+        "output[0].amplitude",
+        "must lie in",
+    ),
 ]
 
 
@@ -161,8 +214,12 @@ BAD = [
 def test_invalid_sound_scenes_are_refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason):
     refused_before_any_work(tmp_path, monkeypatch, capsys, text, key, reason, block="_run_sound_block")
 
+
 def test_finite_amplitude_scene_refuses_what_it_cannot_model_and_runs_the_rest(tmp_path, no_disk_cache):
-    run_scene(write(tmp_path, """
+    run_scene(
+        write(
+            tmp_path,
+            """
         [select]
         formulations = ["continuity/difference/brookshaw", "summation/symmetric"]
         kernels = ["wendland_c4"]
@@ -172,7 +229,10 @@ def test_finite_amplitude_scene_refuses_what_it_cannot_model_and_runs_the_rest(t
         phi = 0.25
         periods = 0.5
         file = "f.json"
-    """), tmp_path / "out")
+    """,
+        ),
+        tmp_path / "out",
+    )
     res = json.loads((tmp_path / "out" / "f.json").read_text())["results"]
     assert "continuity density" in res["summation/symmetric/wendland_c4"]["refused"]
     run = res["continuity/difference/brookshaw/wendland_c4"][0]

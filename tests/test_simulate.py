@@ -13,7 +13,7 @@ from symsph.core.errors import DomainError, SymsphError, UnknownNameError
 
 def test_neighbour_search_matches_brute_force():
     rng = np.random.default_rng(3)
-    for n, box, h in ((50, 1.0, 0.13), (7, 1.0, 0.9), (3, 1.0, 1.7)):   # incl. box < 2h
+    for n, box, h in ((50, 1.0, 0.13), (7, 1.0, 0.9), (3, 1.0, 1.7)):  # incl. box < 2h
         x = rng.uniform(0, box, n)
         nb = simulate.neighbours(x, box, h)
         pairs = sorted(zip(nb.a.tolist(), np.round(nb.xab, 12).tolist()))
@@ -28,14 +28,22 @@ def test_neighbour_search_matches_brute_force():
 
 
 CONFIGS = [
-    ("direct", "wendland_c2", 10.0, 0.1), ("direct", "wendland_c4", 7.0, 0.25),
-    ("direct", "cubic_spline", 3.0, 1 / 3), ("direct", "wendland_c2_ho4", 2.0, 1.0),
-    ("difference", "wendland_c2", 10.0, 0.1), ("difference", "wendland_c6", 0.5, 0.2),
-    ("difference", "quintic_spline", 25.0, 0.4), ("difference", "gaussian", 4.8, 0.16),
-    ("nested", "cubic_spline", 3.0, 0.3), ("nested", "wendland_c4", 40.0, 0.0625),
-    ("nested", "wendland_c4_ho4", 2.25, 0.75), ("nested", "quartic_spline", 6.0, 0.15),
-    ("brookshaw", "quintic_spline", 20.0, 1 / 7.5), ("brookshaw", "gaussian", 50.0, 0.05),
-    ("brookshaw", "wendland_c2", 0.9, 0.45), ("brookshaw", "cubic_spline_ho4", 12.0, 0.12),
+    ("direct", "wendland_c2", 10.0, 0.1),
+    ("direct", "wendland_c4", 7.0, 0.25),
+    ("direct", "cubic_spline", 3.0, 1 / 3),
+    ("direct", "wendland_c2_ho4", 2.0, 1.0),
+    ("difference", "wendland_c2", 10.0, 0.1),
+    ("difference", "wendland_c6", 0.5, 0.2),
+    ("difference", "quintic_spline", 25.0, 0.4),
+    ("difference", "gaussian", 4.8, 0.16),
+    ("nested", "cubic_spline", 3.0, 0.3),
+    ("nested", "wendland_c4", 40.0, 0.0625),
+    ("nested", "wendland_c4_ho4", 2.25, 0.75),
+    ("nested", "quartic_spline", 6.0, 0.15),
+    ("brookshaw", "quintic_spline", 20.0, 1 / 7.5),
+    ("brookshaw", "gaussian", 50.0, 0.05),
+    ("brookshaw", "wendland_c2", 0.9, 0.45),
+    ("brookshaw", "cubic_spline_ho4", 12.0, 0.12),
 ]
 
 
@@ -55,7 +63,7 @@ def test_mode_multiplier_matches_adr(scheme, kern, K, phi):
 def test_every_integrator_measures_the_same_operator(method):
     r = simulate.mode_multiplier("difference", "wendland_c4", 5.0, 0.2, method=method)
     predicted = float(symsph.dispersion("difference", "wendland_c4").multiplier(5.0, 0.2, precision=30))
-    assert r.M_sim == pytest.approx(predicted, rel=r.accuracy)     # the rounding bound, see above
+    assert r.M_sim == pytest.approx(predicted, rel=r.accuracy)  # the rounding bound, see above
     # the uncorrected rate carries the integrator's error and is visibly different
     assert abs(r.M_sim_raw - predicted) > 1e-10 * predicted
 
@@ -95,7 +103,7 @@ def test_cole_hopf_solves_burgers():
     u = simulate.cole_hopf(x, t, U=0.5, nu=nu)
     ut = (simulate.cole_hopf(x, t + e, U=0.5, nu=nu) - simulate.cole_hopf(x, t - e, U=0.5, nu=nu)) / (2 * e)
     up, um = simulate.cole_hopf(x + dx, t, U=0.5, nu=nu), simulate.cole_hopf(x - dx, t, U=0.5, nu=nu)
-    residual = ut + u * (up - um) / (2 * dx) - nu * (up - 2 * u + um) / dx ** 2
+    residual = ut + u * (up - um) / (2 * dx) - nu * (up - 2 * u + um) / dx**2
     assert np.max(np.abs(residual)) < 1e-5
 
 
@@ -126,26 +134,25 @@ def test_burgers_order_in_phi():
 
 def test_bad_arguments():
     with pytest.raises(DomainError):
-        simulate.mode_multiplier("difference", "wendland_c2", 0.1, 0.1)          # K < 2 phi
+        simulate.mode_multiplier("difference", "wendland_c2", 0.1, 0.1)  # K < 2 phi
     with pytest.raises(DomainError):
-        simulate.mode_multiplier("difference", "wendland_c2", 10.0, 1.5)         # phi > 1
+        simulate.mode_multiplier("difference", "wendland_c2", 10.0, 1.5)  # phi > 1
     with pytest.raises(DomainError):
         simulate.mode_multiplier("difference", "wendland_c2", 10.0, 0.0)
-    with pytest.raises(DomainError):        # K/phi = pi: no small periodic lattice realises it
+    with pytest.raises(DomainError):  # K/phi = pi: no small periodic lattice realises it
         simulate.mode_multiplier("difference", "wendland_c2", math.pi * 0.1, 0.1, max_particles=1000)
     with pytest.raises(UnknownNameError):
         simulate.mode_multiplier("laplace", "wendland_c2", 10.0, 0.1)
     with pytest.raises(UnknownNameError):
         simulate.mode_multiplier("difference", "wendland_c9", 10.0, 0.1)
     with pytest.raises(SymsphError):
-        simulate.burgers("difference", "wendland_c2", K=100, n_particles=10)    # phi = 10
+        simulate.burgers("difference", "wendland_c2", K=100, n_particles=10)  # phi = 10
     with pytest.raises(SymsphError):
         simulate.order_in_phi("difference", "wendland_c2", K=8, n_particles=[64, 100])
 
 
 def test_simulate_cli(capsys):
-    assert simulate_main(["--scheme", "nested", "--kernel", "wendland_c2", "--K", "5", "--phi", "0.25",
-                          "--quiet"]) == 0
+    assert simulate_main(["--scheme", "nested", "--kernel", "wendland_c2", "--K", "5", "--phi", "0.25", "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "M measured" in out and "relative difference" in out
     assert simulate_main(["--scheme", "nested", "--kernel", "wendland_c2", "--K", "0.2", "--phi", "0.25"]) == 2

@@ -33,7 +33,7 @@ def _exact50(w, Kv, near):
     coeffs = sp.Poly(w.exact_polynomial.as_expr(), Omega).all_coeffs()
     with mpmath.workdps(50):
         values = [mpmath.mpc(sp.N(c.subs(ksym, sp.Float(k, 60)), 60)) for c in coeffs]
-        while values and values[-1] == 0:          # the displacement mode Omega = 0
+        while values and values[-1] == 0:  # the displacement mode Omega = 0
             values.pop()
         roots = mpmath.polyroots(values, maxsteps=200, extraprec=200)
         return min(roots, key=lambda r: abs(complex(r) - near))
@@ -51,14 +51,18 @@ def _sensitivity(w, Kv, ph, om):
     om = complex(om)
 
     def P(coeffs, x):
-        return sum(complex(c[0]) * x ** n for n, c in enumerate(coeffs))
+        return sum(complex(c[0]) * x**n for n, c in enumerate(coeffs))
+
     a = w._coefficients(Karr, parr, (Y, b))[0]
     dP = sum(n * complex(c[0]) * om ** (n - 1) for n, c in enumerate(a) if n)
     size = 0.0
     for i in range(len(Y)):
         step = 1e-6 * np.abs(Y[i]) + 1e-300
         up = [y + step if j == i else y for j, y in enumerate(Y)], [x + step if j == i else x for j, x in enumerate(b)]
-        down = [y - step if j == i else y for j, y in enumerate(Y)], [x - step if j == i else x for j, x in enumerate(b)]
+        down = (
+            [y - step if j == i else y for j, y in enumerate(Y)],
+            [x - step if j == i else x for j, x in enumerate(b)],
+        )
         dY = (P(w._coefficients(Karr, parr, up)[0], om) - P(w._coefficients(Karr, parr, down)[0], om)) / (2 * step[0])
         size += abs(dY) * abs(Y[i][0])
     return size / abs(dP) if dP != 0 else math.inf
@@ -73,14 +77,16 @@ def _grid(ph):
 # regularised term without closed-form moments) and the quintic spline (three pieces) with
 # the dissipative forms
 CASES = [(name, kern) for name in CATALOGUE for kern in ("wendland_c4", "cubic_spline")] + [
-    (name, kern) for name in ("continuity/difference/monaghan", "continuity/difference/brookshaw",
-                              "summation/symmetric/P_bg=1") for kern in ("gaussian", "quintic_spline")]
+    (name, kern)
+    for name in ("continuity/difference/monaghan", "continuity/difference/brookshaw", "summation/symmetric/P_bg=1")
+    for kern in ("gaussian", "quintic_spline")
+]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name,kern", CASES, ids=lambda v: v)
 def test_phase_and_damping_errors_to_the_stated_accuracy(name, kern):
-    w = sound.wave(kern, **CATALOGUE[name])
+    w = sound.wave(kernel=kern, **CATALOGUE[name])
     spacings = (1.0, 0.3, 0.05, 0.01, 1e-3)
     if CATALOGUE[name].get("delta_sph") == "antuono":
         # its renormalisation divides by sum_b (x_b - x_a) W'_ab V_b: no neighbour at phi = 1
@@ -91,7 +97,7 @@ def test_phase_and_damping_errors_to_the_stated_accuracy(name, kern):
     for ph in spacings:
         K = _grid(ph)
         exact = np.atleast_1d(w.exact(K))
-        K = K[exact.real > 0]                  # an overdamped exact wave has no phase speed
+        K = K[exact.real > 0]  # an overdamped exact wave has no phase speed
         exact = exact[exact.real > 0]
         phase = np.atleast_1d(w.phase_speed_error(K, np.full_like(K, ph)))
         damping = np.atleast_1d(w.damping_error(K, np.full_like(K, ph))) if w.dissipative else None
@@ -110,9 +116,17 @@ def test_phase_and_damping_errors_to_the_stated_accuracy(name, kern):
                 ref_p = float(mpmath.re(om) / mpmath.re(ex) - 1)
                 # the exact root's rounding, and the lattice root's amplified by its condition
                 floor = ABSOLUTE * (abs(exact[i]) + _sensitivity(w, float(Kv), ph, om))
-                assert abs(phase[i] - ref_p) <= RELATIVE * abs(ref_p) + floor / abs(exact[i].real), \
-                    (ph, Kv, phase[i], ref_p)
+                assert abs(phase[i] - ref_p) <= RELATIVE * abs(ref_p) + floor / abs(exact[i].real), (
+                    ph,
+                    Kv,
+                    phase[i],
+                    ref_p,
+                )
                 if damping is not None:
                     ref_d = float(mpmath.im(om) / mpmath.im(ex) - 1)
-                    assert abs(damping[i] - ref_d) <= RELATIVE * abs(ref_d) + floor / abs(exact[i].imag), \
-                        (ph, Kv, damping[i], ref_d)
+                    assert abs(damping[i] - ref_d) <= RELATIVE * abs(ref_d) + floor / abs(exact[i].imag), (
+                        ph,
+                        Kv,
+                        damping[i],
+                        ref_d,
+                    )

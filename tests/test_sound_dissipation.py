@@ -63,15 +63,17 @@ def test_cheapest_answer_is_not_the_search_limit():
     odd ones only from N = 1867 (the direct form's K^2-growing term on odd N).  The answer
     is the same whatever the first search range, and each class threshold is confirmed by
     50-digit lattice sums on either side."""
-    answers = [cheapest_dissipation(100.0, 1e-3, 0.01, ["cubic_spline"], models=["viscosity:direct"], N_max=n)[0]
-               for n in (60, 200, 1000)]
+    answers = [
+        cheapest_dissipation(100.0, 1e-3, 0.01, ["cubic_spline"], models=["viscosity:direct"], N_max=n)[0]
+        for n in (60, 200, 1000)
+    ]
     assert len({(r.N, tuple(sorted(r.N_by_residue.items()))) for r in answers}) == 1
     r = answers[0]
     assert r.N is not None and r.N > 1000 and r.reason is None and r.searched_up_to > r.N
     w = calibrated_wave("viscosity:direct", "cubic_spline", 0.01)
     odd = r.N_by_residue[1]
     assert odd % 2 == 1 and abs(_B50(w, 100.0, odd)) <= 1e-3 < abs(_B50(w, 100.0, odd - 2))
-    assert r.N == odd - 1 and abs(_B50(w, 100.0, r.N)) <= 1e-3          # the even one just below passes
+    assert r.N == odd - 1 and abs(_B50(w, 100.0, r.N)) <= 1e-3  # the even one just below passes
     assert r.N_by_residue[0] == 2 and all(abs(_B50(w, 100.0, N)) <= 1e-3 for N in (2, 4, 6))
 
 
@@ -98,15 +100,18 @@ def test_spurious_damping_is_first_order_in_h_over_lambda(model, strength):
     assert abs(ratio[2]) < abs(ratio[1]) / 50
 
 
-@pytest.mark.parametrize("call", [
-    lambda: calibrated_wave("xsph", "wendland_c4", 0.01),
-    lambda: calibrated_wave("monaghan", "wendland_c4", 0.0),
-    lambda: calibrated_wave("monaghan", "wendland_c4", -1.0),
-    lambda: cheapest_dissipation(40.0, 1.5, 0.01, ["wendland_c4"]),
-    lambda: cheapest_dissipation(0.0, 1e-3, 0.01, ["wendland_c4"]),
-    lambda: spurious_damping("viscosity:brookshaw", "wendland_c4", 1.0, [10.0], [0.1]),
-    lambda: spurious_damping("monaghan", "wendland_c4", -1.0, [10.0], [0.1]),
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: calibrated_wave("xsph", "wendland_c4", 0.01),
+        lambda: calibrated_wave("monaghan", "wendland_c4", 0.0),
+        lambda: calibrated_wave("monaghan", "wendland_c4", -1.0),
+        lambda: cheapest_dissipation(40.0, 1.5, 0.01, ["wendland_c4"]),
+        lambda: cheapest_dissipation(0.0, 1e-3, 0.01, ["wendland_c4"]),
+        lambda: spurious_damping("viscosity:brookshaw", "wendland_c4", 1.0, [10.0], [0.1]),
+        lambda: spurious_damping("monaghan", "wendland_c4", -1.0, [10.0], [0.1]),
+    ],
+)
 def test_bad_input_is_refused_in_one_line(call):
     with pytest.raises(SymsphError) as err:
         call()
@@ -114,11 +119,10 @@ def test_bad_input_is_refused_in_one_line(call):
 
 
 def test_readme_dissipation_snippet_runs_as_pasted():
-    from pathlib import Path
     text = stated_text()
     start = text.index("from symsph.analysis.sound_dissipation import")
     scope = {}
-    exec(compile(text[start:text.index("```", start)], "README", "exec"), scope)
+    exec(compile(text[start : text.index("```", start)], "README", "exec"), scope)
     assert scope["rows"][0].N is not None and scope["rows"][0].stable
 
 

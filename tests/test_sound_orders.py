@@ -36,7 +36,7 @@ def test_order_in_phi_is_the_slope_of_the_exact_lattice_sums(case):
     """The lattice part at fixed K: e(1/N) - e(1/2N) from 50-digit roots, for N = 16 ... 128
     (dyadic spacings: the lattices are exactly those with integer 1/phi)."""
     kernel, f = case
-    w = sound.wave(kernel, **f)
+    w = sound.wave(kernel=kernel, **f)
     o = w.orders
     K = 5.3
     exact = complex(w.exact(K))
@@ -58,10 +58,12 @@ def test_order_in_phi_is_the_slope_of_the_exact_lattice_sums(case):
 def test_order_in_K_is_the_slope_of_the_continuum_error(case):
     """At phi = 1/4096 the lattice part is below 1e-15; the continuum error's slope in K."""
     kernel, f = case
-    w = sound.wave(kernel, **f)
+    w = sound.wave(kernel=kernel, **f)
     o = w.orders
-    for part, p, lead in (("phase", o.order_K_phase, o.leading_K_phase),
-                          ("damping", o.order_K_damping, o.leading_K_damping)):
+    for part, p, lead in (
+        ("phase", o.order_K_phase, o.leading_K_phase),
+        ("damping", o.order_K_damping, o.leading_K_damping),
+    ):
         if p is None:
             continue
         Ks = np.array([24.0, 48.0]) if p <= 2 else np.array([8.0, 16.0])
@@ -77,14 +79,15 @@ def test_order_in_K_is_the_slope_of_the_continuum_error(case):
 
 
 def test_orders_record_is_plain_data():
-    o = sound.wave("wendland_c4", density="continuity", pressure="difference").orders.as_record()
+    o = sound.wave(kernel="wendland_c4", density="continuity", pressure="difference").orders.to_dict()
     assert o["order_K_phase"] == 2 and o["order_phi_phase"] == 6 and o["order_phi_generic"] == 5
     assert o["order_K_damping"] is None and o["background"] == "rho_0 = 1"
 
 
 def test_delta_sph_with_background_pressure_does_not_converge_in_damping():
-    o = sound.wave("wendland_c4", density="continuity", pressure="symmetric", background=1.0,
-                   diffusion=0.1).orders
+    o = sound.wave(
+        kernel="wendland_c4", density="continuity", pressure="symmetric", background=1.0, diffusion=0.1
+    ).orders
     # the continuum damping is (nu + (1 - 2 beta) D) / (nu + D) of the PDE's: -D/D - 1 = -2
     assert o.order_K_damping == 0 and abs(float(o.leading_K_damping) + 2) < 1e-30
     assert any("does not vanish" in n for n in o.notes)
@@ -93,12 +96,33 @@ def test_delta_sph_with_background_pressure_does_not_converge_in_damping():
 def test_derive_orders_sound_table_and_json(capsys):
     from symsph.studies.cli import derive_orders_main
     import json
-    assert derive_orders_main(["--sound", "--formulation", "continuity/difference", "--kernel", "wendland_c4",
-                               "--quiet", "--jobs", "1"]) == 0
+
+    assert (
+        derive_orders_main(
+            ["--sound", "--formulation", "continuity/difference", "--kernel", "wendland_c4", "--quiet", "--jobs", "1"]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "continuity/difference" in text and max(len(line) for line in text.splitlines()) <= 120
-    assert derive_orders_main(["--sound", "--formulation", "continuity/difference", "--kernel", "gaussian",
-                               "--kernel", "cubic_spline", "--json", "--quiet", "--jobs", "1"]) == 0
+    assert (
+        derive_orders_main(
+            [
+                "--sound",
+                "--formulation",
+                "continuity/difference",
+                "--kernel",
+                "gaussian",
+                "--kernel",
+                "cubic_spline",
+                "--json",
+                "--quiet",
+                "--jobs",
+                "1",
+            ]
+        )
+        == 0
+    )
     rows = {r["kernel"]: r for r in json.loads(capsys.readouterr().out)}
     assert set(rows) == {"gaussian", "cubic_spline"} and not any("refused" in r for r in rows.values())
     assert rows["cubic_spline"]["order_K_phase"] == 2 and rows["cubic_spline"]["order_phi_phase"] == 4
@@ -106,8 +130,16 @@ def test_derive_orders_sound_table_and_json(capsys):
     assert rows["gaussian"]["order_K_phase"] == 0 and rows["gaussian"]["order_phi_phase"] == 1
 
 
-@pytest.mark.parametrize("name", ["summation/symmetric", "summation/difference", "continuity/symmetric",
-                                  "continuity/difference", "continuity/difference/brookshaw"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "summation/symmetric",
+        "summation/difference",
+        "continuity/symmetric",
+        "continuity/difference",
+        "continuity/difference/brookshaw",
+    ],
+)
 def test_truncated_gaussian_sound_speed_bias_is_its_edge_jump(name):
     """By hand: int_{-h}^{h} W'(x) e^{-ikx} dx = ik (1 - 2 W(h)) + O(k^3) for a kernel cut at
     W(h) != 0 (the boundary term of the integration by parts). The pressure gradient and the
@@ -115,16 +147,17 @@ def test_truncated_gaussian_sound_speed_bias_is_its_edge_jump(name):
     carry the factor, so omega = c k (1 - 2 W(h)) at long waves: the phase error -> -2 W(h),
     independent of K.  With a background pressure the symmetric form also sees W'(h)."""
     import mpmath
+
     o = sound.catalogue_orders(name, "gaussian")[2]
     with mpmath.workdps(50):
-        edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))    # W(h) of exp(-(3q)^2)
+        edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))  # W(h) of exp(-(3q)^2)
         assert o.order_K_phase == 0
         assert abs(mpmath.mpf(str(sp.N(o.leading_K_phase, 60))) + 2 * edge) < mpmath.mpf(10) ** -40
-        assert mpmath.nstr(-2 * edge, 3) == "-0.000418"          # the README's number
+        assert mpmath.nstr(-2 * edge, 3) == "-0.000418"  # the README's number
     # exact: a closed form in exp(9), erf(3) and pi, equal to -2 W(h) as an expression
     assert o.leading_K_phase_exact
     W_h = 3 * sp.exp(-9) / (sp.sqrt(sp.pi) * sp.erf(3))
-    assert abs(sp.N(o.leading_K_phase + 2 * W_h, 100)) < 1e-95        # equal as numbers to 100 digits
+    assert abs(sp.N(o.leading_K_phase + 2 * W_h, 100)) < 1e-95  # equal as numbers to 100 digits
 
 
 @pytest.mark.parametrize("name", ["summation/symmetric/P_bg=1", "continuity/symmetric/P_bg=1"])
@@ -136,26 +169,33 @@ def test_truncated_gaussian_sound_speed_bias_with_background_pressure(name):
     omega^2/k^2 = (c^2 - 2 P0) g^2 + 2 P0 (g + W'(h)); for P0 = c^2 = 1 that is
     1 - 4 W(h)^2 + 2 W'(h), and W'(h) = -18 W(h) for exp(-(3q)^2)."""
     import mpmath
+
     o = sound.catalogue_orders(name, "gaussian")[2]
     with mpmath.workdps(50):
         edge = 3 * mpmath.exp(-9) / (mpmath.sqrt(mpmath.pi) * mpmath.erf(3))
-        expected = mpmath.sqrt(1 - 4 * edge ** 2 - 36 * edge) - 1
+        expected = mpmath.sqrt(1 - 4 * edge**2 - 36 * edge) - 1
         assert o.order_K_phase == 0
         assert abs(mpmath.mpf(str(sp.N(o.leading_K_phase, 60))) - expected) < mpmath.mpf(10) ** -40
-        assert mpmath.nstr(expected, 3) == "-0.00377"          # the README's number
+        assert mpmath.nstr(expected, 3) == "-0.00377"  # the README's number
     assert o.leading_K_phase_exact
     W_h = 3 * sp.exp(-9) / (sp.sqrt(sp.pi) * sp.erf(3))
-    assert abs(sp.N(o.leading_K_phase - (sp.sqrt(1 - 4 * W_h ** 2 - 36 * W_h) - 1), 100)) < 1e-95
+    assert abs(sp.N(o.leading_K_phase - (sp.sqrt(1 - 4 * W_h**2 - 36 * W_h) - 1), 100)) < 1e-95
 
 
-@pytest.mark.parametrize("argv", [["--sound", "--formulation", "eulerian/upwind"],
-                                  ["--formulation", "continuity/difference"],
-                                  ["--sound", "--scheme", "nested"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--sound", "--formulation", "eulerian/upwind"],
+        ["--formulation", "continuity/difference"],
+        ["--sound", "--scheme", "nested"],
+    ],
+)
 def test_derive_orders_sound_bad_input(argv, capsys):
     from symsph.studies.cli import derive_orders_main
+
     try:
         status = derive_orders_main(argv + ["--quiet"])
-    except SystemExit as stop:            # argparse-level errors exit from the parser
+    except SystemExit as stop:  # argparse-level errors exit from the parser
         status = stop.code
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1
@@ -165,7 +205,7 @@ def test_derive_orders_sound_bad_input(argv, capsys):
 def test_residue_orders_of_the_quintic_spline_are_the_slopes():
     """The quintic spline's blocks have a residue structure modulo 3: phi^6 when 3 divides
     N = 1/phi, phi^5 otherwise (the wave inherits it through one block)."""
-    w = sound.wave("quintic_spline", density="continuity", pressure="difference")
+    w = sound.wave(kernel="quintic_spline", density="continuity", pressure="difference")
     o = w.orders
     assert o.order_phi_phase_by_residue == {0: 6, 1: 5, 2: 5} and o.order_phi_phase == 5
     K = 5.3
@@ -182,13 +222,15 @@ def test_residue_orders_of_the_quintic_spline_are_the_slopes():
 # the edge, residue structure modulo 2 and 3), and the dissipative ones with a modulus-4 kernel
 REPORT_KERNELS = ("wendland_c2", "wendland_c4", "cubic_spline", "quintic_spline", "gaussian")
 SLOPE_CASES = [(name, kernel) for name in sound.CATALOGUE for kernel in REPORT_KERNELS] + [
-    (name, "cubic_spline_ho4") for name in ("continuity/difference/brookshaw", "continuity/difference/monaghan",
-                                            "continuity/difference/delta-sph")]
+    (name, "cubic_spline_ho4")
+    for name in ("continuity/difference/brookshaw", "continuity/difference/monaghan", "continuity/difference/delta-sph")
+]
 
 
 def test_slope_cases_cover_the_report_table():
     import tomllib
     from pathlib import Path
+
     scene = tomllib.loads((Path(__file__).parent.parent / "derivations/report/08_sound_orders.toml").read_text())
     assert set(scene["select"]["kernels"]) <= set(REPORT_KERNELS)
     assert set(scene["select"]["formulations"]) <= set(sound.CATALOGUE)
@@ -203,8 +245,8 @@ def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
     leading one; at N >= 128 it moves a local slope by well under 0.2 for the coefficients
     seen here (at most ~10 times the leading one)."""
     _, _, o = sound.catalogue_orders(name, kernel)
-    assert not isinstance(o, str), o            # nothing in the catalogue is refused
-    w = sound.wave(kernel, **sound.CATALOGUE[name])
+    assert not isinstance(o, str), o  # nothing in the catalogue is refused
+    w = sound.wave(kernel=kernel, **sound.CATALOGUE[name])
     K = 5.3
     exact = complex(w.exact(K))
     continuum = w.continuum_omega(K, precision=50)
@@ -212,7 +254,7 @@ def test_every_derived_phi_order_is_the_slope_of_the_lattice_part(name, kernel):
     for part, by_residue in (("phase", o.order_phi_phase_by_residue), ("damping", o.order_phi_damping_by_residue)):
         modulus = max(len(by_residue), 1)
         for rho, p in by_residue.items():
-            assert p is not None, (part, rho, o.notes)      # every residue's order is derived
+            assert p is not None, (part, rho, o.notes)  # every residue's order is derived
             N1 = 128 + (rho - 128) % modulus
             N2 = 2 * N1 - rho
             take = (lambda z: z.real / exact.real) if part == "phase" else (lambda z: z.imag / exact.imag)
@@ -249,11 +291,12 @@ def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
     residual measured.  Each refinement costs one 50-digit evaluation at the new n."""
     import mpmath
     from symsph import KERNELS
+
     checked = 0
     for kernel in KERNELS:
         _, _, o = sound.catalogue_orders(name, kernel)
         assert not isinstance(o, str), o
-        w = sound.wave(kernel, **sound.CATALOGUE[name])
+        w = sound.wave(kernel=kernel, **sound.CATALOGUE[name])
         parts = [("phase", o.order_phi_phase_generic), ("damping", o.order_phi_damping_generic)]
         if not w.dissipative:
             assert parts.pop()[1] is None
@@ -273,7 +316,7 @@ def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
                 for part, p in parts:
                     assert p is not None, (kernel, part, o.notes)
                     for start in range(len(GENERIC_N) - 2):
-                        e = [error(n, part) for n in GENERIC_N[start:start + 3]]
+                        e = [error(n, part) for n in GENERIC_N[start : start + 3]]
                         r1, r2 = e[0] / e[1], e[1] / e[2]
                         order = math.log2(2 * r2 - r1)
                         if abs(order - p) < 0.1:
@@ -294,13 +337,17 @@ def test_leading_K_coefficients_are_exact_and_right(name):
     these even relations; O(2 pi/K) where the damping series is odd)."""
     import mpmath
     from symsph import KERNELS
+
     for kernel in KERNELS:
         o = sound.catalogue_orders(name, kernel)[2]
-        rec = o.as_record()
-        w = sound.wave(kernel, **sound.CATALOGUE[name])
+        rec = o.to_dict()
+        w = sound.wave(kernel=kernel, **sound.CATALOGUE[name])
         for part in ("phase", "damping"):
-            p, lead, exact = (getattr(o, f"order_K_{part}"), getattr(o, f"leading_K_{part}"),
-                              getattr(o, f"leading_K_{part}_exact"))
+            p, lead, exact = (
+                getattr(o, f"order_K_{part}"),
+                getattr(o, f"leading_K_{part}"),
+                getattr(o, f"leading_K_{part}_exact"),
+            )
             if p is None:
                 continue
             if not exact:
@@ -314,14 +361,18 @@ def test_leading_K_coefficients_are_exact_and_right(name):
             assert abs(sp.N((parsed - lead).subs(Ksym, 3.7), 50)) < 1e-45 * (1 + abs(sp.N(lead.subs(Ksym, 3.7), 50)))
             coefficient = sp.N(lead * (Ksym / (2 * sp.pi)) ** p, 30)
             assert not coefficient.has(Ksym) and rec[f"leading_K_{part}_coefficient"] == pytest.approx(
-                float(coefficient), rel=1e-15)
+                float(coefficient), rel=1e-15
+            )
             Kv = 2000.0
             # both roots at 50 digits: the relative errors are as small as 1e-28 here
             exact_root = w.exact(Kv, precision=50)
             om = w.continuum_omega(Kv, precision=50)
-            take = (lambda z: mpmath.re(z) / mpmath.re(exact_root)) if part == "phase" else \
-                (lambda z: mpmath.im(z) / mpmath.im(exact_root))
-            with mpmath.workdps(60):              # the relative errors reach 1e-28: not at 15 digits
+            take = (
+                (lambda z: mpmath.re(z) / mpmath.re(exact_root))
+                if part == "phase"
+                else (lambda z: mpmath.im(z) / mpmath.im(exact_root))
+            )
+            with mpmath.workdps(60):  # the relative errors reach 1e-28: not at 15 digits
                 err = take(om) - 1
             predicted = mpmath.mpf(str(sp.N(lead.subs(Ksym, Kv), 50)))
             assert abs(err / predicted - 1) < 10 * (2 * math.pi / Kv), (kernel, part, err, predicted)

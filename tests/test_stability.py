@@ -18,7 +18,7 @@ from symsph.core.symbols import q
 @pytest.fixture(scope="module")
 def biweight():
     """(1 - q^2)^2: smooth, positive, monotone -- but its Fourier transform changes sign."""
-    return symsph.Kernel("biweight", (1 - q ** 2) ** 2, normalise=True)
+    return symsph.Kernel("biweight", (1 - q**2) ** 2, normalise=True)
 
 
 def test_nested_is_nonnegative_by_structure():
@@ -31,10 +31,16 @@ def test_nested_is_nonnegative_by_structure():
         assert np.all(m.M_min >= -1e-15)
 
 
-@pytest.mark.parametrize("scheme, kern, phi", [
-    ("difference", "quartic_spline", 0.1), ("difference", "wendland_c2_ho4", 0.1),
-    ("brookshaw", "wendland_c4_ho4", 0.5), ("direct", "gaussian", 0.12), ("difference", "wendland_c4", 0.37),
-])
+@pytest.mark.parametrize(
+    "scheme, kern, phi",
+    [
+        ("difference", "quartic_spline", 0.1),
+        ("difference", "wendland_c2_ho4", 0.1),
+        ("brookshaw", "wendland_c4_ho4", 0.5),
+        ("direct", "gaussian", 0.12),
+        ("difference", "wendland_c4", 0.37),
+    ],
+)
 def test_margin_is_the_minimum_over_a_dense_scan(scheme, kern, phi):
     d = symsph.dispersion(scheme, kern)
     m = stability.stability_margin(scheme, kern, phi)
@@ -42,7 +48,7 @@ def test_margin_is_the_minimum_over_a_dense_scan(scheme, kern, phi):
     K = np.concatenate([2 * math.pi * phi / theta, np.geomspace(1e3, 1e8, 2000)])
     dense = d.multiplier(K, np.full_like(K, phi)).min()
     assert m.M_min <= dense + 1e-13
-    assert m.M_min >= dense - 1e-6 * abs(dense) - 1e-13        # found, not just bounded
+    assert m.M_min >= dense - 1e-6 * abs(dense) - 1e-13  # found, not just bounded
     assert m.certified
     # K_at_min = inf: the infimum is the long-wave limit, reached within rounding at K_MAX
     K_at = m.K_at_min if math.isfinite(m.K_at_min) else K_MAX
@@ -76,7 +82,7 @@ def test_continuum_limits_are_the_stated_transforms(kern):
         K = 2 * math.pi / kappa
         with mpmath.workdps(30):
             ft = 2 * mpmath.quad(lambda x: w(x) * mpmath.cos(kappa * x), pieces)
-            brook = 4 / kappa ** 2 * mpmath.quad(lambda x: (1 - mpmath.cos(kappa * x)) * (-dw(x) / x), pieces)
+            brook = 4 / kappa**2 * mpmath.quad(lambda x: (1 - mpmath.cos(kappa * x)) * (-dw(x) / x), pieces)
         M0 = {s: 1 + float(np.ravel(symsph.dispersion(s, kern).continuum_error(K))[0]) for s in symsph.SCHEMES}
         assert M0["difference"] == pytest.approx(float(ft), rel=1e-10, abs=1e-14)
         assert M0["direct"] == pytest.approx(float(ft), rel=1e-10, abs=1e-14)  # edge terms vanish here
@@ -101,6 +107,7 @@ def test_a_kernel_built_to_fail_the_continuum_condition(biweight):
 def test_verdicts_for_classical_and_high_order_kernels():
     def verdict(s, k):
         return stability.analyse_stability(s, k)
+
     assert verdict("difference", "wendland_c2").stable
     assert verdict("brookshaw", "wendland_c4").stable
     for kern in ("wendland_c2", "wendland_c4_ho4", "cubic_spline_ho4"):
@@ -109,7 +116,7 @@ def test_verdicts_for_classical_and_high_order_kernels():
         v = verdict(s, "wendland_c4_ho4")
         assert not v.stable
         assert any(a <= 0.5 <= b for a, b in v.failing_phi_intervals)
-        assert v.continuum_stable      # a lattice effect: coarse resolutions only
+        assert v.continuum_stable  # a lattice effect: coarse resolutions only
 
 
 def test_dt_coefficient_is_consistent_with_the_spectrum():
@@ -126,16 +133,15 @@ def test_dt_coefficient_is_consistent_with_the_spectrum():
 
 
 @pytest.mark.parametrize("method", ["euler", "rk2", "rk4"])
-@pytest.mark.parametrize("scheme, kern", [("difference", "wendland_c2"), ("nested", "wendland_c4"),
-                                          ("brookshaw", "cubic_spline")])
+@pytest.mark.parametrize(
+    "scheme, kern", [("difference", "wendland_c2"), ("nested", "wendland_c4"), ("brookshaw", "cubic_spline")]
+)
 def test_time_step_limit_in_simulation(scheme, kern, method):
     """Noise stays bounded at 0.95 dt_max and grows at 1.05 dt_max (h = 1, A = 1)."""
     phi = 0.25
     dt_max = stability.dt_coefficient(scheme, kern, phi, method)
-    below = simulate.growth_run(scheme, kern, phi, n_particles=400, dt=0.95 * dt_max,
-                                   t_end=600 * dt_max, method=method)
-    above = simulate.growth_run(scheme, kern, phi, n_particles=400, dt=1.05 * dt_max,
-                                   t_end=600 * dt_max, method=method)
+    below = simulate.growth_run(scheme, kern, phi, n_particles=400, dt=0.95 * dt_max, t_end=600 * dt_max, method=method)
+    above = simulate.growth_run(scheme, kern, phi, n_particles=400, dt=1.05 * dt_max, t_end=600 * dt_max, method=method)
     assert below.amplitudes.max() <= below.amplitudes[0] * (1 + 1e-9)
     assert above.amplitudes[-1] > 1e3 * above.amplitudes[0]
 
@@ -146,9 +152,9 @@ def test_verdicts_confirmed_by_particle_simulation():
     assert stability.stability_margin(scheme, kern, phi).M_min < 0
     d = symsph.dispersion(scheme, kern)
     n = 400
-    theta = 2 * math.pi * np.arange(1, n // 2 + 1) / n          # the modes of the periodic box
+    theta = 2 * math.pi * np.arange(1, n // 2 + 1) / n  # the modes of the periodic box
     K = 2 * math.pi * phi / theta
-    fastest = np.max(-(theta / phi) ** 2 * d.multiplier(K, np.full_like(K, phi)))
+    fastest = np.max(-((theta / phi) ** 2) * d.multiplier(K, np.full_like(K, phi)))
     run = simulate.growth_run(scheme, kern, phi, n_particles=n, t_end=40.0 / fastest)
     assert run.amplitudes[-1] > 1e8 * run.amplitudes[0]
     assert run.rate == pytest.approx(fastest, rel=2e-2)
@@ -164,8 +170,10 @@ def test_every_builtin_pair_is_decided_at_every_scanned_spacing(capsys):
     lattice sums in C, not the cosine polynomial): an unstable N has a wave with
     ``M < -TOLERANCE`` where the scan says, a stable N has none on a dense grid of waves."""
     from symsph.studies.cli import derive_orders_main
+
     assert derive_orders_main(["--json", "--quiet", "--jobs", "2"]) == 0
     import json
+
     records = json.loads(capsys.readouterr().out)
     assert len(records) == len(symsph.SCHEMES) * len(symsph.KERNELS)
     theta = np.linspace(1e-3, math.pi, 20_001)

@@ -8,7 +8,7 @@ import pytest
 import symsph
 from symsph.core.errors import DomainError
 
-KERNELS = list(symsph.KERNELS)       # every built-in kernel
+KERNELS = list(symsph.KERNELS)  # every built-in kernel
 
 
 def _domain_sample(rng, n):
@@ -29,7 +29,7 @@ def test_finite_everywhere(scheme, kern):
     rng = np.random.default_rng(zlib.crc32(f"{scheme}{kern}".encode()))
     K, phi = _domain_sample(rng, 20000)
     edges_phi = np.array([1.0, 1.0, 1e-4, 1e-4, 0.5, 1 / 3, 1 / 7.5, 0.01])
-    edges_K = np.array([2.0, 1e8, 2e-4, 1e8, 1.0, 2 / 3, 2 / 7.5, 0.02])   # K = 2 phi exactly included
+    edges_K = np.array([2.0, 1e8, 2e-4, 1e8, 1.0, 2 / 3, 2 / 7.5, 0.02])  # K = 2 phi exactly included
     K = np.concatenate([K, edges_K])
     phi = np.concatenate([phi, edges_phi])
     M = d.multiplier(K, phi)
@@ -79,8 +79,7 @@ def test_extreme_K_keeps_B():
 
 def test_invalid_inputs_policy():
     d = symsph.dispersion("difference", "wendland_c2")
-    bad = [(np.array([1.0, 2.0]), np.array([0.1, 0.0])), ([10.0, np.nan], [0.1, 0.1]),
-           (1e-3, 0.1), (10.0, 1.0001)]
+    bad = [(np.array([1.0, 2.0]), np.array([0.1, 0.0])), ([10.0, np.nan], [0.1, 0.1]), (1e-3, 0.1), (10.0, 1.0001)]
     for K, phi in bad:
         with pytest.raises(DomainError):
             d.multiplier(K, phi)
@@ -92,6 +91,7 @@ def test_invalid_inputs_policy():
 def test_ten_million_points_in_one_call():
     """1e7 points in one call: finite, and the peak extra memory stays within a bound."""
     import tracemalloc
+
     d = symsph.dispersion("difference", "wendland_c4")
     n = 10_000_000
     rng = np.random.default_rng(7)

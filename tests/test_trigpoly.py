@@ -20,7 +20,7 @@ def cosine_coefficients(func, degree):
     theta = 2 * math.pi * np.arange(n) / n
     c = np.fft.rfft(func(theta)).real / n
     a = np.empty(degree + 1)
-    a[0], a[1:] = c[0], 2 * c[1:degree + 1]
+    a[0], a[1:] = c[0], 2 * c[1 : degree + 1]
     return a
 
 
@@ -30,9 +30,15 @@ def touching(eta, scale=1e-2):
     zero the spline kernels give); ``M = f/t^2`` dips to about ``-8 eta/pi^2`` there.  The
     scale ``s`` keeps the float rounding of ``f`` (about ``1e-14 sum |a_m|``) well below
     ``TOLERANCE t^2``, as it is for the lattice multipliers."""
-    return CosinePolynomial(cosine_coefficients(
-        lambda t: scale * (1 - np.cos(t)) * ((1 - np.cos(4 * t)) ** 2 + (1 + np.cos(2 * t)) ** 2)
-        - eta * (1 - np.cos(t)) * (1 - np.cos(2 * t)), 9))
+    return CosinePolynomial(
+        cosine_coefficients(
+            lambda t: (
+                scale * (1 - np.cos(t)) * ((1 - np.cos(4 * t)) ** 2 + (1 + np.cos(2 * t)) ** 2)
+                - eta * (1 - np.cos(t)) * (1 - np.cos(2 * t))
+            ),
+            9,
+        )
+    )
 
 
 def test_fourth_order_zero_is_certified_nonnegative():
@@ -46,7 +52,7 @@ def test_fourth_order_zero_is_certified_nonnegative():
 @pytest.mark.parametrize("depth, sign", [(1e-12, -1), (1e-14, 1), (-1e-14, 1)])
 def test_a_dip_is_decided_on_the_right_side_of_the_tolerance(depth, sign):
     """A dip of -1e-12 (ten times TOLERANCE) is found; one of -1e-14 is within it and certified."""
-    res = touching(depth * math.pi ** 2 / 8).minimum_of_ratio(True, TOLERANCE)
+    res = touching(depth * math.pi**2 / 8).minimum_of_ratio(True, TOLERANCE)
     assert res.sign == sign
     if depth > 0:
         assert res.M_min == pytest.approx(-depth, rel=1e-3)
@@ -55,13 +61,13 @@ def test_a_dip_is_decided_on_the_right_side_of_the_tolerance(depth, sign):
 def test_power_sums_are_exact_integers():
     for i in range(14):
         for lo, hi in [(0, 0), (1, 1), (1, 10), (3, 17), (2, 3), (5, 1001)]:
-            assert _power_sum(i, lo, hi) == sum(j ** i for j in range(lo, hi + 1))
-            assert _alternating_power_sum(i, lo, hi) == sum((-1) ** j * j ** i for j in range(lo, hi + 1))
+            assert _power_sum(i, lo, hi) == sum(j**i for j in range(lo, hi + 1))
+            assert _alternating_power_sum(i, lo, hi) == sum((-1) ** j * j**i for j in range(lo, hi + 1))
 
 
 def test_exact_sign_resolves_close_cancellation():
     assert exact_sign({}) == 0
-    pi_50 = Fraction(int(mpmath.nstr(mpmath.pi * 10 ** 50, 60).split(".")[0]), 10 ** 50)   # pi rounded down
+    pi_50 = Fraction(int(mpmath.nstr(mpmath.pi * 10**50, 60).split(".")[0]), 10**50)  # pi rounded down
     # pi - pi_50 is about 1e-51: 30 digits cannot tell, the rising precision must
     assert exact_sign({0: -pi_50, 1: Fraction(1)}) == 1
     assert exact_sign({0: pi_50, 1: Fraction(-1)}) == -1
@@ -83,8 +89,9 @@ def test_exact_endpoint_values_match_the_float_polynomial(name):
             for kind, theta in (("zero", 0.0), ("nyquist", math.pi)):
                 exact = lp.exact_value(ph, kind)
                 with mpmath.workdps(40):
-                    value = mpmath.fsum(mpmath.mpf(c.numerator) / c.denominator * mpmath.pi ** p
-                                        for p, c in exact.items())
+                    value = mpmath.fsum(
+                        mpmath.mpf(c.numerator) / c.denominator * mpmath.pi**p for p, c in exact.items()
+                    )
                 assert abs(float(value) - float(f(np.array([theta]))[0])) <= f.rounding(0), (kern, ph, kind)
                 checked += 1
     assert checked >= 3 * 12 * 2

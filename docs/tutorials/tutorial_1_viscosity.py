@@ -22,7 +22,7 @@ print(op.scheme, op.kernel, op.K_phi(20.0))
 # The multiplier ``M = rate / (nu k^2)`` for waves 4 to 200 particle spacings long: 1 is
 # exact, below 1 the wave is damped too slowly.
 lengths = np.geomspace(4, 200, 60)
-M = np.array([op.multiplier(L) for L in lengths])
+M = np.array([op.wavelength_multiplier(L) for L in lengths])
 fig, ax = plt.subplots(figsize=(5, 3.2))
 ax.semilogx(lengths, M - 1)
 ax.axhline(0, color="0.6", lw=0.8)
@@ -34,4 +34,4 @@ fig.tight_layout()
 # %%
 # A 20-spacing wave: the relative error of the damping rate, in float64 and as the
 # 50-digit lattice sum.
-print(f"B(20 dx) = {op.multiplier(20.0) - 1:.6f}")
+print(f"B(20 dx) = {op.wavelength_multiplier(20.0) - 1:.6f}")

@@ -13,10 +13,9 @@ import numpy as np
 
 from symsph import sound
 
-w = sound.wave("wendland_c4", density="continuity", pressure="symmetric",
-               viscosity="brookshaw", nu=0.01)
-K = np.geomspace(1.0, 200.0, 80)        # wavelength in support radii
-phi = 0.1                              # dx/h: 10 particles per support radius
+w = sound.wave("continuity/symmetric/brookshaw", "wendland_c4", nu=0.01)
+K = np.geomspace(1.0, 200.0, 80)  # wavelength in support radii
+phi = 0.1  # dx/h: 10 particles per support radius
 
 # %%
 # The forward root ``omega/(c k)`` against the continuum PDE's root.

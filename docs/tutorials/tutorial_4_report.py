@@ -23,5 +23,7 @@ print(len(records), "records; fields:", ", ".join(sorted(records[0])[:12]), "...
 # ``phi -> 0`` at any fixed ``K`` without a coupling of the two limits.
 for r in records:
     if r["kernel"] == "wendland_c4":
-        print(f"{r['scheme']:11s} order_phi={r['order_phi']} generic={r['order_phi_generic']} "
-              f"order_K={r['order_K']} unconditional={r['unconditional']} stable={r.get('stable')}")
+        print(
+            f"{r['scheme']:11s} order_phi={r['order_phi']} generic={r['order_phi_generic']} "
+            f"order_K={r['order_K']} unconditional={r['unconditional']} stable={r.get('stable')}"
+        )

@@ -39,14 +39,27 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..core.errors import DomainError
+from ..core.values import deprecated
 from ..core import validate
 from ..core.integrators import method as check_method
 from . import codes as _codes
 from .dispersion import orders
 from .stability import dt_coefficient, fastest_wave, stability_margin
 
-__all__ = ["Advice", "Alternative", "advise", "SoundAdvice", "SoundAlternative", "advise_sound", "HDX_GRID", "neighbours",
-           "format_advice", "format_sound_advice", "ALTERNATIVE_DT_SAMPLES"]
+__all__ = [
+    "Advice",
+    "Alternative",
+    "advise",
+    "SoundAdvice",
+    "SoundAlternative",
+    "advise_sound",
+    "HDX_GRID",
+    "neighbours",
+    "format_advice",
+    "format_sound_advice",
+    "ALTERNATIVE_DT_SAMPLES",
+]
 
 #: the ``h_code/dx`` searched for alternatives: 1.0, 1.05, ..., 3.0 (the range SPH codes use)
 HDX_GRID = tuple(round(1.0 + 0.05 * i, 2) for i in range(41))
@@ -61,7 +74,7 @@ def neighbours(radius_scale, hdx, passes=1):
     (4, 4, 4, 8)
     """
     n = float(radius_scale) * hdx
-    inside = math.ceil(n - 1e-9) - 1           # j dx < n dx; a particle on the edge has W = 0
+    inside = math.ceil(n - 1e-9) - 1  # j dx < n dx; a particle on the edge has W = 0
     return 2 * max(inside, 0) * passes
 
 
@@ -77,28 +90,33 @@ class Alternative:
     kernel: str
     hdx: float
     B: float
-    neighbours: int             # neighbour evaluations per particle per step
+    neighbours: int  # neighbour evaluations per particle per step
     dt_coefficient: float
-    cost: float                 # neighbours / dt_max, in nu / dx^2
-    cost_ratio: float | None    # cost over the advised configuration's (None if it is unstable)
-    same_operator: tuple = ()   # other equations of the code with the same operator
-    flags: tuple = ()           # what codes --check flags in it (offered only with allow_flagged)
+    cost: float  # neighbours / dt_max, in nu / dx^2
+    cost_ratio: float | None  # cost over the advised configuration's (None if it is unstable)
+    same_operator: tuple = ()  # other equations of the code with the same operator
+    flags: tuple = ()  # what codes --check flags in it (offered only with allow_flagged)
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("Alternative.as_record()", "Alternative.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
         return asdict(self) | {"same_operator": list(self.same_operator), "flags": list(self.flags)}
 
 
 @dataclass(frozen=True)
 class Advice:
-    """What :func:`advise` found (plain data; :meth:`as_record` for JSON)."""
+    """What :func:`advise` found (plain data; :meth:`to_dict` for JSON)."""
 
     code: str
     equation: str
     kernel: str
     hdx: float
-    wavelength: float           # in dx
-    K: float                    # lambda / h, h = the support radius
-    phi: float                  # dx / h
+    wavelength: float  # in dx
+    K: float  # lambda / h, h = the support radius
+    phi: float  # dx / h
     M: float
     B: float
     continuum_part: float
@@ -108,14 +126,14 @@ class Advice:
     order_K: int | None
     converges: bool
     unconditional: bool
-    limit_bias: float           # B as phi -> 0 and then K -> oo (0 when the operator converges)
+    limit_bias: float  # B as phi -> 0 and then K -> oo (0 when the operator converges)
     stable: bool
     certified: bool
-    worst_wavelength: float     # in dx: the most negative M (stable: the least damped wave)
+    worst_wavelength: float  # in dx: the most negative M (stable: the least damped wave)
     worst_M: float
     M_nyquist: float
     method: str
-    dt_coefficient: float | None    # C_code in dt_max = C_code h_code^2 / nu
+    dt_coefficient: float | None  # C_code in dt_max = C_code h_code^2 / nu
     neighbours: int
     cost: float | None
     target: float
@@ -123,13 +141,18 @@ class Advice:
     notes: tuple = field(default=())
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("Advice.as_record()", "Advice.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
         return _record(self)
 
 
 def _record(advice):
     """An advice as JSON-ready plain data (alternatives as records, notes as a list)."""
     rec = asdict(advice)
-    rec["alternatives"] = [a.as_record() for a in advice.alternatives]
+    rec["alternatives"] = [a.to_dict() for a in advice.alternatives]
     rec["notes"] = list(advice.notes)
     return rec
 
@@ -169,7 +192,7 @@ def _stable_dt(op, phi_value, method):
 
 
 def _cost(n, C_code, hdx):
-    return math.inf if not C_code else n / (C_code * hdx ** 2)
+    return math.inf if not C_code else n / (C_code * hdx**2)
 
 
 def _alternatives(op, wavelength, target, method, current_cost, params, count, progress, allow_flagged=False):
@@ -182,19 +205,19 @@ def _alternatives(op, wavelength, target, method, current_cost, params, count, p
             continue
         values = dict(params) if name == op.equation else {}
         if name != op.equation and ("h" in eq.required or any(_codes._factor_takes(eq, r) for r in eq.required)):
-            continue                  # its M depends on a length unit or a mass the user has not given
+            continue  # its M depends on a length unit or a mass the user has not given
         values.update({r: 1.0 for r in eq.required if r not in values})
         probe = _codes.operator(op.code, name, op.kernel_name, op.hdx, **values)
         groups.setdefault((probe.scheme.name, probe.factor), []).append((name, values))
     kernels = {}
     for kname, ck in entry.kernels.items():
-        kernels.setdefault(repr(ck.symsph), kname)            # one class per kernel (aliases dropped)
+        kernels.setdefault(repr(ck.symsph), kname)  # one class per kernel (aliases dropped)
     blocks = [(members, kname) for members in groups.values() for kname in kernels.values()]
     found = []
     for i, (members, kname) in enumerate(blocks, 1):
         name, values = members[0]
         if progress:
-            progress(i, len(blocks), f"{name.split('.')[-1]} x {kname}")
+            progress(f"[{i}/{len(blocks)}] {name.split('.')[-1]} x {kname}")
         rs = entry.kernels[kname].radius_scale
         grid = [x for x in HDX_GRID if 1.0 / (float(rs) * x) <= 1]
         probe = _codes.operator(op.code, name, kname, grid[0], **values)
@@ -205,7 +228,7 @@ def _alternatives(op, wavelength, target, method, current_cost, params, count, p
                 continue
             cand = _codes.operator(op.code, name, kname, x, **values)
             if (cand.scheme.name, cand.factor, cand.kernel, x) == (op.scheme.name, op.factor, op.kernel, op.hdx):
-                continue              # the advised configuration itself (under another name)
+                continue  # the advised configuration itself (under another name)
             n = neighbours(rs, x, _passes(cand))
             stable, _, C_code = _stable_dt(cand, cand.phi, method)
             if stable:
@@ -216,22 +239,60 @@ def _alternatives(op, wavelength, target, method, current_cost, params, count, p
             flags = tuple(dict.fromkeys(f.kind for f in _codes.operator_findings(cand) if f.kind in _codes.FLAGS))
             if flags and not allow_flagged:
                 continue
-            found.append(Alternative(name, kname, x, b, n, C_code, cost,
-                                     None if current_cost is None else cost / current_cost,
-                                     tuple(m for m, _ in members[1:]), flags))
+            found.append(
+                Alternative(
+                    name,
+                    kname,
+                    x,
+                    b,
+                    n,
+                    C_code,
+                    cost,
+                    None if current_cost is None else cost / current_cost,
+                    tuple(m for m, _ in members[1:]),
+                    flags,
+                )
+            )
             break
     found.sort(key=lambda a: a.cost)
     cheaper = [a for a in found if current_cost is None or a.cost <= current_cost]
     return tuple((cheaper or found)[:count])
 
 
-def advise(code, equation, kernel, hdx, wavelength, target=None, method="rk4", params=None, alternatives=True,
-           count=5, progress=None, allow_flagged=False):
+def _wavelength_over_dx(value, old):
+    if old is not None:
+        deprecated(
+            "advise(..., wavelength=)", "advise(..., wavelength_over_dx=) (lambda/dx, particle spacings)", stacklevel=4
+        )
+        if value is not None:
+            raise DomainError("give wavelength_over_dx only (wavelength is its deprecated name)")
+        value = old
+    if value is None:
+        raise DomainError("wavelength_over_dx (the wave's length in particle spacings, >= 2) is required")
+    return validate.real(value, "wavelength_over_dx", lo=2.0)
+
+
+def advise(
+    code,
+    equation,
+    kernel,
+    hdx,
+    wavelength_over_dx=None,
+    target=None,
+    method="rk4",
+    params=None,
+    alternatives=True,
+    count=5,
+    progress=None,
+    allow_flagged=False,
+    wavelength=None,
+):
     """:class:`Advice` for ``code``'s ``equation`` (full path or unambiguous last parts) with
-    the code's kernel class ``kernel`` at ``hdx = h_code/dx`` on a wave ``wavelength`` particle
-    spacings long.  ``target``: the ``|B|`` the alternatives must reach (default: this
+    the code's kernel class ``kernel`` at ``hdx = h_code/dx`` on a wave ``wavelength_over_dx``
+    particle spacings long (``lambda/dx``, at least 2; ``wavelength=`` is its deprecated name).
+    ``target``: the ``|B|`` the alternatives must reach (default: this
     configuration's own ``|B|``, i.e. at least as accurate); ``method``: euler, rk2 or rk4;
-    ``params``: the equation's constructor arguments; ``progress(i, n, label)`` is called
+    ``params``: the equation's constructor arguments; ``progress(message)`` is called
     per (equation, kernel) searched.  Alternatives that ``codes --check`` flags
     (:data:`symsph.codes.FLAGS`: an undamped ``2 dx`` wave, anti-diffusive, length-unit
     dependent, unstable) are left out unless ``allow_flagged``, and then carry their
@@ -239,7 +300,7 @@ def advise(code, equation, kernel, hdx, wavelength, target=None, method="rk4", p
     equation = _codes.resolve_equation(code, equation)
     params = dict(params or {})
     check_method(method)
-    wl = validate.real(wavelength, "wavelength", lo=2.0)
+    wl = _wavelength_over_dx(wavelength_over_dx, wavelength)
     if target is not None:
         target = validate.real(target, "target", lo=0, lo_open=True)
     eq = _codes.code(code).equations[equation]
@@ -273,43 +334,83 @@ def advise(code, equation, kernel, hdx, wavelength, target=None, method="rk4", p
     cost = _cost(n, C_code, op.hdx) if stable else None
     if target is None:
         target = abs(B)
-    alts = _alternatives(op, wl, target, method, cost, params, count, progress, allow_flagged) if alternatives \
-        else ()
-    return Advice(code, equation, kernel, op.hdx, wl, K, ph, M, B, f * continuum + (f - 1), f * (B_scheme - continuum),
-                  order_phi, case, o.order_K if converges else None, converges, bool(o.unconditional) and f == 1,
-                  bias, stable, certified, worst_K / ph, worst_M, M_nyq, method, C_code, n, cost, target, alts,
-                  op.notes)
+    alts = _alternatives(op, wl, target, method, cost, params, count, progress, allow_flagged) if alternatives else ()
+    return Advice(
+        code,
+        equation,
+        kernel,
+        op.hdx,
+        wl,
+        K,
+        ph,
+        M,
+        B,
+        f * continuum + (f - 1),
+        f * (B_scheme - continuum),
+        order_phi,
+        case,
+        o.order_K if converges else None,
+        converges,
+        bool(o.unconditional) and f == 1,
+        bias,
+        stable,
+        certified,
+        worst_K / ph,
+        worst_M,
+        M_nyq,
+        method,
+        C_code,
+        n,
+        cost,
+        target,
+        alts,
+        op.notes,
+    )
 
 
 def format_advice(a):
     """The text ``symsph advise`` prints."""
-    lines = [f"{a.code} {a.equation} with {a.kernel}, h/dx = {a.hdx:g}, wavelength {a.wavelength:g} dx "
-             f"(symsph: K = lambda/h = {a.K:.6g}, phi = dx/h = {a.phi:.6g}, h = support radius)",
-             f"  multiplier M = {a.M:.10g}: damping error B = M - 1 = {a.B:.4e}",
-             f"    continuum part (phi -> 0 at this lambda/h) {a.continuum_part:.4e}, lattice part {a.lattice_part:.4e}"]
+    lines = [
+        f"{a.code} {a.equation} with {a.kernel}, h/dx = {a.hdx:g}, wavelength {a.wavelength:g} dx "
+        f"(symsph: K = lambda/h = {a.K:.6g}, phi = dx/h = {a.phi:.6g}, h = support radius)",
+        f"  multiplier M = {a.M:.10g}: damping error B = M - 1 = {a.B:.4e}",
+        f"    continuum part (phi -> 0 at this lambda/h) {a.continuum_part:.4e}, lattice part {a.lattice_part:.4e}",
+    ]
     if a.converges:
         op = "not derived" if a.order_phi is None else f"(dx/h)^{a.order_phi}"
-        lines.append(f"  orders: lattice part ~ {op} [{a.order_phi_case}]; continuum part ~ (h/lambda)^{a.order_K}"
-                     + ("" if a.unconditional else " (conditional: phi must fall faster than 1/K)"))
+        lines.append(
+            f"  orders: lattice part ~ {op} [{a.order_phi_case}]; continuum part ~ (h/lambda)^{a.order_K}"
+            + ("" if a.unconditional else " (conditional: phi must fall faster than 1/K)")
+        )
     else:
         lines.append(f"  does not converge: B -> {a.limit_bias:.4g} as dx/h -> 0 and then lambda/h -> oo")
     if a.stable:
-        lines.append(f"  stable at this spacing{'' if a.certified else ' (not certified)'}: smallest M on the wave "
-                     f"{a.worst_wavelength:.4g} dx (M = {a.worst_M:.4g}); shortest wave 2 dx has M = {a.M_nyquist:.4g}")
-        lines.append(f"  {a.method}: dt_max = {a.dt_coefficient:.4g} h^2/nu (h = the code's h); "
-                     f"{a.neighbours} neighbours, cost {a.cost:.4g} nu/dx^2 per particle")
+        lines.append(
+            f"  stable at this spacing{'' if a.certified else ' (not certified)'}: smallest M on the wave "
+            f"{a.worst_wavelength:.4g} dx (M = {a.worst_M:.4g}); shortest wave 2 dx has M = {a.M_nyquist:.4g}"
+        )
+        lines.append(
+            f"  {a.method}: dt_max = {a.dt_coefficient:.4g} h^2/nu (h = the code's h); "
+            f"{a.neighbours} neighbours, cost {a.cost:.4g} nu/dx^2 per particle"
+        )
     else:
-        lines.append(f"  UNSTABLE at this spacing: the wave {a.worst_wavelength:.4g} dx has M = {a.worst_M:.4g} "
-                     "(grows); no time step is stable")
+        lines.append(
+            f"  UNSTABLE at this spacing: the wave {a.worst_wavelength:.4g} dx has M = {a.worst_M:.4g} "
+            "(grows); no time step is stable"
+        )
     if a.alternatives:
         lines.append(f"  reaching |B| <= {a.target:.3g} at this wave, cheapest first:")
         for alt in a.alternatives:
             ratio = "" if alt.cost_ratio is None else f" ({alt.cost_ratio:.3g}x the cost)"
             flags = f" [flagged: {', '.join(alt.flags)}]" if alt.flags else ""
-            lines.append(f"    {alt.equation} with {alt.kernel}, h/dx = {alt.hdx:g}: B = {alt.B:.3e}, "
-                         f"dt_max = {alt.dt_coefficient:.4g} h^2/nu, {alt.neighbours} neighbours{ratio}{flags}")
+            lines.append(
+                f"    {alt.equation} with {alt.kernel}, h/dx = {alt.hdx:g}: B = {alt.B:.3e}, "
+                f"dt_max = {alt.dt_coefficient:.4g} h^2/nu, {alt.neighbours} neighbours{ratio}{flags}"
+            )
     else:
-        lines.append(f"  no stable alternative on h/dx = {HDX_GRID[0]:g} ... {HDX_GRID[-1]:g} reaches |B| <= {a.target:.3g}")
+        lines.append(
+            f"  no stable alternative on h/dx = {HDX_GRID[0]:g} ... {HDX_GRID[-1]:g} reaches |B| <= {a.target:.3g}"
+        )
     for note in a.notes:
         lines.append(f"  note: {note}")
     return "\n".join(lines)
@@ -332,17 +433,22 @@ class SoundAlternative:
     phase_error: float
     damping_error: float | None
     neighbours: int
-    dt_coefficient: float       # dt_max = dt_coefficient h_code / c
-    cost: float                 # neighbours / dt_max, in c / dx
+    dt_coefficient: float  # dt_max = dt_coefficient h_code / c
+    cost: float  # neighbours / dt_max, in c / dx
     cost_ratio: float | None
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("SoundAlternative.as_record()", "SoundAlternative.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
         return asdict(self)
 
 
 @dataclass(frozen=True)
 class SoundAdvice:
-    """What :func:`advise_sound` found (plain data; :meth:`as_record` for JSON)."""
+    """What :func:`advise_sound` found (plain data; :meth:`to_dict` for JSON)."""
 
     code: str
     form: str
@@ -351,11 +457,11 @@ class SoundAdvice:
     wavelength: float
     K: float
     phi: float
-    omega_re: float             # omega / (c k) of the forward wave
+    omega_re: float  # omega / (c k) of the forward wave
     omega_im: float
-    phase_error: float          # Re omega / Re omega_exact - 1
-    damping_error: float | None     # Im omega / Im omega_exact - 1 (None: the exact wave is undamped)
-    continuum_phase_error: float    # the phi -> 0 limit at this K
+    phase_error: float  # Re omega / Re omega_exact - 1
+    damping_error: float | None  # Im omega / Im omega_exact - 1 (None: the exact wave is undamped)
+    continuum_phase_error: float  # the phi -> 0 limit at this K
     lattice_phase_error: float
     order_phi_phase: int | None
     order_phi_damping: int | None
@@ -363,11 +469,11 @@ class SoundAdvice:
     order_K_phase: int | None
     order_K_damping: int | None
     stable: bool
-    verdict: str                # the certified lattice verdict at this spacing
-    max_growth: float           # max Im(omega) h/c over resolvable waves (0 when stable)
-    growth_wavelength: float    # in dx
+    verdict: str  # the certified lattice verdict at this spacing
+    max_growth: float  # max Im(omega) h/c over resolvable waves (0 when stable)
+    growth_wavelength: float  # in dx
     method: str
-    dt_coefficient: float | None    # C_code in dt_max = C_code h_code / c (None: unstable)
+    dt_coefficient: float | None  # C_code in dt_max = C_code h_code / c (None: unstable)
     neighbours: int
     cost: float | None
     target: float
@@ -375,6 +481,11 @@ class SoundAdvice:
     notes: tuple = field(default=())
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("SoundAdvice.as_record()", "SoundAdvice.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
         return _record(self)
 
 
@@ -385,8 +496,11 @@ def _sound_orders(o, radius_scale, hdx):
         phase = (o.order_phi_phase_by_residue or {}).get(r_phase, o.order_phi_phase)
         damping = (o.order_phi_damping_by_residue or {}).get(r_phase, o.order_phi_damping)
         return phase, damping, f"1/phi = {N} (integer)"
-    return o.order_phi_generic, o.order_phi_generic, \
-        f"1/phi = {float(radius_scale) * hdx:g} (not an integer: the generic order)"
+    return (
+        o.order_phi_generic,
+        o.order_phi_generic,
+        f"1/phi = {float(radius_scale) * hdx:g} (not an integer: the generic order)",
+    )
 
 
 def _sound_stable_dt(s, method, samples):
@@ -398,18 +512,31 @@ def _sound_stable_dt(s, method, samples):
     return stable, verdict, growth, K_g, C
 
 
-def advise_sound(code, form, kernel, hdx, wavelength, target=None, method="rk4", params=None, alternatives=True,
-                 count=5, progress=None):
+def advise_sound(
+    code,
+    form,
+    kernel,
+    hdx,
+    wavelength_over_dx=None,
+    target=None,
+    method="rk4",
+    params=None,
+    alternatives=True,
+    count=5,
+    progress=None,
+    wavelength=None,
+):
     """:class:`SoundAdvice` for a code's sound-wave equations ``form``
     (:data:`symsph.analysis.codes.SOUND_FORMS`) with its kernel class at ``hdx`` on a wave
-    ``wavelength`` spacings long.  ``target``: the ``|phase error|`` the alternatives must
+    ``wavelength_over_dx`` spacings long (``lambda/dx``; ``wavelength=`` is deprecated).
+    ``target``: the ``|phase error|`` the alternatives must
     reach (default: this configuration's); alternatives are the code's kernels for this form
     on :data:`HDX_GRID`, stable (certified verdict and no growing mode) and reaching the
     target, cheapest first, one ``hdx`` per kernel.  Cost: neighbours per particle over
     ``dt_max`` (``c/dx`` units); the candidates are screened with a
     :data:`ALTERNATIVE_DT_SAMPLES`-sample scan, each kernel's cheapest recomputed with 2000."""
     check_method(method)
-    wl = validate.real(wavelength, "wavelength", lo=2.0)
+    wl = _wavelength_over_dx(wavelength_over_dx, wavelength)
     if target is not None:
         target = validate.real(target, "target", lo=0, lo_open=True)
     params = dict(params or {})
@@ -429,11 +556,37 @@ def advise_sound(code, form, kernel, hdx, wavelength, target=None, method="rk4",
     if target is None:
         target = abs(phase)
     alts = _sound_alternatives(s, wl, target, method, cost, params, count, progress) if alternatives else ()
-    return SoundAdvice(code, form, kernel, s.hdx, wl, K, ph, omega.real, omega.imag, phase, damping, continuum,
-                       phase - continuum, op_phase, op_damping if w.dissipative else None, case, o.order_K_phase,
-                       o.order_K_damping if w.dissipative else None, stable, verdict, growth,
-                       (K_g / ph) if math.isfinite(K_g) else math.inf, method, C_code, n, cost, target, alts,
-                       s.notes)
+    return SoundAdvice(
+        code,
+        form,
+        kernel,
+        s.hdx,
+        wl,
+        K,
+        ph,
+        omega.real,
+        omega.imag,
+        phase,
+        damping,
+        continuum,
+        phase - continuum,
+        op_phase,
+        op_damping if w.dissipative else None,
+        case,
+        o.order_K_phase,
+        o.order_K_damping if w.dissipative else None,
+        stable,
+        verdict,
+        growth,
+        (K_g / ph) if math.isfinite(K_g) else math.inf,
+        method,
+        C_code,
+        n,
+        cost,
+        target,
+        alts,
+        s.notes,
+    )
 
 
 def _sound_alternatives(s, wavelength, target, method, current_cost, params, count, progress):
@@ -447,7 +600,7 @@ def _sound_alternatives(s, wavelength, target, method, current_cost, params, cou
     names = list(kernels.values())
     for i, kname in enumerate(names, 1):
         if progress:
-            progress(i, len(names), f"{s.form} x {kname}")
+            progress(f"[{i}/{len(names)}] {s.form} x {kname}")
         rs = float(entry.kernels[kname].radius_scale)
         grid = [x for x in HDX_GRID if 1.0 / (rs * x) <= 1]
         probe = _codes.sound(s.code, s.form, kname, grid[0], **params)
@@ -466,16 +619,31 @@ def _sound_alternatives(s, wavelength, target, method, current_cost, params, cou
             if best is None or cost < best.cost:
                 K, ph = cand.K_phi(wavelength)
                 damping = float(cand.wave.damping_error(K, ph)) if cand.wave.dissipative else None
-                best = SoundAlternative(s.form, kname, x, float(err), damping, n, C_code, cost,
-                                        None if current_cost is None else cost / current_cost)
+                best = SoundAlternative(
+                    s.form,
+                    kname,
+                    x,
+                    float(err),
+                    damping,
+                    n,
+                    C_code,
+                    cost,
+                    None if current_cost is None else cost / current_cost,
+                )
         if best is not None:
             # the winner's time step from the full scan (the screening used a coarser one)
             cand = _codes.sound(s.code, s.form, kname, best.hdx, **params)
             stable, _, _, _, C_code = _sound_stable_dt(cand, method, 2000)
             if stable and C_code:
                 cost = best.neighbours / (C_code * best.hdx)
-                found.append(dataclasses.replace(best, dt_coefficient=C_code, cost=cost,
-                                                 cost_ratio=None if current_cost is None else cost / current_cost))
+                found.append(
+                    dataclasses.replace(
+                        best,
+                        dt_coefficient=C_code,
+                        cost=cost,
+                        cost_ratio=None if current_cost is None else cost / current_cost,
+                    )
+                )
     found.sort(key=lambda a: a.cost)
     cheaper = [a for a in found if current_cost is None or a.cost <= current_cost]
     return tuple((cheaper or found)[:count])
@@ -483,30 +651,40 @@ def _sound_alternatives(s, wavelength, target, method, current_cost, params, cou
 
 def format_sound_advice(a):
     """The text ``symsph advise --sound`` prints."""
-    lines = [f"{a.code} {a.form} with {a.kernel}, h/dx = {a.hdx:g}, wavelength {a.wavelength:g} dx "
-             f"(symsph: K = {a.K:.6g}, phi = {a.phi:.6g}, h = support radius; c = 1)",
-             f"  omega/(c k) = {a.omega_re:.10g} {a.omega_im:+.4e}i: phase-speed error {a.phase_error:.4e}"
-             + ("" if a.damping_error is None else f", damping error {a.damping_error:.4e}"),
-             f"    phase: continuum part (phi -> 0 at this lambda/h) {a.continuum_phase_error:.4e}, lattice part "
-             f"{a.lattice_phase_error:.4e}"]
+    lines = [
+        f"{a.code} {a.form} with {a.kernel}, h/dx = {a.hdx:g}, wavelength {a.wavelength:g} dx "
+        f"(symsph: K = {a.K:.6g}, phi = {a.phi:.6g}, h = support radius; c = 1)",
+        f"  omega/(c k) = {a.omega_re:.10g} {a.omega_im:+.4e}i: phase-speed error {a.phase_error:.4e}"
+        + ("" if a.damping_error is None else f", damping error {a.damping_error:.4e}"),
+        f"    phase: continuum part (phi -> 0 at this lambda/h) {a.continuum_phase_error:.4e}, lattice part "
+        f"{a.lattice_phase_error:.4e}",
+    ]
     op = "not derived" if a.order_phi_phase is None else f"(dx/h)^{a.order_phi_phase}"
     ok = "not derived" if a.order_K_phase is None else f"(h/lambda)^{a.order_K_phase}"
     lines.append(f"  orders of the phase error: lattice part ~ {op} [{a.order_phi_case}], continuum part ~ {ok}")
     if a.stable:
-        lines.append(f"  stable at this spacing (certified: {a.verdict}); {a.method}: dt_max = {a.dt_coefficient:.4g} "
-                     f"h/c (h = the code's h); {a.neighbours} neighbours, cost {a.cost:.4g} c/dx per particle")
+        lines.append(
+            f"  stable at this spacing (certified: {a.verdict}); {a.method}: dt_max = {a.dt_coefficient:.4g} "
+            f"h/c (h = the code's h); {a.neighbours} neighbours, cost {a.cost:.4g} c/dx per particle"
+        )
     else:
-        lines.append(f"  UNSTABLE at this spacing (certified: {a.verdict}): growth rate {a.max_growth:.3g} c/h on the "
-                     f"{a.growth_wavelength:.4g} dx wave; no time step is stable")
+        lines.append(
+            f"  UNSTABLE at this spacing (certified: {a.verdict}): growth rate {a.max_growth:.3g} c/h on the "
+            f"{a.growth_wavelength:.4g} dx wave; no time step is stable"
+        )
     if a.alternatives:
         lines.append(f"  reaching |phase error| <= {a.target:.3g} at this wave, cheapest first:")
         for alt in a.alternatives:
             ratio = "" if alt.cost_ratio is None else f" ({alt.cost_ratio:.3g}x the cost)"
-            lines.append(f"    {alt.kernel}, h/dx = {alt.hdx:g}: phase error {alt.phase_error:.3e}, "
-                         f"dt_max = {alt.dt_coefficient:.4g} h/c, {alt.neighbours} neighbours{ratio}")
+            lines.append(
+                f"    {alt.kernel}, h/dx = {alt.hdx:g}: phase error {alt.phase_error:.3e}, "
+                f"dt_max = {alt.dt_coefficient:.4g} h/c, {alt.neighbours} neighbours{ratio}"
+            )
     else:
-        lines.append(f"  no stable alternative on h/dx = {HDX_GRID[0]:g} ... {HDX_GRID[-1]:g} reaches "
-                     f"|phase error| <= {a.target:.3g}")
+        lines.append(
+            f"  no stable alternative on h/dx = {HDX_GRID[0]:g} ... {HDX_GRID[-1]:g} reaches "
+            f"|phase error| <= {a.target:.3g}"
+        )
     for note in a.notes:
         lines.append(f"  note: {note}")
     return "\n".join(lines)

@@ -19,30 +19,43 @@ from __future__ import annotations
 
 import functools
 
-import numpy as np
 import sympy as sp
 
 from ..derivation import asymptotics
 
 from ..core import cache, validate
+from ..core.settings import Memo
+from ..core.values import python_value
 
 from ..derivation import lattice
 from ..definitions.kernels import kernel as get_kernel
 from ..numeric.evaluator import Evaluator
 from ..numeric.reference import ReferenceEvaluator
 from ..definitions.schemes import scheme as get_scheme
-from ..core.symbols import K, N, j, phi, q
+from ..core.symbols import N, j, phi, q
 
 __all__ = ["Dispersion", "dispersion", "orders", "orders_lookup", "ORDERS_DEPEND", "EVALUATOR_DEPEND"]
 
 #: the modules whose code the float evaluator's tables depend on (their cache key)
-EVALUATOR_DEPEND = ("symsph.numeric.evaluator", "symsph.numeric.native", "numeric/_kernels.c", "symsph.derivation.asymptotics",
-                    "symsph.derivation.lattice", "symsph.definitions._integrals", "symsph.definitions.kernels",
-                    "symsph.definitions.schemes")
+EVALUATOR_DEPEND = (
+    "symsph.numeric.evaluator",
+    "symsph.numeric.native",
+    "numeric/_kernels.c",
+    "symsph.derivation.asymptotics",
+    "symsph.derivation.lattice",
+    "symsph.definitions._integrals",
+    "symsph.definitions.kernels",
+    "symsph.definitions.schemes",
+)
 
 #: the modules whose code the orders of one (scheme, kernel) depend on (their cache key)
-ORDERS_DEPEND = ("symsph.derivation.asymptotics", "symsph.derivation.lattice", "symsph.definitions._integrals",
-                 "symsph.definitions.kernels", "symsph.definitions.schemes")
+ORDERS_DEPEND = (
+    "symsph.derivation.asymptotics",
+    "symsph.derivation.lattice",
+    "symsph.definitions._integrals",
+    "symsph.definitions.kernels",
+    "symsph.definitions.schemes",
+)
 
 
 class Dispersion:
@@ -78,8 +91,10 @@ class Dispersion:
         rep = {}
         for sym, ls in zip(self.lattice.symbols, self.lattice.sums):
             coeff, rest = ls.integrand.as_independent(q, as_Add=False)
-            rest = rest.replace(lambda e: isinstance(e, lattice.KernelDerivative),
-                                lambda e: kern_pieces.derivative_expression(int(e.args[0])).subs(q, e.args[1]))
+            rest = rest.replace(
+                lambda e: isinstance(e, lattice.KernelDerivative),
+                lambda e: kern_pieces.derivative_expression(int(e.args[0])).subs(q, e.args[1]),
+            )
             rep[sym] = phi * coeff * sp.Sum(rest.subs(q, j * phi), (j, 1, N))
         return self.concrete.combination.subs(rep)
 
@@ -94,14 +109,16 @@ class Dispersion:
         """``[(Phi_i, boundary_i)]``: ``L_i -> int_0^1 w Phi_i dq + boundary_i`` (abstract kernel)."""
         return asymptotics.continuum_transform(self.lattice)
 
-    def closed_form(self, phi_value=None, K_value=None):
+    def closed_form(self, K_value=None, phi_value=None):
         """Exact closed form of ``M`` (polynomial kernels); numeric when values are given
         (both, inside the resolvable domain)."""
         if (phi_value is None) != (K_value is None):
             raise validate.DomainError("closed_form takes both phi_value and K_value, or neither")
         if phi_value is not None:
-            validate.resolution(float(sp.N(K_value)) if isinstance(K_value, sp.Basic) else K_value,
-                                float(sp.N(phi_value)) if isinstance(phi_value, sp.Basic) else phi_value)
+            validate.resolution(
+                float(sp.N(K_value)) if isinstance(K_value, sp.Basic) else K_value,
+                float(sp.N(phi_value)) if isinstance(phi_value, sp.Basic) else phi_value,
+            )
         return asymptotics.closed_form(self.concrete, phi_value, K_value)
 
     # ---- orders -----------------------------------------------------------------------
@@ -123,9 +140,13 @@ class Dispersion:
         """The float :class:`~symsph.numeric.evaluator.Evaluator` (tables cached in memory and on
         disk by content; the lookup is what a scene's step list reports)."""
         sch, kern = self.scheme, self.kernel
-        return cache.cached("evaluator", (sch.name, sch.content_key, kern.name, kern.content_key),
-                            lambda: Evaluator(self.concrete), depends=EVALUATOR_DEPEND,
-                            label=f"evaluator:{sch.name}/{kern.name}")
+        return cache.cached(
+            "evaluator",
+            (sch.name, sch.content_key, kern.name, kern.content_key),
+            lambda: Evaluator(self.concrete),
+            depends=EVALUATOR_DEPEND,
+            label=f"evaluator:{sch.name}/{kern.name}",
+        )
 
     @functools.cached_property
     def _reference(self):
@@ -142,7 +163,7 @@ class Dispersion:
         if precision is not None:
             validate.precision(precision)
             return self._reference.evaluate(Kv, ph, precision, "multiplier", edge)
-        return self.evaluator.multiplier(Kv, ph, edge)
+        return python_value(self.evaluator.multiplier(Kv, ph, edge))
 
     def error(self, K_value, phi_value, precision=None, edge="exclude"):
         """``B = M - 1`` without cancellation: float64, or mpmath at ``precision`` digits."""
@@ -151,19 +172,22 @@ class Dispersion:
         if precision is not None:
             validate.precision(precision)
             return self._reference.evaluate(Kv, ph, precision, "error", edge)
-        return self.evaluator.error(Kv, ph, edge)
+        return python_value(self.evaluator.error(Kv, ph, edge))
 
     @property
     def continuum_evaluator(self):
         """A float evaluator of the continuum limit only (no lattice tables: cheaper to build)."""
         sch, kern = self.scheme, self.kernel
-        full = cache.lookup("evaluator", (sch.name, sch.content_key, kern.name, kern.content_key),
-                            EVALUATOR_DEPEND)
+        full = cache.lookup("evaluator", (sch.name, sch.content_key, kern.name, kern.content_key), EVALUATOR_DEPEND)
         if full[0]:
             return full[1]
-        return cache.cached("continuum-evaluator", (sch.name, sch.content_key, kern.name, kern.content_key),
-                            lambda: Evaluator(self.concrete, continuum_only=True), depends=EVALUATOR_DEPEND,
-                            label=f"evaluator:{sch.name}/{kern.name}")
+        return cache.cached(
+            "continuum-evaluator",
+            (sch.name, sch.content_key, kern.name, kern.content_key),
+            lambda: Evaluator(self.concrete, continuum_only=True),
+            depends=EVALUATOR_DEPEND,
+            label=f"evaluator:{sch.name}/{kern.name}",
+        )
 
     def continuum_error(self, K_value):
         """``M_0(K) - 1``, the error left when ``phi -> 0`` (``K`` in ``(0, K_MAX]``)."""
@@ -172,7 +196,7 @@ class Dispersion:
         return out.reshape(Kv.shape) if Kv.ndim else float(out[0])
 
 
-_memo: dict = {}
+_memo = Memo()
 
 
 def dispersion(scheme, kernel):
@@ -182,9 +206,8 @@ def dispersion(scheme, kernel):
     name gets its own object (and keeps its name)."""
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     key = (sch.name, sch.content_key, kern.name, kern.content_key)
-    if key not in _memo:
-        _memo[key] = Dispersion(sch, kern)
-    return _memo[key]
+    value = _memo.get(key, lambda: Dispersion(sch, kern))
+    return value
 
 
 def _orders_parts(sch, kern):
@@ -208,5 +231,6 @@ def orders(scheme, kernel, progress=None):
         cm = asymptotics.concretise(lattice.derive(sch), kern)
         return asymptotics.analyse(cm, kern, progress=progress)
 
-    return cache.cached("orders", _orders_parts(sch, kern), compute,
-                        depends=ORDERS_DEPEND, label=f"expansion:{sch.name}/{kern.name}")
+    return cache.cached(
+        "orders", _orders_parts(sch, kern), compute, depends=ORDERS_DEPEND, label=f"expansion:{sch.name}/{kern.name}"
+    )

@@ -67,9 +67,14 @@ class Resolution:
     reason: str | None
 
     def to_dict(self):
-        return {"N": self.N, "N_by_residue": {str(r): n for r, n in self.N_by_residue.items()},
-                "also_passing": list(self.also_passing), "searched_up_to": self.searched_up_to,
-                "reached": self.reached, "reason": self.reason}
+        return {
+            "N": self.N,
+            "N_by_residue": {str(r): n for r, n in self.N_by_residue.items()},
+            "also_passing": list(self.also_passing),
+            "searched_up_to": self.searched_up_to,
+            "reached": self.reached,
+            "reason": self.reason,
+        }
 
 
 def smallest_resolution(abs_error, target, modulus=1, floor=None, N_min=1, start=200, limit=N_LIMIT):
@@ -118,18 +123,28 @@ def smallest_resolution(abs_error, target, modulus=1, floor=None, N_min=1, start
             by_residue[rho] = int(Ns[cls & (Ns > last)][0]) if last < cap // 2 else None
             settled &= by_residue[rho] is not None
         if floor is not None and floor > target:
-            return Resolution(None, {rho: None for rho in range(modulus)},
-                              tuple(int(n) for n in Ns[passing][:MAX_LISTED]), int(cap), False,
-                              f"the continuum error |B_0| = {floor:.3g} exceeds the target {target:.3g}: "
-                              "no lattice reaches it at this wavelength")
+            return Resolution(
+                None,
+                {rho: None for rho in range(modulus)},
+                tuple(int(n) for n in Ns[passing][:MAX_LISTED]),
+                int(cap),
+                False,
+                f"the continuum error |B_0| = {floor:.3g} exceeds the target {target:.3g}: "
+                "no lattice reaches it at this wavelength",
+            )
         if settled or cap >= limit:
             break
         cap = min(limit, 4 * cap)
     if not settled:
         failing = [rho for rho, n in by_residue.items() if n is None]
-        return Resolution(None, by_residue, tuple(int(n) for n in Ns[passing][:MAX_LISTED]), int(cap), False,
-                          f"N = {', '.join(str(r) for r in failing)} (mod {modulus}) still fails at N = {cap}, "
-                          "the search limit")
+        return Resolution(
+            None,
+            by_residue,
+            tuple(int(n) for n in Ns[passing][:MAX_LISTED]),
+            int(cap),
+            False,
+            f"N = {', '.join(str(r) for r in failing)} (mod {modulus}) still fails at N = {cap}, the search limit",
+        )
     # every finer lattice passes once the last failing one of every class is behind
     N = max(max(lasts.values()) + 1, N_min)
     # sporadic passes below the answer that their class's own threshold does not explain
@@ -142,8 +157,13 @@ def classes_note(N, N_by_residue, also_passing=()):
     """A short phrase for tables: the classes that pass below ``N`` (``"N = 0 mod 2 from
     2"``) and sporadic passes, or ``""``."""
     modulus = len(N_by_residue)
-    parts = [f"N = {rho} mod {modulus} from {n}" for rho, n in sorted(N_by_residue.items())
-             if n is not None and N is not None and n < N]
+    parts = [
+        f"N = {rho} mod {modulus} from {n}"
+        for rho, n in sorted(N_by_residue.items())
+        if n is not None and N is not None and n < N
+    ]
     if also_passing:
-        parts.append("also N = " + ", ".join(str(n) for n in also_passing[:6]) + (", ..." if len(also_passing) > 6 else ""))
+        parts.append(
+            "also N = " + ", ".join(str(n) for n in also_passing[:6]) + (", ..." if len(also_passing) > 6 else "")
+        )
     return "; ".join(parts)

@@ -22,7 +22,7 @@ Backgrounds: summation systems are linearised about the lattice's own summation 
 ``P_bg = background * rho_bg c^2``.  Units ``c = 1``, support radius ``h = 1``.
 
 >>> from symsph import sound
->>> w = sound.wave("wendland_c4", density="summation", pressure="difference")
+>>> w = sound.wave("summation/difference", "wendland_c4")
 >>> abs(complex(w.omega(40.0, 0.1)) - 1) < 1e-2
 True
 """
@@ -40,6 +40,8 @@ import sympy as sp
 
 from ..core import cache, validate
 from ..core.errors import DomainError, SchemeError, UnknownNameError
+from ..core.settings import Memo
+from ..core.values import concise_repr, deprecated, python_value
 from ..core.symbols import K, kappa, q
 from ..core.symbols import phi as phi_sym
 from ..definitions import systems as sy
@@ -51,12 +53,22 @@ from ..numeric.reference import ReferenceEvaluator
 from .dispersion import EVALUATOR_DEPEND
 from .sound_stability import continuum_stability, lattice_stability
 
-__all__ = ["Wave", "wave", "NormalisedBlock", "SoundOrders", "SoundStability", "SOUND_DEPEND", "CATALOGUE",
-           "STABILITY_SPACINGS", "catalogue_orders", "catalogue_stability", "catalogue_entry"]
+__all__ = [
+    "Wave",
+    "wave",
+    "NormalisedBlock",
+    "SoundOrders",
+    "SoundStability",
+    "SOUND_DEPEND",
+    "CATALOGUE",
+    "STABILITY_SPACINGS",
+    "catalogue_orders",
+    "catalogue_stability",
+    "catalogue_entry",
+]
 
 #: the modules whose code a block's evaluator depends on (its cache key)
-SOUND_DEPEND = EVALUATOR_DEPEND + ("symsph.derivation.linearise", "symsph.definitions.systems",
-                                   "symsph.analysis.sound")
+SOUND_DEPEND = EVALUATOR_DEPEND + ("symsph.derivation.linearise", "symsph.definitions.systems", "symsph.analysis.sound")
 _SERIES_ORDER = 8
 _NEWTON_STEPS = 30
 #: |Omega/Omega_0 - 1| up to which the root is refined in the e-form (see Wave._solve)
@@ -64,6 +76,7 @@ _E_FORM_LIMIT = 0.25
 
 
 # ---- blocks ------------------------------------------------------------------------------
+
 
 class NormalisedBlock:
     """A block with a kernel: ``Z = c k^n Y``, ``Y`` a lattice multiplier with ``Y -> 1``
@@ -82,16 +95,17 @@ class NormalisedBlock:
         L0 = block.multiplier.symbols[0]
         S = sp.expand((raw.combination - L0) * scale)
         terms = tuple(dataclasses.replace(t, prefactor=sp.expand(t.prefactor * scale)) for t in raw.sums[0].terms)
-        self.concrete = dataclasses.replace(raw, combination=S + L0,
-                                            sums=(dataclasses.replace(raw.sums[0], terms=terms),))
+        self.concrete = dataclasses.replace(
+            raw, combination=S + L0, sums=(dataclasses.replace(raw.sums[0], terms=terms),)
+        )
         F = block.multiplier.sums[0].integrand
         self.key = (sp.srepr(self.concrete.combination), sp.srepr(F), sp.srepr(scale), kern.name, kern.content_key)
 
-    def continuum_mp(self, Kv):
+    def continuum_mp(self, K_value):
         """``Y`` of the SPH continuum (``phi -> 0``) at ``K``, at the working precision:
         the lattice sum replaced by its integral (the Taylor series of the trigonometric
         factor on high-precision moments where ``k h`` is small, quadrature otherwise)."""
-        Kv = mpmath.mpf(Kv)
+        Kv = mpmath.mpf(K_value)
         terms = self.concrete.sums[0].terms
         if all(t.nu * 2 * mpmath.pi / Kv <= 8 for t in terms):
             integral = sum((t.continuum_mp(Kv) for t in terms), mpmath.mpf(0))
@@ -105,8 +119,13 @@ class NormalisedBlock:
 
     @property
     def evaluator(self):
-        return cache.cached("sound-block", self.key, lambda: Evaluator(self.concrete), depends=SOUND_DEPEND,
-                            label=f"evaluator:{self.origin}")
+        return cache.cached(
+            "sound-block",
+            self.key,
+            lambda: Evaluator(self.concrete),
+            depends=SOUND_DEPEND,
+            label=f"evaluator:{self.origin}",
+        )
 
     @functools.cached_property
     def reference(self):
@@ -125,8 +144,10 @@ def _leading_term(concrete_sum, origin):
         # exact (moments of rational integrands bring atan and log); zero is decided at 50 digits
         if value != 0 and abs(sp.N(value, 50)) > sp.Float(10) ** -45:
             return power, value
-    raise SchemeError(f"block {origin} has no continuum limit up to kappa^{_SERIES_ORDER}: "
-                      "the term is a pure lattice artefact, which the sound analysis does not normalise")
+    raise SchemeError(
+        f"block {origin} has no continuum limit up to kappa^{_SERIES_ORDER}: "
+        "the term is a pure lattice artefact, which the sound analysis does not normalise"
+    )
 
 
 # ---- the wave --------------------------------------------------------------------------
@@ -154,27 +175,26 @@ class Wave:
         # domains (Poly, cancel) search for gcds over the constants for minutes
         C = sp.symbols(f"C_0:{len(self.blocks)}", real=True, nonzero=True)
         back = {c: blk.coefficient for c, blk in zip(C, self.blocks)}
-        to_Y = {blk.symbol: c * k ** blk.order * y for blk, c, y in zip(self.blocks, C, Y)}
+        to_Y = {blk.symbol: c * k**blk.order * y for blk, c, y in zip(self.blocks, C, Y)}
         subs_values = {sym: sp.nsimplify(v, rational=True) for sym, v in self.values.items()}
         P = sp.expand(self.linear.polynomial.as_expr().xreplace(to_Y).xreplace(subs_values))
         polynomial = sp.Poly(P, Omega)
         self.degree = polynomial.degree()
-        coeffs = [sp.cancel(polynomial.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
+        coeffs = [sp.cancel(polynomial.coeff_monomial(Omega**n)) for n in range(self.degree + 1)]
         # the continuum limit of the SPH relation (every Y = 1) and the PDE's
         continuum = [sp.expand(sp.cancel(c.subs({y: 1 for y in Y}))) for c in coeffs]
         # kept with the constants as symbols for exact series arithmetic (:func:`_exact_leading`)
         self._coefficients_C, self._C_values = coeffs, back
         coeffs = [c.xreplace(back) for c in coeffs]
         continuum = [sp.expand(c.xreplace(back)) for c in continuum]
-        self.polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(coeffs)), Omega, domain="EX")
+        self.polynomial = sp.Poly(sum(c * Omega**n for n, c in enumerate(coeffs)), Omega, domain="EX")
         nu_pde = self._pde_viscosity(continuum, subs_values)
         D_pde = sp.nsimplify(system.pde.D.xreplace(subs_values), rational=True)
         self.nu_pde, self.D_pde = nu_pde, D_pde
         P0 = pde_polynomial(self.states, nu_pde, D_pde)
-        exact = [sp.expand(P0.coeff_monomial(Omega ** n)) for n in range(self.degree + 1)]
+        exact = [sp.expand(P0.coeff_monomial(Omega**n)) for n in range(self.degree + 1)]
         self.exact_polynomial = P0
-        self.continuum_polynomial = sp.Poly(sum(c * Omega ** n for n, c in enumerate(continuum)), Omega,
-                                            domain="EX")
+        self.continuum_polynomial = sp.Poly(sum(c * Omega**n for n, c in enumerate(continuum)), Omega, domain="EX")
         self._continuum_exprs = continuum
         # dP = P - P_0 in the b_i (Y_i = 1 + b_i): numerators expanded, so no constant cancels
         deltas = []
@@ -185,7 +205,7 @@ class Wave:
             deltas.append((sp.expand(num_b - c0 * den_b), den_b))
         self._zero_low = 0
         while self._zero_low < self.degree and coeffs[self._zero_low] == 0 and exact[self._zero_low] == 0:
-            self._zero_low += 1                     # an exact root Omega = 0 of both relations
+            self._zero_low += 1  # an exact root Omega = 0 of both relations
         args = (k,) + tuple(Y) + tuple(bs)
         self._a = [sp.lambdify(args, c, "numpy") for c in coeffs]
         self._a0 = [sp.lambdify((k,), c, "numpy") for c in exact]
@@ -234,8 +254,10 @@ class Wave:
         if any(np.any(d == 0) for d in dens):
             # a block the relation divides by vanishes: the renormalisation of Antuono's
             # delta-SPH (or a summation density) with no neighbour inside the support
-            raise DomainError("the relation divides by a lattice sum that vanishes here (no neighbour inside the "
-                              "support: 1/phi <= 1); use a smaller phi")
+            raise DomainError(
+                "the relation divides by a lattice sum that vanishes here (no neighbour inside the "
+                "support: 1/phi <= 1); use a smaller phi"
+            )
         with np.errstate(invalid="ignore", divide="ignore"):
             a = [np.broadcast_to(np.asarray(f(*args), dtype=complex), shape) for f in self._a]
         a0 = [np.broadcast_to(np.asarray(f(kk), dtype=complex), shape) for f in self._a0]
@@ -259,7 +281,7 @@ class Wave:
             p, q_ = coeffs[1] / coeffs[2], coeffs[0] / coeffs[2]
             disc = np.sqrt(p * p / 4 - q_)
             big = np.where(np.real(np.conj(p) * disc) >= 0, -p / 2 - disc, -p / 2 + disc)
-            small = np.where(big != 0, q_ / np.where(big != 0, big, 1), 0)     # Vieta: no cancellation
+            small = np.where(big != 0, q_ / np.where(big != 0, big, 1), 0)  # Vieta: no cancellation
             rest = [big, small]
         else:
             comp = np.zeros(shape + (deg, deg), dtype=complex)
@@ -272,7 +294,7 @@ class Wave:
     @staticmethod
     def _polish(coeffs, x):
         for _ in range(3):
-            f = sum(c * x ** n for n, c in enumerate(coeffs))
+            f = sum(c * x**n for n, c in enumerate(coeffs))
             df = sum(n * c * x ** (n - 1) for n, c in enumerate(coeffs) if n)
             step = np.where(df != 0, f / np.where(df != 0, df, 1), 0)
             x = x - step
@@ -282,7 +304,7 @@ class Wave:
         """The continuum forward wave: the largest real part among the roots that are not an
         exact ``Omega = 0`` of both relations (the displacement mode of continuity systems);
         an overdamped relation: the least damped root."""
-        roots = self._roots(a0)[..., self._zero_low:]
+        roots = self._roots(a0)[..., self._zero_low :]
         # rounded so that a root whose real part is rounding (an overdamped pair) does not
         # win on its sign alone; ties go to the larger imaginary part (less damped)
         key = np.round(roots.real, 12) * 4 + roots.imag * 1e-3
@@ -293,15 +315,17 @@ class Wave:
         if continuum:
             Kv = validate.wavelength(K_value)
             ph = np.zeros_like(Kv)
-            b = [np.broadcast_to(blk.evaluator.continuum_minus_one(Kv.ravel()).reshape(Kv.shape), Kv.shape)
-                 for blk in self.blocks]
+            b = [
+                np.broadcast_to(blk.evaluator.continuum_minus_one(Kv.ravel()).reshape(Kv.shape), Kv.shape)
+                for blk in self.blocks
+            ]
             a, a0, da = self._coefficients(Kv, ph, ([1.0 + x for x in b], b))
         else:
             Kv, ph = validate.resolution(K_value, phi_value)
             a, a0, da = self._coefficients(Kv, ph)
         Om0 = self._forward_exact(a0)
         roots = self._roots(a)
-        nontrivial = roots[..., self._zero_low:]
+        nontrivial = roots[..., self._zero_low :]
         idx = np.argmin(np.abs(nontrivial - Om0[..., None]), axis=-1)
         Om = np.take_along_axis(nontrivial, idx[..., None], axis=-1)[..., 0]
         e = Om / Om0 - 1
@@ -312,14 +336,15 @@ class Wave:
         if near.any():
             e = np.where(near, self._refine(np.where(near, e, 0), Om0, a0, da), e)
         return Kv, ph, Om0, e, roots
+
     def _refine(self, e, Om0, a0, da):
         """Newton on ``F(e) = P(Omega_0 (1 + e))`` written without the cancelling ``P_0(Omega_0)``."""
-        powers = [Om0 ** n for n in range(len(a0))]
+        powers = [Om0**n for n in range(len(a0))]
         for _ in range(_NEWTON_STEPS):
             F = np.zeros_like(e)
             dF = np.zeros_like(e)
             for n in range(1, len(a0)):
-                grow = sum(math.comb(n, m) * e ** m for m in range(1, n + 1))    # (1+e)^n - 1
+                grow = sum(math.comb(n, m) * e**m for m in range(1, n + 1))  # (1+e)^n - 1
                 F = F + a0[n] * powers[n] * grow
                 dF = dF + n * (a0[n] + da[n]) * powers[n] * (1 + e) ** (n - 1)
             for n in range(len(da)):
@@ -336,8 +361,7 @@ class Wave:
         if precision is not None:
             return self._omega_mp(K_value, phi_value, validate.precision(precision))
         _, _, Om0, e, _ = self._solve(K_value, phi_value)
-        out = Om0 * (1 + e)
-        return out if out.ndim else out[()]
+        return python_value(Om0 * (1 + e))
 
     def continuum_omega(self, K_value, precision=None):
         """``omega/(c k)`` of the forward wave in the SPH continuum (``phi -> 0`` at fixed
@@ -356,8 +380,7 @@ class Wave:
                     out[idx] = self._root_mp(Kx, Y, [y - 1 for y in Y], dps, complex(e_float[idx]))
             return out if out.ndim else out[()]
         _, _, Om0, e, _ = self._solve(K_value, None, continuum=True)
-        out = Om0 * (1 + e)
-        return out if out.ndim else out[()]
+        return python_value(Om0 * (1 + e))
 
     def modes(self, K_value, phi_value):
         """Every root ``omega/(c k)``, sorted by real part, descending (last axis)."""
@@ -375,8 +398,7 @@ class Wave:
             return self._exact_mp(K_value, validate.precision(precision))
         Kv = validate.wavelength(K_value)
         a0 = [np.broadcast_to(np.asarray(f(2 * np.pi / Kv), dtype=complex), Kv.shape) for f in self._a0]
-        out = self._forward_exact(a0)
-        return out if out.ndim else out[()]
+        return python_value(self._forward_exact(a0))
 
     def _exact_mp(self, K_value, dps):
         Kv = validate.wavelength(K_value)
@@ -385,7 +407,7 @@ class Wave:
         for idx in np.ndindex(Kv.shape):
             with mpmath.workdps(dps + 15):
                 kk = 2 * mpmath.pi / mpmath.mpf(float(Kv[idx]))
-                coeffs = [mpmath.mpmathify(f(kk)) for f in self._a0_mp][self._zero_low:]
+                coeffs = [mpmath.mpmathify(f(kk)) for f in self._a0_mp][self._zero_low :]
                 roots = mpmath.polyroots(coeffs[::-1], maxsteps=200, extraprec=4 * dps)
                 g = complex(guess[idx])
                 root = min(roots, key=lambda z: abs(complex(z) - g))
@@ -397,24 +419,28 @@ class Wave:
         Kv, _, Om0, e, _ = self._solve(K_value, phi_value)
         if np.any(np.abs(Om0.real) == 0):
             bad = float(Kv[np.abs(Om0.real) == 0].flat[0])
-            raise DomainError(f"the exact wave does not propagate at K = {bad!r} (overdamped): "
-                              "its phase speed is 0, the relative error undefined")
+            raise DomainError(
+                f"the exact wave does not propagate at K = {bad!r} (overdamped): "
+                "its phase speed is 0, the relative error undefined"
+            )
         out = (Om0 * e).real / Om0.real
         return out if out.ndim else float(out)
 
     def damping_error(self, K_value, phi_value):
         """``Im(omega)/Im(omega_exact) - 1`` (dissipative systems)."""
         if not self.dissipative:
-            raise DomainError(f"{self.system.name} has no dissipation: the exact wave is undamped, "
-                              "so a relative damping error is undefined (see max_growth for growth)")
+            raise DomainError(
+                f"{self.system.name} has no dissipation: the exact wave is undamped, "
+                "so a relative damping error is undefined (see max_growth for growth)"
+            )
         _, _, Om0, e, _ = self._solve(K_value, phi_value)
         out = (Om0 * e).imag / Om0.imag
         return out if out.ndim else float(out)
 
     def max_growth(self, phi_value, samples=2000):
         """``(max Im(omega) h/c, K at the max)`` over resolvable ``K`` and every mode at this
-        spacing: a dense scan in ``k dx`` (log-spaced long waves, uniform short ones), refined
-        by golden sections around the largest values.  Where the certified lattice verdict
+        spacing (``K`` is ``None`` when nothing grows): a dense scan in ``k dx`` (log-spaced
+        long waves, uniform short ones), refined by golden sections around the largest values.  Where the certified lattice verdict
         (:meth:`lattice_stability`) is ``"stable"`` the value is at most 0: a positive scan
         value there is the rounding of a neutral pair (``sqrt(eps)`` of the root), not growth."""
         ph = float(validate.spacing(phi_value))
@@ -422,13 +448,14 @@ class Wave:
         # only a rounding-sized value is cleared (|s| <= pi/phi in c/h units; a neutral pair
         # splits by sqrt(eps) ~ 1.5e-8 of it): anything larger would contradict the certificate
         if 0 < g <= 1e-6 * math.pi / ph and self.lattice_stability(ph).verdict == "stable":
-            return 0.0, K_at
-        return g, K_at
+            return 0.0, None
+        return g, (K_at if g > 0 else None)
 
     def _scan_growth(self, ph, samples):
         theta_min = 2 * math.pi * ph / validate.K_MAX
-        theta = np.unique(np.concatenate([np.geomspace(theta_min, 0.1, samples // 4),
-                                          np.linspace(0.1, math.pi, samples)]))
+        theta = np.unique(
+            np.concatenate([np.geomspace(theta_min, 0.1, samples // 4), np.linspace(0.1, math.pi, samples)])
+        )
 
         def growth(th):
             Kv = 2 * math.pi * ph / th
@@ -476,13 +503,16 @@ class Wave:
         # c_m (i/k)^m k^n, read off the coefficient list (no polynomial domain over the
         # constants: with erf(3) or atan(10) in them, SymPy's gcds take minutes)
         n_full = self.degree
-        by_s = [sp.expand(c * sp.I ** m * k ** (n_full - m)) for m, c in enumerate(self._continuum_exprs)]
+        by_s = [sp.expand(c * sp.I**m * k ** (n_full - m)) for m, c in enumerate(self._continuum_exprs)]
         while len(by_s) > 1 and by_s[0] == 0:
-            by_s = by_s[1:]                            # the displacement mode s = 0
-        coeffs = by_s[::-1]                            # a_0 s^n + a_1 s^(n-1) + ... + a_n
+            by_s = by_s[1:]  # the displacement mode s = 0
+        coeffs = by_s[::-1]  # a_0 s^n + a_1 s^(n-1) + ... + a_n
         # rational constants (at k = 2 every part is a rational number) keep the verdict exact
-        exact = all(sp.expand(part).is_Rational for c in self._continuum_exprs
-                    for part in sp.expand(c.subs(k, 2)).as_real_imag())
+        exact = all(
+            sp.expand(part).is_Rational
+            for c in self._continuum_exprs
+            for part in sp.expand(c.subs(k, 2)).as_real_imag()
+        )
         # transcendental constants (the Gaussians' erf(3), a regularised term's atan): the
         # verdict from 60-digit coefficients and 50-digit roots; a root within 1e-40 of the
         # real axis or of 0 is counted as on it
@@ -493,14 +523,19 @@ class Wave:
             an exact zero computed from 60-digit constants is ~1e-60 of its parts)."""
             if exact:
                 return expr
-            return sp.Add(*[t for t in sp.Add.make_args(sp.expand(expr))
-                            if abs(t.subs(k, 1)) > sp.Float(10) ** -40 * scale])
+            return sp.Add(
+                *[t for t in sp.Add.make_args(sp.expand(expr)) if abs(t.subs(k, 1)) > sp.Float(10) ** -40 * scale]
+            )
+
         lead = coeffs[0]
         coeffs = [num(c / lead) for c in coeffs]
         size = max([abs(sp.N(t.subs(k, 1), 50)) for c in coeffs for t in sp.Add.make_args(sp.expand(c))] + [1])
         coeffs = [chop(c, size) for c in coeffs]
-        if any(sp.expand(sp.im(sp.expand_complex(c))) != 0 and abs(sp.N(sp.im(sp.expand_complex(c)), 50)
-                                                                   .subs(k, 1)) > 1e-40 for c in coeffs):
+        if any(
+            sp.expand(sp.im(sp.expand_complex(c))) != 0
+            and abs(sp.N(sp.im(sp.expand_complex(c)), 50).subs(k, 1)) > 1e-40
+            for c in coeffs
+        ):
             raise SchemeError("the continuum relation has complex coefficients in s: Routh-Hurwitz needs real ones")
         n = len(coeffs) - 1
         a = [num(sp.re(sp.expand_complex(c))) for c in coeffs]
@@ -508,6 +543,7 @@ class Wave:
         def entry(i, j):
             idx = 2 * (j + 1) - (i + 1)
             return a[idx] if 0 <= idx <= n else 0
+
         H = sp.Matrix(n, n, lambda i, j: entry(i, j))
         conditions = []
         for m in range(1, n + 1):
@@ -530,10 +566,10 @@ class Wave:
                 big = max(abs(c) for c in cs)
                 cs = [c if abs(c) > big * mpmath.mpf(10) ** -40 else mpmath.mpf(0) for c in cs]
                 while cs and cs[0] == 0:
-                    cs = cs[1:]                        # a vanished leading term: lower degree
+                    cs = cs[1:]  # a vanished leading term: lower degree
                 zeros = 0
                 while cs and cs[-1] == 0:
-                    cs, zeros = cs[:-1], zeros + 1     # roots at 0 (polyroots converges badly on them)
+                    cs, zeros = cs[:-1], zeros + 1  # roots at 0 (polyroots converges badly on them)
                 roots = mpmath.polyroots(cs, maxsteps=800, extraprec=400) if len(cs) > 1 else []
             return [sp.Integer(0)] * zeros + [sp.Float(mpmath.re(r), 50) for r in roots if abs(mpmath.im(r)) <= 1e-40]
 
@@ -554,8 +590,11 @@ class Wave:
             top, den = sp.fraction(sp.together(c_k))
             poly_k = sp.Poly(sp.expand(top), kk, domain="EX")
             roots = sorted(r for r in real_roots(poly_k.all_coeffs()) if r > 0)
-            probes = [sp.Rational(1, 2) * (roots[0] if roots else 1)] + [
-                (roots[i] + roots[i + 1]) / 2 for i in range(len(roots) - 1)] + ([roots[-1] + 1] if roots else [])
+            probes = (
+                [sp.Rational(1, 2) * (roots[0] if roots else 1)]
+                + [(roots[i] + roots[i + 1]) / 2 for i in range(len(roots) - 1)]
+                + ([roots[-1] + 1] if roots else [])
+            )
             if any(sp.N((poly_k.as_expr() / den).subs(kk, p_), 30) <= 0 for p_ in probes):
                 stable = False
         return ("damped" if stable else "unstable"), conditions
@@ -587,12 +626,16 @@ class Wave:
         is certified stable, a rounding-sized positive real part (a neutral pair split by
         ``sqrt(eps)``) is set to 0 rather than read as growth."""
         from ..core.integrators import max_stable_step
+
         ph = float(validate.spacing(phi_value))
-        theta = np.unique(np.concatenate([np.geomspace(2 * math.pi * ph / validate.K_MAX, 0.1, samples // 4),
-                                          np.linspace(0.1, math.pi, samples)]))
+        theta = np.unique(
+            np.concatenate(
+                [np.geomspace(2 * math.pi * ph / validate.K_MAX, 0.1, samples // 4), np.linspace(0.1, math.pi, samples)]
+            )
+        )
         Kv = 2 * math.pi * ph / theta
         modes = self.modes(Kv, np.full_like(Kv, ph))
-        s_values = (-1j * (2 * math.pi / Kv)[:, None] * modes).ravel()     # s = -i omega, c = h = 1
+        s_values = (-1j * (2 * math.pi / Kv)[:, None] * modes).ravel()  # s = -i omega, c = h = 1
         # rounding of a neutral mode (|Re s| ~ 1e-16 |s|) is not growth; where the lattice is
         # certified stable, neither is the sqrt(eps) split of a neutral double root
         # (relative to the spectrum's scale: at a double root, e.g. s = 0 at the Nyquist
@@ -610,21 +653,30 @@ class Wave:
         half-open support (``edge="exclude"``; with a kernel that vanishes at the edge the two
         conventions are the same relation)."""
         if self.edge == "include" and any(blk.evaluator.has_edge for blk in self.blocks):
-            raise DomainError("the orders are derived for the half-open support (edge='exclude'); with "
-                              f"{self.kernel.name}, which does not vanish at q = 1, edge='include' changes the "
-                              "integer lattices' phi^1 term")
-        key = (self.system.content_key, self.kernel.name, self.kernel.content_key,
-               tuple(sorted((s.name, repr(v)) for s, v in self.values.items())))
-        return cache.cached("sound-orders", key, lambda: _derive_orders(self), depends=SOUND_DEPEND,
-                            label=f"sound orders:{self.system.name}/{self.kernel.name}")
+            raise DomainError(
+                "the orders are derived for the half-open support (edge='exclude'); with "
+                f"{self.kernel.name}, which does not vanish at q = 1, edge='include' changes the "
+                "integer lattices' phi^1 term"
+            )
+        key = _orders_parts(self.system, self.kernel, self.values)
+        return cache.cached(
+            "sound-orders",
+            key,
+            lambda: _derive_orders(self),
+            depends=SOUND_DEPEND,
+            label=f"sound orders:{self.system.name}/{self.kernel.name}",
+        )
 
     # -- high precision ------------------------------------------------------------------
     def _omega_mp(self, K_value, phi_value, dps):
         Kv, ph = validate.resolution(K_value, phi_value)
         # the cost before any work: two lattice sums per block and point, ~6 us per term at 50 digits
         terms = float(np.sum(np.floor(1.0 / ph))) * 2 * len(self.blocks)
-        validate.check_time(terms * 6e-6 * ((dps + 15) / 50) ** 1.6, f"the {dps}-digit sound relation",
-                            "use fewer points, fewer digits or a larger phi")
+        validate.check_time(
+            terms * 6e-6 * ((dps + 15) / 50) ** 1.6,
+            f"the {dps}-digit sound relation",
+            "use fewer points, fewer digits or a larger phi",
+        )
         out = np.empty(Kv.shape, dtype=object)
         e_float = self._solve(Kv, ph)[3]
         for idx in np.ndindex(Kv.shape):
@@ -644,10 +696,13 @@ class Wave:
             args = (kk, *Y, *b)
             a0 = [mpmath.mpc(f(kk)) for f in self._a0_mp]
             da = [mpmath.mpc(n(*args)) / mpmath.mpc(d(*args)) for n, d in self._da_mp]
-            roots = mpmath.polyroots(list(reversed(a0[self._zero_low:])), maxsteps=200, extraprec=2 * dps) \
-                if len(a0) - self._zero_low > 1 else []
+            roots = (
+                mpmath.polyroots(list(reversed(a0[self._zero_low :])), maxsteps=200, extraprec=2 * dps)
+                if len(a0) - self._zero_low > 1
+                else []
+            )
             roots = [mpmath.mpc(r) for r in roots]
-            Om0 = max(roots, key=lambda r: (mpmath.nint(r.real * 10 ** 15), r.imag))
+            Om0 = max(roots, key=lambda r: (mpmath.nint(r.real * 10**15), r.imag))
             e = mpmath.mpc(e_guess)
             tol = mpmath.mpf(10) ** (-dps - 10)
             if abs(e) > _E_FORM_LIMIT:
@@ -657,23 +712,31 @@ class Wave:
                 # Nyquist wave of an inviscid relation)
                 a = [mpmath.mpc(f(*args)) for f in self._a_mp]
                 x = Om0 * (1 + e)
-                full = [mpmath.mpc(r) for r in mpmath.polyroots(list(reversed(a[self._zero_low:])), maxsteps=400,
-                                                                 extraprec=4 * dps)] if len(a) - self._zero_low > 1 else []
+                full = (
+                    [
+                        mpmath.mpc(r)
+                        for r in mpmath.polyroots(list(reversed(a[self._zero_low :])), maxsteps=400, extraprec=4 * dps)
+                    ]
+                    if len(a) - self._zero_low > 1
+                    else []
+                )
                 if full:
                     # nearest to the float root; a tie (x ~ 0 between +-Omega) goes to the forward one
                     near = min(abs(r - x) for r in full)
-                    x = max((r for r in full if abs(r - x) <= near * (1 + mpmath.mpf(10) ** -6) + tol * abs(Om0)),
-                            key=lambda r: (r.real, r.imag))
+                    x = max(
+                        (r for r in full if abs(r - x) <= near * (1 + mpmath.mpf(10) ** -6) + tol * abs(Om0)),
+                        key=lambda r: (r.real, r.imag),
+                    )
                 e = x / Om0 - 1
             else:
                 for _ in range(200):
                     F = mpmath.mpc(0)
                     dF = mpmath.mpc(0)
                     for n in range(1, len(a0)):
-                        F += a0[n] * Om0 ** n * sum(math.comb(n, m) * e ** m for m in range(1, n + 1))
-                        dF += n * (a0[n] + da[n]) * Om0 ** n * (1 + e) ** (n - 1)
+                        F += a0[n] * Om0**n * sum(math.comb(n, m) * e**m for m in range(1, n + 1))
+                        dF += n * (a0[n] + da[n]) * Om0**n * (1 + e) ** (n - 1)
                     for n in range(len(da)):
-                        F += da[n] * Om0 ** n * (1 + e) ** n
+                        F += da[n] * Om0**n * (1 + e) ** n
                     step = F / dF
                     e -= step
                     if abs(step) <= tol * max(abs(e), mpmath.mpf(10) ** (-dps - 30)):
@@ -709,6 +772,8 @@ class SoundOrders:
     the kernel's constants), not a 60-digit number.
     """
 
+    __repr__ = concise_repr
+
     system: str
     kernel: str
     background: str
@@ -729,28 +794,44 @@ class SoundOrders:
     leading_K_damping_exact: bool = False
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("SoundOrders.as_record()", "SoundOrders.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
+        """Plain JSON data (exact expressions as strings, beside their float coefficients)."""
+
         def s_(e):
             return sp.sstr(e) if e is not None else None
+
         def coefficient(e, p):
             # c in leading = c (2 pi/K)^p, as a float beside the exact string
             if e is None or e == sp.oo:
                 return None
             return float(sp.N(e * (K / (2 * sp.pi)) ** p, 20)) if p else float(sp.N(e, 20))
-        return {"system": self.system, "kernel": self.kernel, "background": self.background,
-                "order_K_phase": self.order_K_phase, "leading_K_phase": s_(self.leading_K_phase),
-                "leading_K_phase_coefficient": coefficient(self.leading_K_phase, self.order_K_phase),
-                "leading_K_phase_exact": self.leading_K_phase_exact,
-                "order_K_damping": self.order_K_damping, "leading_K_damping": s_(self.leading_K_damping),
-                "leading_K_damping_coefficient": coefficient(self.leading_K_damping, self.order_K_damping),
-                "leading_K_damping_exact": self.leading_K_damping_exact,
-                "order_phi_phase": self.order_phi_phase,
-                "order_phi_phase_by_residue": {str(r): v for r, v in self.order_phi_phase_by_residue.items()},
-                "order_phi_damping": self.order_phi_damping,
-                "order_phi_damping_by_residue": {str(r): v for r, v in self.order_phi_damping_by_residue.items()},
-                "order_phi_generic": self.order_phi_generic,
-                "order_phi_phase_generic": self.order_phi_phase_generic,
-                "order_phi_damping_generic": self.order_phi_damping_generic,
-                "unconditional": self.unconditional, "notes": list(self.notes)}
+
+        return {
+            "system": self.system,
+            "kernel": self.kernel,
+            "background": self.background,
+            "order_K_phase": self.order_K_phase,
+            "leading_K_phase": s_(self.leading_K_phase),
+            "leading_K_phase_coefficient": coefficient(self.leading_K_phase, self.order_K_phase),
+            "leading_K_phase_exact": self.leading_K_phase_exact,
+            "order_K_damping": self.order_K_damping,
+            "leading_K_damping": s_(self.leading_K_damping),
+            "leading_K_damping_coefficient": coefficient(self.leading_K_damping, self.order_K_damping),
+            "leading_K_damping_exact": self.leading_K_damping_exact,
+            "order_phi_phase": self.order_phi_phase,
+            "order_phi_phase_by_residue": {str(r): v for r, v in self.order_phi_phase_by_residue.items()},
+            "order_phi_damping": self.order_phi_damping,
+            "order_phi_damping_by_residue": {str(r): v for r, v in self.order_phi_damping_by_residue.items()},
+            "order_phi_generic": self.order_phi_generic,
+            "order_phi_phase_generic": self.order_phi_phase_generic,
+            "order_phi_damping_generic": self.order_phi_damping_generic,
+            "unconditional": self.unconditional,
+            "notes": list(self.notes),
+        }
 
 
 def _truncate(expr, n):
@@ -790,9 +871,11 @@ def _compose_polynomial(expr, block_series, Y, n, numeric):
 
     def power(y, e):
         if (y, e) not in powers:
-            powers[(y, e)] = [sp.Integer(1)] + [sp.Integer(0)] * n if e == 0 else _ps_mul(power(y, e - 1),
-                                                                                        block_series[y], n)
+            powers[(y, e)] = (
+                [sp.Integer(1)] + [sp.Integer(0)] * n if e == 0 else _ps_mul(power(y, e - 1), block_series[y], n)
+            )
         return powers[(y, e)]
+
     out = [sp.Integer(0)] * (n + 1)
     for monom, c in poly.terms():
         term = [sp.N(c, 60) if numeric else c] + [sp.Integer(0)] * n
@@ -858,10 +941,10 @@ def _relative_error_series(sph, exact, n):
         return None
     a, b = sph[shift:] + [0] * shift, exact[shift:] + [0] * shift
     if any(abs(sp.N(c, 50)) > sp.Float(10) ** -40 for c in sph[:shift]):
-        return [sp.oo]          # the SPH wave has a lower-order term the exact one lacks
+        return [sp.oo]  # the SPH wave has a lower-order term the exact one lacks
     ratio = _ps_mul(a, _ps_inv(b, n), n)
     ratio[0] -= 1
-    return [sp.expand(c) for c in ratio[:n + 1 - shift]]
+    return [sp.expand(c) for c in ratio[: n + 1 - shift]]
 
 
 def _continuum_orders(w):
@@ -894,7 +977,7 @@ def _continuum_orders(w):
             continue
         exact_c = _exact_leading(w, part, p, c)
         if exact_c is not None and exact_c.has(sp.Float):
-            exact_c = None                    # a quadrature's decimal in it: not a closed form
+            exact_c = None  # a quadrature's decimal in it: not a closed form
         if exact_c is not None:
             scale = (2 * sp.pi / K) ** p
             leading = sp.expand(exact_c * scale) if exact_c.is_Rational else exact_c * scale
@@ -910,9 +993,10 @@ def _continuum_orders(w):
 # C_i, erf(3), exp(-9), atan(10), log(101), pi, ...): exact, and fast because the field's
 # arithmetic is that of sparse polynomials, not of expression trees.
 
+
 def _fps_mul(a, b, n, zero):
     out = [zero] * (n + 1)
-    for i, ai in enumerate(a[:n + 1]):
+    for i, ai in enumerate(a[: n + 1]):
         if ai:
             for j in range(n + 1 - i):
                 if b[j]:
@@ -925,12 +1009,12 @@ def _long_wave_roots(cs):
     displacement mode's ``Omega = 0`` is divided out), or ``None``."""
     a = [sp.expand(sp.sympify(c).subs(k, 0)) for c in cs]
     while a and a[0] == 0:
-        a = a[1:]                            # Omega = 0 roots (the displacement mode)
+        a = a[1:]  # Omega = 0 roots (the displacement mode)
     while a and a[-1] == 0:
         a = a[:-1]
     if len(a) == 2:
         return [-a[0] / a[1]]
-    if len(a) == 3:                          # the quadratic formula, no solver over the constants
+    if len(a) == 3:  # the quadratic formula, no solver over the constants
         disc = sp.sqrt(a[1] ** 2 - 4 * a[0] * a[2])
         return [(-a[1] + disc) / (2 * a[2]), (-a[1] - disc) / (2 * a[2])]
     return None
@@ -975,10 +1059,12 @@ def _tidy_constant(expr):
     def name_of(f):
         names.setdefault(f, sp.Symbol(f"tidy_{len(names)}", positive=True))
         return names[f]
-    x = expr.subs(sp.pi, s_ ** 2)
+
+    x = expr.subs(sp.pi, s_**2)
     x = x.replace(lambda a: isinstance(a, sp.exp) and a.args[0].is_Integer, lambda a: e_ ** a.args[0])
-    x = x.replace(lambda a: isinstance(a, sp.Function) and not a.free_symbols - {s_, e_}
-                  and not isinstance(a, sp.exp), name_of)
+    x = x.replace(
+        lambda a: isinstance(a, sp.Function) and not a.free_symbols - {s_, e_} and not isinstance(a, sp.exp), name_of
+    )
     x = x.replace(lambda a: a.is_Pow and not a.exp.is_Integer, lambda a: sp.Pow(sp.factor(sp.cancel(a.base)), a.exp))
     x = sp.factor(sp.cancel(x))
     back = {s_: sp.sqrt(sp.pi), e_: sp.E, **{v: f for f, v in names.items()}}
@@ -1001,9 +1087,10 @@ def _exact_leading(w, part, p, numeric):
     if p == 0 and part == "phase":
         return _exact_limit(w, part, numeric)
     from sympy.polys.rings import ring as poly_ring
+
     n = p + 2
     Y = w._Y
-    values = {}                                   # generator -> its exact value
+    values = {}  # generator -> its exact value
 
     def opaque(x, name):
         """``x`` itself if Gaussian-rational, else real generators for its parts."""
@@ -1018,8 +1105,10 @@ def _exact_leading(w, part, p, numeric):
                 values[sym] = part_value
                 parts.append(sym)
         return parts[0] + sp.I * parts[1]
-    blocks = [[opaque(c, "y") for c in _truncate(sp.expand(blk.concrete.sums[0].kappa_series(n)), n)]
-              for blk in w.blocks]
+
+    blocks = [
+        [opaque(c, "y") for c in _truncate(sp.expand(blk.concrete.sums[0].kappa_series(n)), n)] for blk in w.blocks
+    ]
     C_sub, C_inv = {}, {}
     for c, v in w._C_values.items():
         if v.is_Rational:
@@ -1046,9 +1135,11 @@ def _exact_leading(w, part, p, numeric):
         if total == 0 or abs(complex(sp.N(start, 30)) - 1) > 0.5:
             raise SchemeError("the forward root is not simple at long waves")
         return opaque(start, f"start_{name}"), opaque(1 / total, f"inv_slope_{name}")
+
     try:
-        sph_start, sph_slope = start_and_slope([_rationalise(c).xreplace(w._C_values).subs({y: 1 for y in Y})
-                                                for c in w._coefficients_C], "sph")
+        sph_start, sph_slope = start_and_slope(
+            [_rationalise(c).xreplace(w._C_values).subs({y: 1 for y in Y}) for c in w._coefficients_C], "sph"
+        )
         pde_start, pde_slope = start_and_slope([_rationalise(c) for c in w._exact_exprs], "pde")
     except SchemeError:
         return None
@@ -1068,7 +1159,7 @@ def _exact_leading(w, part, p, numeric):
         if coeff == 0:
             raise SchemeError("division by zero in the exact series")
         inv = 1 / coeff
-        for factor, e in (rest.as_powers_dict().items() if rest != 1 else ()):
+        for factor, e in rest.as_powers_dict().items() if rest != 1 else ():
             if factor not in C_inv or not e.is_Integer:
                 raise SchemeError("a denominator is not a monomial in the constants")
             inv *= C_inv[factor] ** e
@@ -1085,6 +1176,7 @@ def _exact_leading(w, part, p, numeric):
 
     def ground_inverse(x):
         return elem(1 / sp.QQ_I.to_sympy(x.LC)) if x and x.is_ground else None
+
     try:
         block_f = [[elem(c) for c in ser] for ser in blocks]
         powers = {}
@@ -1105,10 +1197,12 @@ def _exact_leading(w, part, p, numeric):
                 for i in range(n, shift - 1, -1):
                     out[i] = out[i] + term[i - shift]
             return out
+
         coeffs = []
         for pn, pd in rel:
             den0 = pd.as_expr().subs({y: 1 for y in Y}).subs(k, 0)
             coeffs.append(_fps_mul(series_of(pn), inverse_series(series_of(pd), inverse_of_constant(den0)), n, zero))
+
         def forward(cs, start, factor):
             """The root ``Omega = Omega_0 + ...`` order by order: each new coefficient enters
             linearly, times the constant ``1/P'(Omega_0)``."""
@@ -1121,23 +1215,26 @@ def _exact_leading(w, part, p, numeric):
                     total = [x + y for x, y in zip(total, _fps_mul(cs[j], pw, n, zero))]
                 om[m] = -total[m] * factor
             return om
+
         om = forward(coeffs, elem(sph_start), elem(sph_slope))
         om0 = forward([[elem(c) for c in ser] for ser in pde], elem(pde_start), elem(pde_slope))
     except SchemeError:
         return None
 
-    def conjugate(x):           # every generator is real
+    def conjugate(x):  # every generator is real
         return R({m: (c.parent()(c.x, -c.y) if hasattr(c, "y") else c) for m, c in x.terms()})
+
     half, minus_i = elem(sp.Rational(1, 2)), elem(-sp.I)
 
     def take(x):
         return (x + conjugate(x)) * half if part == "phase" else (x - conjugate(x)) * half * minus_i
+
     sph, ex = [take(x) for x in om], [take(x) for x in om0]
     shift = next((i for i, x in enumerate(ex) if x), None)
     if shift is None or shift + p > n:
         return None
     ex_inv = ground_inverse(ex[shift])
-    if ex_inv is None:                 # not rational: a generator for its inverse
+    if ex_inv is None:  # not rational: a generator for its inverse
         values[inv_exact] = 1 / sp.sympify(ex[shift].as_expr()).xreplace(values)
         ex_inv = R(inv_exact)
     ratio = _fps_mul(sph[shift:] + [zero] * shift, inverse_series(ex[shift:] + [zero] * shift, ex_inv), n, zero)
@@ -1150,9 +1247,13 @@ def _exact_leading(w, part, p, numeric):
 def _block_orders(blk):
     # the phi part only: the wave's continuum series is expanded by _continuum_orders
     samples = _block_generic_samples()
-    return cache.cached("sound-block-lattice-orders", (blk.key, samples),
-                        lambda: asymptotics.lattice_orders(blk.concrete, generic_samples=samples),
-                        depends=SOUND_DEPEND, label=f"orders:{blk.origin}")
+    return cache.cached(
+        "sound-block-lattice-orders",
+        (blk.key, samples),
+        lambda: asymptotics.lattice_orders(blk.concrete, generic_samples=samples),
+        depends=SOUND_DEPEND,
+        label=f"orders:{blk.origin}",
+    )
 
 
 def _sensitivities(w, Kv):
@@ -1163,14 +1264,14 @@ def _sensitivities(w, Kv):
     subs = {k: kk, **{y: v for y, v in zip(w._Y, Yc)}}
     a = [complex(sp.N(c.subs(subs))) for c in w._coefficient_exprs]
     a0 = [complex(sp.N(sp.sympify(c).subs(k, kk))) for c in w._exact_exprs]
-    roots0 = np.roots(list(reversed(a0[w._zero_low:])))
+    roots0 = np.roots(list(reversed(a0[w._zero_low :])))
     om0 = max(roots0, key=lambda r: (round(r.real, 12), r.imag))
-    roots = np.roots(list(reversed(a[w._zero_low:])))
+    roots = np.roots(list(reversed(a[w._zero_low :])))
     om = roots[np.argmin(np.abs(roots - om0))]
     dP = sum(m * c * om ** (m - 1) for m, c in enumerate(a) if m)
     sens = []
     for y in w._Y:
-        dY = sum(complex(sp.N(sp.diff(c, y).subs(subs))) * om ** m for m, c in enumerate(w._coefficient_exprs))
+        dY = sum(complex(sp.N(sp.diff(c, y).subs(subs))) * om**m for m, c in enumerate(w._coefficient_exprs))
         sens.append(-dY / dP)
     return om0, sens
 
@@ -1191,7 +1292,7 @@ def _independent(w, i, part):
             Y[i] *= 1 + shift
             subs = {k: kk, **{y: v for y, v in zip(w._Y, Y)}}
             a = [complex(sp.N(c.subs(subs))) for c in w._coefficient_exprs]
-            roots = np.roots(list(reversed(a[w._zero_low:])))
+            roots = np.roots(list(reversed(a[w._zero_low :])))
             values.append(take(roots[np.argmin(np.abs(roots - om0))]))
         if any(abs(v - values[0]) > 1e-12 * max(abs(values[0]), 1e-300) for v in values[1:]):
             return False
@@ -1201,8 +1302,9 @@ def _independent(w, i, part):
 #: non-integer 1/phi at which the blocks' generic leading coefficients are sampled (twelve
 #: consecutive integer parts cover every residue modulo 1, 2, 3, 4, 6 and 12; three
 #: irrational fractions)
-_GENERIC_INV_PHI = tuple(f"{n}.{f}" for n in range(120, 132) for f in ("2071067811865475", "6180339887498949",
-                                                                      "1415926535897932"))
+_GENERIC_INV_PHI = tuple(
+    f"{n}.{f}" for n in range(120, 132) for f in ("2071067811865475", "6180339887498949", "1415926535897932")
+)
 
 
 def _block_generic_samples():
@@ -1223,13 +1325,17 @@ def _combine_orders(part, label, ords, inert, lead_values, points):
     second = [2 * p for p, dead in zip(ords, inert) if p is not None and dead]
     if not finite:
         if second:
-            return None, (f"{part}: {label} only blocks that move it at second order have lattice errors; "
-                          f"the order is phi^{min(second)} or higher (not derived)")
+            return None, (
+                f"{part}: {label} only blocks that move it at second order have lattice errors; "
+                f"the order is phi^{min(second)} or higher (not derived)"
+            )
         return None, None
     p = min(finite)
     if second and min(second) <= p:
-        return None, (f"{part}: {label} the second-order terms of blocks that do not move it at first order "
-                      f"reach phi^{min(second)} <= phi^{p}; the order there is not derived")
+        return None, (
+            f"{part}: {label} the second-order terms of blocks that do not move it at first order "
+            f"reach phi^{min(second)} <= phi^{p}; the order there is not derived"
+        )
     leading = [i for i, (o, dead) in enumerate(zip(ords, inert)) if o == p and not dead]
     # the leading coefficient of the wave's lattice error: the blocks' leading lattice terms
     # weighted by the root's sensitivity; zero at every sample = cancelled
@@ -1242,7 +1348,10 @@ def _combine_orders(part, label, ords, inert, lead_values, points):
             ref = scale / abs(om0.real if part == "phase" else om0.imag)
             if abs(value) > 1e-9 * max(ref, 1e-300):
                 return p, None
-    return None, f"{part}: the blocks' phi^{p} terms cancel {label.rstrip(':')}; the order there is higher (not derived)"
+    return (
+        None,
+        f"{part}: the blocks' phi^{p} terms cancel {label.rstrip(':')}; the order there is higher (not derived)",
+    )
 
 
 def _lattice_orders(w):
@@ -1262,8 +1371,10 @@ def _lattice_orders(w):
         # order (the inviscid blocks and the damping of an underdamped pair: Im omega is
         # set by the dissipative block alone) enters only through products of two block
         # errors, at twice its order at least
-        inert = [all(abs((s_i[i].real if part == "phase" else s_i[i].imag)) <= 1e-9 * abs(s_i[i])
-                     for _, _, s_i in points) for i in range(len(orders))]
+        inert = [
+            all(abs((s_i[i].real if part == "phase" else s_i[i].imag)) <= 1e-9 * abs(s_i[i]) for _, _, s_i in points)
+            for i in range(len(orders))
+        ]
         # ... unless this part of the root does not depend on the block at all (a block the
         # relation does not contain, such as the symmetric form's W'' term without a
         # background pressure, or the exact damping of an underdamped pair): then it never
@@ -1278,8 +1389,10 @@ def _lattice_orders(w):
             def exact_lead(i, j, rho=rho):
                 Kv = points[j][0]
                 return [complex(sp.N(orders[i].leading_term_by_residue[rho % moduli[i]].subs({K: Kv, phi_sym: 1})))]
-            by_residue[rho], note = _combine_orders(part, f"for N = {rho} (mod {modulus}):", ords, inert,
-                                                    exact_lead, points)
+
+            by_residue[rho], note = _combine_orders(
+                part, f"for N = {rho} (mod {modulus}):", ords, inert, exact_lead, points
+            )
             if note:
                 notes.append(note)
         finite = [p for p in by_residue.values() if p is not None]
@@ -1288,9 +1401,15 @@ def _lattice_orders(w):
         def sampled_lead(i, j):
             Kv = repr(points[j][0])
             return [complex(orders[i].generic_samples[(x, Kv)]) for x in _GENERIC_INV_PHI]
-        generic[part], note = _combine_orders(part, "for non-integer 1/phi:",
-                                              [o.order_phi_generic if o is not None else None for o in present],
-                                              inert, sampled_lead, points)
+
+        generic[part], note = _combine_orders(
+            part,
+            "for non-integer 1/phi:",
+            [o.order_phi_generic if o is not None else None for o in present],
+            inert,
+            sampled_lead,
+            points,
+        )
         if note:
             notes.append(note)
     return result, generic, _unconditional(w, orders, result), notes
@@ -1328,43 +1447,155 @@ def _derive_orders(w):
     lat, generic, unconditional, notes = _lattice_orders(w)
     notes = list(notes)
     if cont["damping"][0] == 0:
-        notes.append("damping: the continuum limit damps at a different rate from the PDE's "
-                     "(the error does not vanish as K -> oo)")
+        notes.append(
+            "damping: the continuum limit damps at a different rate from the PDE's "
+            "(the error does not vanish as K -> oo)"
+        )
     if cont["phase"][0] == 0:
         notes.append("phase: the continuum limit has a different sound speed")
-    background = ("summation density rho_hat = phi sum_j w(j phi)" if w.system.density == "summation"
-                  else "rho_0 = 1")
+    background = "summation density rho_hat = phi sum_j w(j phi)" if w.system.density == "summation" else "rho_0 = 1"
     both = [p for p in generic.values() if p is not None]
-    return SoundOrders(w.system.name, w.kernel.name, background,
-                       cont["phase"][0], cont["phase"][1], cont["damping"][0], cont["damping"][1],
-                       lat["phase"][0], lat["phase"][1], lat["damping"][0], lat["damping"][1],
-                       min(both) if both else None, unconditional, tuple(notes),
-                       order_phi_phase_generic=generic["phase"], order_phi_damping_generic=generic["damping"],
-                       leading_K_phase_exact=cont["phase"][2] is not None,
-                       leading_K_damping_exact=cont["damping"][2] is not None)
+    return SoundOrders(
+        w.system.name,
+        w.kernel.name,
+        background,
+        cont["phase"][0],
+        cont["phase"][1],
+        cont["damping"][0],
+        cont["damping"][1],
+        lat["phase"][0],
+        lat["phase"][1],
+        lat["damping"][0],
+        lat["damping"][1],
+        min(both) if both else None,
+        unconditional,
+        tuple(notes),
+        order_phi_phase_generic=generic["phase"],
+        order_phi_damping_generic=generic["damping"],
+        leading_K_phase_exact=cont["phase"][2] is not None,
+        leading_K_damping_exact=cont["damping"][2] is not None,
+    )
 
 
 # ---- construction and validation ---------------------------------------------------------
 
-_memo: dict = {}
+_memo = Memo()
 
 
-def wave(kernel, density="summation", pressure="symmetric", background=0.0, viscosity=None, nu=0.0,
-         alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni", edge="exclude"):
-    """The :class:`Wave` of a built-in formulation (memoised).
+#: the coefficients a formulation name implies when it is not a catalogue entry and the keyword is not given
+DEFAULT_COEFFICIENTS = dict(nu=0.05, alpha=1.0, diffusion=0.1)
 
-    ``background = P_bg/(rho_bg c^2)`` (0: weakly compressible without background pressure,
-    ``1/gamma``: adiabatic ideal gas, 1: isothermal); ``viscosity``: ``None``, a Laplacian
-    scheme (with ``nu = nu/(c h)``) or ``"monaghan"`` (``alpha``, smoothing length ``hs``
-    in support radii, ``eps``, and its switch: ``"averaged"``, Monaghan's own, acting on
-    approaching pairs only, linearised through its first-harmonic gain; ``"off"``, acting
-    on every pair); ``diffusion = D/(c h)``: delta-SPH (continuity only), Molteni &
-    Colagrossi's (``delta_sph="molteni"``, ``D L_brookshaw(rho)``) or Antuono et al.'s with
-    the renormalised density gradient subtracted (``"antuono"``).  ``edge``: whether a
-    neighbour exactly at ``q = 1`` (integer ``1/phi``) interacts, ``"exclude"`` (the
-    half-open support, the default) or ``"include"`` (the kernel's inside limits
-    ``w(1-), w'(1-), w''(1-)``); they differ only for kernels that do not vanish at the
-    edge (the truncated Gaussians)."""
+
+def _parse_formulation(name):
+    """The :func:`wave` keywords a formulation name stands for: a :data:`CATALOGUE` entry, or
+    ``density/pressure[/P_bg=x][/viscosity][/delta-sph|/antuono-delta-sph]``."""
+    if name in CATALOGUE:
+        return dict(CATALOGUE[name])
+    parts = name.split("/")
+    if len(parts) < 2 or parts[0] not in sy.DENSITIES or parts[1] not in sy.PRESSURES:
+        raise UnknownNameError("sound formulation", name, tuple(CATALOGUE))
+    out = dict(density=parts[0], pressure=parts[1])
+    for token in parts[2:]:
+        if token.startswith("P_bg="):
+            out["background"] = validate.real(_number(token[5:], name), "P_bg", lo=0, hi=100)
+        elif token == "monaghan":
+            out.update(viscosity="monaghan", alpha=DEFAULT_COEFFICIENTS["alpha"])
+        elif token in sy.VISCOSITIES:
+            out.update(viscosity=token, nu=DEFAULT_COEFFICIENTS["nu"])
+        elif token in ("delta-sph", "antuono-delta-sph"):
+            out.update(
+                diffusion=DEFAULT_COEFFICIENTS["diffusion"],
+                delta_sph="antuono" if token.startswith("antuono") else "molteni",
+            )
+        else:
+            raise UnknownNameError(
+                "part of a sound formulation",
+                token,
+                ("P_bg=<x>", *(v for v in sy.VISCOSITIES if v), "delta-sph", "antuono-delta-sph"),
+            )
+    return out
+
+
+def _number(text, name):
+    try:
+        return float(text)
+    except ValueError:
+        raise DomainError(f"formulation {name!r}: P_bg= needs a number, got {text!r}") from None
+
+
+def _is_formulation(value):
+    return isinstance(value, str) and value.split("/")[0] in sy.DENSITIES
+
+
+def wave(formulation=None, kernel=None, *args, **keywords):
+    """The :class:`Wave` of a formulation with a kernel (memoised).
+
+    ``formulation``: a :data:`CATALOGUE` name (``"continuity/difference/brookshaw"``, with
+    its coefficients), a name built the same way (``density/pressure[/P_bg=x][/viscosity]
+    [/delta-sph]``, coefficients from :data:`DEFAULT_COEFFICIENTS`), or ``None`` (the
+    keywords alone, default ``summation/symmetric``); keywords override what the name says.
+
+    Keywords: ``density`` (``"summation"``, ``"continuity"``), ``pressure``
+    (``"symmetric"``, ``"difference"``); ``background = P_bg/(rho_bg c^2)`` (0: weakly
+    compressible without background pressure, ``1/gamma``: adiabatic ideal gas, 1:
+    isothermal); ``viscosity``: ``None``, a Laplacian scheme (with ``nu = nu/(c h)``) or
+    ``"monaghan"`` (``alpha``, smoothing length ``hs`` in support radii, ``eps``, and its
+    switch: ``"averaged"``, Monaghan's own, acting on approaching pairs only, linearised
+    through its first-harmonic gain; ``"off"``, acting on every pair); ``diffusion = D/(c
+    h)``: delta-SPH (continuity only), Molteni & Colagrossi's (``delta_sph="molteni"``, ``D
+    L_brookshaw(rho)``) or Antuono et al.'s with the renormalised density gradient
+    subtracted (``"antuono"``).  ``edge``: whether a neighbour exactly at ``q = 1``
+    (integer ``1/phi``) interacts, ``"exclude"`` (the half-open support, the default) or
+    ``"include"`` (the kernel's inside limits ``w(1-), w'(1-), w''(1-)``); they differ only
+    for kernels that do not vanish at the edge (the truncated Gaussians).
+
+    The form ``wave(kernel, density=..., ...)`` (kernel first) is deprecated.
+
+    >>> w = wave("continuity/difference/brookshaw", "wendland_c4")
+    >>> w.system.name, float(w.nu_pde)
+    ('continuity/difference/brookshaw-viscosity', 0.05)
+    """
+    if formulation is not None and not _is_formulation(formulation):
+        if kernel is not None and not _is_formulation(kernel) and not args:
+            # wave(kernel, density) with density positional: the old signature
+            args = (kernel,)
+        elif kernel is not None:
+            raise UnknownNameError("sound formulation", formulation, tuple(CATALOGUE))
+        deprecated(
+            "sound.wave(kernel, density=..., ...)",
+            "sound.wave(formulation, kernel, ...) or sound.wave(kernel=..., density=..., ...)",
+        )
+        formulation, kernel = None, formulation
+        for name, value in zip(("density", "pressure", "background", "viscosity", "nu"), args):
+            keywords.setdefault(name, value)
+    elif args:
+        raise TypeError("wave() takes the formulation and the kernel positionally; give the rest as keywords")
+    if kernel is None:
+        raise DomainError("wave() needs a kernel")
+    options = _parse_formulation(formulation) if formulation is not None else {}
+    options.update(keywords)
+    system, kern, values, edge = _spec(kernel, **options)
+    key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in values.items())), edge)
+    value = _memo.get(key, lambda: Wave(system, kern, values, edge))
+    return value
+
+
+def _spec(
+    kernel,
+    density="summation",
+    pressure="symmetric",
+    background=0.0,
+    viscosity=None,
+    nu=0.0,
+    alpha=1.0,
+    hs=0.5,
+    eps=0.01,
+    diffusion=0.0,
+    switch="averaged",
+    delta_sph="molteni",
+    edge="exclude",
+):
+    """``(system, kernel, values, edge)`` of :func:`wave`'s arguments, validated (nothing derived)."""
     kern = get_kernel(kernel)
     density = validate.choice(density, "density", sy.DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", sy.PRESSURES)
@@ -1375,14 +1606,17 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
     if viscosity is not None:
         validate.choice(viscosity, "viscosity", tuple(v for v in sy.VISCOSITIES if v))
     if nu > 0 and (viscosity is None or viscosity == "monaghan"):
-        raise DomainError("nu is the coefficient of a physical viscosity nu L(v): give viscosity= one of "
-                          f"{', '.join(v for v in sy.VISCOSITIES if v and v != 'monaghan')}")
+        raise DomainError(
+            "nu is the coefficient of a physical viscosity nu L(v): give viscosity= one of "
+            f"{', '.join(v for v in sy.VISCOSITIES if v and v != 'monaghan')}"
+        )
     if diffusion > 0 and density != "continuity":
         raise DomainError("diffusion (delta-SPH) acts in the continuity equation: use density='continuity'")
     switch = validate.choice(switch, "switch", sy.SWITCHES)
     delta_sph = validate.choice(delta_sph, "delta_sph", sy.DELTA_SPH_FORMS)
-    system = sy.formulation(density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps, switch=switch,
-                            delta_sph=delta_sph)
+    system = sy.formulation(
+        density, pressure, viscosity, diffusion=diffusion > 0, hs=hs, eps=eps, switch=switch, delta_sph=delta_sph
+    )
     values = {sy.beta: background}
     if viscosity == "monaghan":
         values[sy.alpha] = alpha
@@ -1391,11 +1625,7 @@ def wave(kernel, density="summation", pressure="symmetric", background=0.0, visc
     if diffusion > 0:
         values[sy.D] = diffusion
     edge = validate.edge(edge)
-    key = (system.content_key, kern.name, kern.content_key, tuple(sorted((s.name, v) for s, v in values.items())),
-           edge)
-    if key not in _memo:
-        _memo[key] = Wave(system, kern, values, edge)
-    return _memo[key]
+    return system, kern, values, edge
 
 
 # ---- the catalogue of formulations that derive-orders --sound tabulates ---------------------
@@ -1408,16 +1638,20 @@ CATALOGUE = {
     "continuity/symmetric": dict(density="continuity", pressure="symmetric"),
     "continuity/difference": dict(density="continuity", pressure="difference"),
     "continuity/symmetric/P_bg=1": dict(density="continuity", pressure="symmetric", background=1.0),
-    "continuity/difference/brookshaw": dict(density="continuity", pressure="difference", viscosity="brookshaw",
-                                            nu=0.05),
+    "continuity/difference/brookshaw": dict(
+        density="continuity", pressure="difference", viscosity="brookshaw", nu=0.05
+    ),
     "continuity/difference/nested": dict(density="continuity", pressure="difference", viscosity="nested", nu=0.05),
-    "continuity/difference/monaghan": dict(density="continuity", pressure="difference", viscosity="monaghan",
-                                           alpha=1.0),
+    "continuity/difference/monaghan": dict(
+        density="continuity", pressure="difference", viscosity="monaghan", alpha=1.0
+    ),
     "continuity/difference/delta-sph": dict(density="continuity", pressure="difference", diffusion=0.1),
-    "continuity/symmetric/P_bg=1/delta-sph": dict(density="continuity", pressure="symmetric", background=1.0,
-                                                  diffusion=0.1),
-    "continuity/difference/antuono-delta-sph": dict(density="continuity", pressure="difference", diffusion=0.1,
-                                                    delta_sph="antuono"),
+    "continuity/symmetric/P_bg=1/delta-sph": dict(
+        density="continuity", pressure="symmetric", background=1.0, diffusion=0.1
+    ),
+    "continuity/difference/antuono-delta-sph": dict(
+        density="continuity", pressure="difference", diffusion=0.1, delta_sph="antuono"
+    ),
 }
 
 
@@ -1443,6 +1677,8 @@ class SoundStability:
     ``q = 1`` (``"exclude"``); ``edge_include``: for a kernel that does not vanish there,
     the verdicts that differ with ``edge="include"`` (``None`` otherwise)."""
 
+    __repr__ = concise_repr
+
     system: str
     kernel: str
     continuum: str
@@ -1453,7 +1689,7 @@ class SoundStability:
     K_at_max_growth: float | None
     dt_rk4: float | None
     dt_phi: float
-    dt: dict = dataclasses.field(default_factory=dict)     # per integrator (euler, rk2, rk4)
+    dt: dict = dataclasses.field(default_factory=dict)  # per integrator (euler, rk2, rk4)
     long_wave: str = ""
     continuum_bands: tuple = ()
     continuum_growth: float = 0.0
@@ -1468,16 +1704,30 @@ class SoundStability:
         return "unstable" if self.unstable_spacings else "stable"
 
     def to_dict(self):
-        return {"continuum": self.continuum, "long_wave": self.long_wave,
-                "continuum_bands": [list(b) for b in self.continuum_bands],
-                "continuum_growth": self.continuum_growth, "continuum_K_at_growth": self.continuum_K_at_growth,
-                "lattice": self.lattice_summary, "edge": self.edge,
-                "spacings": list(self.spacings), "lattice_by_spacing": list(self.lattice),
-                "unstable_spacings": list(self.unstable_spacings), "max_growth": self.max_growth,
-                "K_at_max_growth": self.K_at_max_growth, "dt_rk4": self.dt_rk4, "dt_phi": self.dt_phi,
-                "dt": dict(self.dt), "edge_include": self.edge_include}
+        """Plain JSON data: every field, named."""
+        return {
+            "continuum": self.continuum,
+            "long_wave": self.long_wave,
+            "continuum_bands": [list(b) for b in self.continuum_bands],
+            "continuum_growth": self.continuum_growth,
+            "continuum_K_at_growth": self.continuum_K_at_growth,
+            "lattice": self.lattice_summary,
+            "edge": self.edge,
+            "spacings": list(self.spacings),
+            "lattice_by_spacing": list(self.lattice),
+            "unstable_spacings": list(self.unstable_spacings),
+            "max_growth": self.max_growth,
+            "K_at_max_growth": self.K_at_max_growth,
+            "dt_rk4": self.dt_rk4,
+            "dt_phi": self.dt_phi,
+            "dt": dict(self.dt),
+            "edge_include": self.edge_include,
+        }
 
-    as_record = to_dict
+    def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("SoundStability.as_record()", "SoundStability.to_dict()")
+        return self.to_dict()
 
 
 def _lattice_part(w):
@@ -1492,6 +1742,7 @@ def _stability_summary(w):
     verdicts, bad, worst = _lattice_part(w)
     at_dt = w.lattice_stability(DT_SPACING)
     from ..core.integrators import METHODS
+
     steps = {m: (None if at_dt.verdict != "stable" else float(w.dt_max(DT_SPACING, m))) for m in METHODS}
     include = None
     if any(blk.evaluator.has_edge for blk in w.blocks):
@@ -1499,34 +1750,93 @@ def _stability_summary(w):
         # convention, where it differs (integer 1/phi only)
         other = Wave(w.system, w.kernel, w.values, "include")
         v_inc, bad_inc, worst_inc = _lattice_part(other)
-        changed = {repr(ph): v.verdict for ph, v, u in zip(STABILITY_SPACINGS, v_inc, verdicts)
-                   if v.verdict != u.verdict or abs(v.growth - u.growth) > 1e-9 * max(abs(u.growth), 1e-300)}
+        changed = {
+            repr(ph): v.verdict
+            for ph, v, u in zip(STABILITY_SPACINGS, v_inc, verdicts)
+            if v.verdict != u.verdict or abs(v.growth - u.growth) > 1e-9 * max(abs(u.growth), 1e-300)
+        }
         if changed:
-            include = {"lattice_by_spacing": [v.verdict for v in v_inc],
-                       "unstable_spacings": [v.phi for v in bad_inc],
-                       "growth_by_spacing": {repr(v.phi): v.growth for v in v_inc if v.verdict == "unstable"},
-                       "max_growth": 0.0 if worst_inc is None else worst_inc.growth,
-                       "K_at_max_growth": None if worst_inc is None else worst_inc.K_growth,
-                       "differs_at": changed}
-    return SoundStability(w.system.name, w.kernel.name, cont.verdict, STABILITY_SPACINGS,
-                          tuple(v.verdict for v in verdicts), tuple(v.phi for v in bad),
-                          0.0 if worst is None else worst.growth, None if worst is None else worst.K_growth,
-                          steps["rk4"], DT_SPACING, steps, long_wave=cont.long_wave,
-                          continuum_bands=cont.bands, continuum_growth=cont.max_growth,
-                          continuum_K_at_growth=cont.K_at_max_growth, edge=w.edge, edge_include=include)
+            include = {
+                "lattice_by_spacing": [v.verdict for v in v_inc],
+                "unstable_spacings": [v.phi for v in bad_inc],
+                "growth_by_spacing": {repr(v.phi): v.growth for v in v_inc if v.verdict == "unstable"},
+                "max_growth": 0.0 if worst_inc is None else worst_inc.growth,
+                "K_at_max_growth": None if worst_inc is None else worst_inc.K_growth,
+                "differs_at": changed,
+            }
+    return SoundStability(
+        w.system.name,
+        w.kernel.name,
+        cont.verdict,
+        STABILITY_SPACINGS,
+        tuple(v.verdict for v in verdicts),
+        tuple(v.phi for v in bad),
+        0.0 if worst is None else worst.growth,
+        None if worst is None else worst.K_growth,
+        steps["rk4"],
+        DT_SPACING,
+        steps,
+        long_wave=cont.long_wave,
+        continuum_bands=cont.bands,
+        continuum_growth=cont.max_growth,
+        continuum_K_at_growth=cont.K_at_max_growth,
+        edge=w.edge,
+        edge_include=include,
+    )
+
+
+def _orders_parts(system, kern, values):
+    """The cache key of a wave's orders: its declarations and parameter values, nothing derived."""
+    return (
+        system.content_key,
+        kern.name,
+        kern.content_key,
+        tuple(sorted((s.name, repr(v)) for s, v in values.items())),
+    )
+
+
+_STABILITY_DEPEND = SOUND_DEPEND + (
+    "symsph.analysis.sound_stability",
+    "symsph.numeric.trigpoly",
+    "symsph.core.integrators",
+)
+
+
+def _catalogue_spec(name, kernel):
+    if name not in CATALOGUE:
+        raise UnknownNameError("sound formulation", name, tuple(CATALOGUE))
+    return _spec(kernel, **CATALOGUE[name])
+
+
+def _catalogue_wave(name, kernel):
+    """The catalogue's :class:`Wave`, or the one-line reason it is refused (the refusal is
+    cached too, so that a warm table builds no wave at all)."""
+    system, kern, values, _ = _catalogue_spec(name, kernel)
+    parts = _orders_parts(system, kern, values)
+    found, reason = cache.lookup("sound-refusal", parts, SOUND_DEPEND)
+    if found:
+        return reason
+    try:
+        return wave(name, kernel)
+    except SchemeError as err:
+        cache.store("sound-refusal", parts, str(err), SOUND_DEPEND)
+        return str(err)
 
 
 def catalogue_stability(name, kernel):
-    """The :class:`SoundStability` of a catalogue formulation with ``kernel`` (cached)."""
-    if name not in CATALOGUE:
-        raise UnknownNameError("sound formulation", name, tuple(CATALOGUE))
-    w = wave(kernel, **CATALOGUE[name])
-    key = (w.system.content_key, w.kernel.name, w.kernel.content_key,
-           tuple(sorted((s.name, repr(v)) for s, v in w.values.items())), STABILITY_SPACINGS, DT_SPACING)
-    return cache.cached("sound-stability", key, lambda: _stability_summary(w),
-                        depends=SOUND_DEPEND + ("symsph.analysis.sound_stability", "symsph.numeric.trigpoly",
-                                                "symsph.core.integrators"),
-                        label=f"sound stability:{name}/{w.kernel.name}")
+    """The :class:`SoundStability` of a catalogue formulation with ``kernel`` (cached; the
+    wave is built only when the cache does not hold the result)."""
+    system, kern, values, _ = _catalogue_spec(name, kernel)
+    key = _orders_parts(system, kern, values) + (STABILITY_SPACINGS, DT_SPACING)
+    label = f"sound stability:{name}/{kern.name}"
+    found, value = cache.lookup("sound-stability", key, _STABILITY_DEPEND)
+    if found:
+        cache.note(label, False)
+        return value
+    w = _catalogue_wave(name, kernel)
+    if isinstance(w, str):
+        raise SchemeError(w)
+    return cache.cached("sound-stability", key, lambda: _stability_summary(w), depends=_STABILITY_DEPEND, label=label)
 
 
 def catalogue_entry(name, kernel):
@@ -1541,9 +1851,15 @@ def catalogue_entry(name, kernel):
 
 def catalogue_orders(name, kernel):
     """``(name, kernel, SoundOrders or the one-line reason it is refused)``."""
-    if name not in CATALOGUE:
-        raise UnknownNameError("sound formulation", name, tuple(CATALOGUE))
+    system, kern, values, _ = _catalogue_spec(name, kernel)
+    found, value = cache.lookup("sound-orders", _orders_parts(system, kern, values), SOUND_DEPEND)
+    if found:
+        cache.note(f"sound orders:{system.name}/{kern.name}", False)
+        return name, kernel, value
+    w = _catalogue_wave(name, kernel)
+    if isinstance(w, str):
+        return name, kernel, w
     try:
-        return name, kernel, wave(kernel, **CATALOGUE[name]).orders
+        return name, kernel, w.orders
     except SchemeError as err:
         return name, kernel, str(err)

@@ -10,7 +10,7 @@ model                   calibration (derived, not typed in)
 ======================  =================================================================
 ``viscosity:<scheme>``  ``nu L(v)`` in the momentum equation with a Laplacian scheme
 ``monaghan``            ``alpha = nu / nu_eff(alpha = 1)``, ``nu_eff`` the artificial
-                        viscosity's own long-wave limit (:attr:`Wave.nu_pde`)
+                        viscosity's own long-wave limit (:func:`monaghan_alpha`)
 ``delta-sph``           ``D = nu``: density diffusion damps sound exactly like a viscosity
                         in the continuum (same relation ``s^2 + nu k^2 s + c^2 k^2 = 0``,
                         checked symbolically by :func:`calibrated_wave`)
@@ -40,13 +40,24 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from ..core.values import deprecated
 from ..core import validate
 from ..core.errors import DomainError, SchemeError, UnknownNameError
 from ..definitions import systems as sy
 from ..definitions.systems import VISCOSITIES
 
-__all__ = ["MODELS", "SHOCK_CAPTURING", "calibrated_wave", "cheapest_dissipation", "CheapestRow",
-           "spurious_damping", "SpuriousDamping", "decrement_coefficient"]
+__all__ = [
+    "MODELS",
+    "SHOCK_CAPTURING",
+    "calibrated_wave",
+    "monaghan_alpha",
+    "monaghan_viscosity",
+    "cheapest_dissipation",
+    "CheapestRow",
+    "spurious_damping",
+    "SpuriousDamping",
+    "decrement_coefficient",
+]
 
 #: the dissipation models, by name
 MODELS = tuple(f"viscosity:{v}" for v in VISCOSITIES if v and v != "monaghan") + ("monaghan", "delta-sph")
@@ -64,22 +75,62 @@ def calibrated_wave(model, kernel, nu, hs=0.5, eps=0.01):
     """The :class:`~symsph.analysis.sound.Wave` of ``model`` calibrated to viscosity ``nu``
     (in ``c h``) on the base formulation (continuity density, difference pressure)."""
     from .sound import wave
+
     _check_model(model)
     nu = validate.real(nu, "nu", lo=0, hi=1e6)
     if not nu > 0:
         raise DomainError("nu must be positive: the models are calibrated to a viscosity")
     if model.startswith("viscosity:"):
-        return wave(kernel, viscosity=model.split(":", 1)[1], nu=nu, **BASE)
+        return wave(kernel=kernel, viscosity=model.split(":", 1)[1], nu=nu, **BASE)
     if model == "delta-sph":
-        w = wave(kernel, diffusion=nu, **BASE)
-        reference = wave(kernel, viscosity="brookshaw", nu=nu, **BASE)
+        w = wave(kernel=kernel, diffusion=nu, **BASE)
+        reference = wave(kernel=kernel, viscosity="brookshaw", nu=nu, **BASE)
         if sp.expand(w.exact_polynomial.as_expr() - reference.exact_polynomial.as_expr()) != 0:
-            raise SchemeError("delta-SPH's continuum relation differs from viscous acoustics: "
-                              "it cannot be calibrated to a viscosity")
+            raise SchemeError(
+                "delta-SPH's continuum relation differs from viscous acoustics: it cannot be calibrated to a viscosity"
+            )
         return w
-    unit = wave(kernel, viscosity="monaghan", alpha=1.0, hs=hs, eps=eps, **BASE)
+    unit = wave(kernel=kernel, viscosity="monaghan", alpha=1.0, hs=hs, eps=eps, **BASE)
     nu_one = float(unit.nu_pde)
-    return wave(kernel, viscosity="monaghan", alpha=nu / nu_one, hs=hs, eps=eps, **BASE)
+    return wave(kernel=kernel, viscosity="monaghan", alpha=nu / nu_one, hs=hs, eps=eps, **BASE)
+
+
+def _units(units):
+    return validate.choice(units, "units", ("support", "code"))
+
+
+def monaghan_viscosity(kernel, alpha=1.0, hs=0.5, eps=0.01, units="support"):
+    """The kinematic viscosity Monaghan's artificial viscosity with ``alpha`` acts as on long
+    sound waves (derived from its linearised lattice sums, not the textbook
+    ``alpha c h/(2(d+2))``): a ``float`` in ``c h`` (``units="support"``, ``h`` symsph's
+    support radius) or in ``c h_code`` (``units="code"``, ``h_code = hs h`` the code's
+    smoothing length).
+
+    >>> nu = monaghan_viscosity("wendland_c4", alpha=1.0, units="code")
+    >>> round(nu, 4)
+    0.243
+    """
+    from .sound import wave
+
+    units = _units(units)
+    alpha = validate.real(alpha, "alpha", lo=0, hi=1e6)
+    unit = wave(kernel=kernel, viscosity="monaghan", alpha=1.0, hs=hs, eps=eps, **BASE)
+    nu = alpha * float(unit.nu_pde)
+    return nu if units == "support" else nu / float(hs)
+
+
+def monaghan_alpha(kernel, nu, hs=0.5, eps=0.01, units="support"):
+    """Monaghan's ``alpha`` that damps long sound waves like the viscosity ``nu`` (in ``c h``,
+    or in ``c h_code`` with ``units="code"``): the inverse of :func:`monaghan_viscosity`, a
+    ``float``.
+
+    >>> alpha = monaghan_alpha("wendland_c4", nu=0.01)
+    >>> abs(monaghan_viscosity("wendland_c4", alpha) - 0.01) < 1e-15
+    True
+    """
+    units = _units(units)
+    nu = validate.real(nu, "nu", lo=0, hi=1e6)
+    return nu / monaghan_viscosity(kernel, 1.0, hs=hs, eps=eps, units=units)
 
 
 @dataclass(frozen=True)
@@ -119,7 +170,10 @@ class CheapestRow:
         out["also_passing"] = list(self.also_passing)
         return out
 
-    as_record = to_dict
+    def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("CheapestRow.as_record()", "CheapestRow.to_dict()")
+        return self.to_dict()
 
 
 def _continuum_damping_error(w, Kv):
@@ -134,6 +188,7 @@ def cheapest_dissipation(K, target, nu, kernels, models=MODELS, N_max=200):
     :data:`symsph.analysis.resolution.N_LIMIT`) until every residue class of the lattice
     error has settled, so no answer is the search limit."""
     from .resolution import smallest_resolution
+
     Kv = float(validate.wavelength(K))
     target = validate.real(target, "target", lo=0, hi=1)
     if not 0 < target < 1:
@@ -144,27 +199,49 @@ def cheapest_dissipation(K, target, nu, kernels, models=MODELS, N_max=200):
         for kern in kernels:
             try:
                 w = calibrated_wave(model, kern, nu)
-            except SchemeError as err:       # e.g. artificial viscosity with a Gaussian: no closed form
+            except SchemeError as err:  # e.g. artificial viscosity with a Gaussian: no closed form
                 rows.append(CheapestRow(model, kern, Kv, target, None, None, None, None, None, None, str(err)))
                 continue
             coefficient = float(w.values[sy.alpha]) if model == "monaghan" else float(nu)
-            found = smallest_resolution(lambda N: np.abs(w.damping_error(np.full(N.shape, Kv), 1.0 / N)),
-                                        target, modulus=w.residue_modulus,
-                                        floor=abs(_continuum_damping_error(w, Kv)), N_min=math.ceil(2.0 / Kv),
-                                        start=N_max)
-            extra = dict(N_by_residue=found.N_by_residue, also_passing=found.also_passing,
-                         searched_up_to=found.searched_up_to, reason=found.reason)
+            found = smallest_resolution(
+                lambda N: np.abs(w.damping_error(np.full(N.shape, Kv), 1.0 / N)),
+                target,
+                modulus=w.residue_modulus,
+                floor=abs(_continuum_damping_error(w, Kv)),
+                N_min=math.ceil(2.0 / Kv),
+                start=N_max,
+            )
+            extra = dict(
+                N_by_residue=found.N_by_residue,
+                also_passing=found.also_passing,
+                searched_up_to=found.searched_up_to,
+                reason=found.reason,
+            )
             if found.N is None:
-                rows.append(CheapestRow(model, w.kernel.name, Kv, target, None, None, None, None, None, coefficient,
-                                        **extra))
+                rows.append(
+                    CheapestRow(model, w.kernel.name, Kv, target, None, None, None, None, None, coefficient, **extra)
+                )
                 continue
             N = found.N
             ph = 1.0 / N
-            rows.append(CheapestRow(model, w.kernel.name, Kv, target, N, 2 * N - 1,
-                                    float(w.damping_error(Kv, ph)), float(w.phase_speed_error(Kv, ph)),
-                                    w.lattice_stability(ph).verdict == "stable", coefficient, **extra))
-    return sorted(rows, key=lambda r: (r.refused is not None, r.neighbours is None, r.neighbours or 0, r.model,
-                                       r.kernel))
+            rows.append(
+                CheapestRow(
+                    model,
+                    w.kernel.name,
+                    Kv,
+                    target,
+                    N,
+                    2 * N - 1,
+                    float(w.damping_error(Kv, ph)),
+                    float(w.phase_speed_error(Kv, ph)),
+                    w.lattice_stability(ph).verdict == "stable",
+                    coefficient,
+                    **extra,
+                )
+            )
+    return sorted(
+        rows, key=lambda r: (r.refused is not None, r.neighbours is None, r.neighbours or 0, r.model, r.kernel)
+    )
 
 
 @dataclass(frozen=True)
@@ -185,14 +262,21 @@ class SpuriousDamping:
     limit: tuple
 
     def as_record(self):
-        return {k: (list(map(list, v)) if k == "decrement" else (list(v) if isinstance(v, tuple) else v))
-                for k, v in self.__dict__.items()}
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("SpuriousDamping.as_record()", "SpuriousDamping.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
+        return {
+            k: (list(map(list, v)) if k == "decrement" else (list(v) if isinstance(v, tuple) else v))
+            for k, v in self.__dict__.items()
+        }
 
 
 def decrement_coefficient(w):
     """``C`` with decrement ``-> C / K`` as ``K -> oo`` in the continuum: ``2 pi^2 nu_eff``
     (``Im Omega -> -nu_eff k / 2``: the viscous root's leading damping)."""
-    return 2 * math.pi ** 2 * float(w.nu_pde + w.D_pde)
+    return 2 * math.pi**2 * float(w.nu_pde + w.D_pde)
 
 
 #: the shock-capturing terms of :func:`spurious_damping`
@@ -205,17 +289,18 @@ def spurious_damping(model, kernel, strength, K_values, phi_values, hs=0.5, eps=
     renormalised form, the same ``D``; not a viscosity: its long-wave limit vanishes, so
     ``nu_eff = 0`` and its decrement falls faster than ``1/K``) on the base formulation."""
     from .sound import wave
+
     if model not in SHOCK_CAPTURING:
         raise UnknownNameError("shock-capturing model", model, SHOCK_CAPTURING)
     strength = validate.real(strength, "strength", lo=0, hi=1e6)
     if not strength > 0:
         raise DomainError("strength must be positive")
     if model == "monaghan":
-        w = wave(kernel, viscosity="monaghan", alpha=strength, hs=hs, eps=eps, **BASE)
+        w = wave(kernel=kernel, viscosity="monaghan", alpha=strength, hs=hs, eps=eps, **BASE)
     elif model == "antuono-delta-sph":
-        w = wave(kernel, diffusion=strength * hs, delta_sph="antuono", **BASE)
+        w = wave(kernel=kernel, diffusion=strength * hs, delta_sph="antuono", **BASE)
     else:
-        w = wave(kernel, diffusion=strength * hs, **BASE)
+        w = wave(kernel=kernel, diffusion=strength * hs, **BASE)
     Ks = [float(validate.wavelength(v)) for v in np.atleast_1d(K_values)]
     phis = [float(validate.spacing(v)) for v in np.atleast_1d(phi_values)]
     rows = []
@@ -225,5 +310,13 @@ def spurious_damping(model, kernel, strength, K_values, phi_values, hs=0.5, eps=
         values = dict(zip(Kr.tolist(), (-2 * math.pi * om.imag / om.real).tolist()))
         rows.append(tuple(values.get(Kv) for Kv in Ks))
     C = decrement_coefficient(w)
-    return SpuriousDamping(model, w.kernel.name, strength, float(w.nu_pde + w.D_pde), tuple(Ks), tuple(phis),
-                           tuple(rows), tuple(C / Kv for Kv in Ks))
+    return SpuriousDamping(
+        model,
+        w.kernel.name,
+        strength,
+        float(w.nu_pde + w.D_pde),
+        tuple(Ks),
+        tuple(phis),
+        tuple(rows),
+        tuple(C / Kv for Kv in Ks),
+    )

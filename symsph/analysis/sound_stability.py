@@ -29,7 +29,7 @@ at rounding level.
 its conservative coefficient is non-negative (no pairing/tensile instability).
 
 >>> from symsph import sound
->>> w = sound.wave("wendland_c4", density="summation", pressure="symmetric", background=1.0)
+>>> w = sound.wave(kernel="wendland_c4", density="summation", pressure="symmetric", background=1.0)
 >>> w.lattice_stability(0.1).verdict
 'stable'
 """
@@ -48,8 +48,17 @@ from ..core.symbols import K
 from ..derivation.linearise import k
 from ..numeric.trigpoly import CosinePolynomial
 
-__all__ = ["LatticeStability", "lattice_stability", "TOLERANCE", "hurwitz_conditions", "ContinuumStability",
-           "continuum_stability", "K_RESOLVED", "K_SAMPLED", "GROWTH_TOLERANCE"]
+__all__ = [
+    "LatticeStability",
+    "lattice_stability",
+    "TOLERANCE",
+    "hurwitz_conditions",
+    "ContinuumStability",
+    "continuum_stability",
+    "K_RESOLVED",
+    "K_SAMPLED",
+    "GROWTH_TOLERANCE",
+]
 
 #: a condition ``f/theta^2 >= -TOLERANCE * max|f/theta^2|`` counts as satisfied: the
 #: rounding of the sampled coefficients (float64 blocks, ~1e-16 of their size, amplified
@@ -92,16 +101,17 @@ def hurwitz_conditions(c):
         return [("c1", c[0]), ("c2", c[1])]
     if n == 3:
         return [("c1", c[0]), ("c2", c[1]), ("c3", c[2]), ("c1*c2-c3", c[0] * c[1] - c[2])]
-    raise SchemeError(f"lattice stability of a degree-{n} relation: closed Routh-Hurwitz conditions are "
-                      "implemented for degree <= 3")
+    raise SchemeError(
+        f"lattice stability of a degree-{n} relation: closed Routh-Hurwitz conditions are implemented for degree <= 3"
+    )
 
 
 class _Condition(NamedTuple):
     name: str
-    function: object        # (k, *Y) -> value (numpy)
-    zero_order: int         # f ~ k^(2 p) at k -> 0 (from the continuum limit)
+    function: object  # (k, *Y) -> value (numpy)
+    zero_order: int  # f ~ k^(2 p) at k -> 0 (from the continuum limit)
     identically_zero: bool
-    block_degree: int       # total degree in the wavenumber-dependent blocks (numerator)
+    block_degree: int  # total degree in the wavenumber-dependent blocks (numerator)
 
 
 def _conditions(w):
@@ -144,8 +154,15 @@ def _conditions(w):
         if den.free_symbols & set(moving):
             raise SchemeError(f"{w.system.name}: condition {name} divides by a wavenumber-dependent block")
         degree = sp.Poly(num, *moving).total_degree() if moving and num != 0 else 0
-        out.append(_Condition(name, sp.lambdify((k,) + tuple(w._Y), expr, "numpy"),
-                              None if order is None else max(order, 1), zero, degree))
+        out.append(
+            _Condition(
+                name,
+                sp.lambdify((k,) + tuple(w._Y), expr, "numpy"),
+                None if order is None else max(order, 1),
+                zero,
+                degree,
+            )
+        )
     w.__dict__["_hurwitz"] = out
     return out
 
@@ -175,9 +192,9 @@ def _cosine_coefficients(values):
     (a DCT-II by one FFT of length ``4 G``; exact for degree below ``G``)."""
     G = values.size
     v = np.zeros(4 * G)
-    v[1:2 * G:2] = values
-    v[2 * G + 1::2] = values[::-1]
-    y = np.fft.rfft(v).real[:G] / 2          # sum_k f_k cos(pi m (2k+1)/(2G))
+    v[1 : 2 * G : 2] = values
+    v[2 * G + 1 :: 2] = values[::-1]
+    y = np.fft.rfft(v).real[:G] / 2  # sum_k f_k cos(pi m (2k+1)/(2G))
     a = 2 * y / G
     a[0] /= 2
     return a
@@ -199,8 +216,9 @@ def _zero_order(w, cnd, ph):
 def lattice_stability(w, phi_value):
     """The certified :class:`LatticeStability` of wave ``w`` at spacing ``phi``."""
     ph = float(validate.spacing(phi_value))
-    conditions = [c if c.zero_order is not None else c._replace(zero_order=_zero_order(w, c, ph))
-                  for c in _conditions(w)]
+    conditions = [
+        c if c.zero_order is not None else c._replace(zero_order=_zero_order(w, c, ph)) for c in _conditions(w)
+    ]
     N = math.ceil(1 / ph) + 1
     # the transform is exact for degree below G, and a degree bound beyond G/2 could alias
     # into the low half: G > 2 x (bound) rules both out; the tail test is then a check
@@ -210,15 +228,16 @@ def lattice_stability(w, phi_value):
         theta = (np.arange(G) + 0.5) * (math.pi / G)
         values = _condition_values(w, conditions, theta, ph)
         coeffs = [None if v is None else _cosine_coefficients(v) for v in values]
-        tails_ok = all(a is None or np.max(np.abs(a[G // 2:])) <= _TAIL * max(np.max(np.abs(a)), 1e-300)
-                       for a in coeffs)
+        tails_ok = all(
+            a is None or np.max(np.abs(a[G // 2 :])) <= _TAIL * max(np.max(np.abs(a)), 1e-300) for a in coeffs
+        )
         if tails_ok or G >= _G_MAX:
             break
         G *= 2
     degree, results, signs = 0, [], []
     for cnd, a in zip(conditions, coeffs):
         if a is None:
-            results.append((cnd.name, 0.0, 0.0, 1))      # zero by structure (no dissipation)
+            results.append((cnd.name, 0.0, 0.0, 1))  # zero by structure (no dissipation)
             signs.append(1)
             continue
         big = np.flatnonzero(np.abs(a) > _TAIL * max(np.max(np.abs(a)), 1e-300))
@@ -226,7 +245,7 @@ def lattice_stability(w, phi_value):
         degree = max(degree, n_eff + cnd.zero_order - 1)
         f = CosinePolynomial(a[: n_eff + 1]).with_zero_at_origin()
         probe = theta[:: max(1, G // 4096)]
-        scale = float(np.max(np.abs(f(probe) / probe ** 2)))
+        scale = float(np.max(np.abs(f(probe) / probe**2)))
         if not scale > 0:
             results.append((cnd.name, 0.0, 0.0, 1))
             signs.append(1)
@@ -277,14 +296,21 @@ class ContinuumStability(NamedTuple):
     certified: bool
 
     def to_dict(self):
-        return {"verdict": self.verdict, "long_wave": self.long_wave, "bands": [list(b) for b in self.bands],
-                "max_growth": self.max_growth, "K_at_max_growth": self.K_at_max_growth,
-                "K_resolved": self.K_resolved, "K_sampled": self.K_sampled, "certified": self.certified}
+        return {
+            "verdict": self.verdict,
+            "long_wave": self.long_wave,
+            "bands": [list(b) for b in self.bands],
+            "max_growth": self.max_growth,
+            "K_at_max_growth": self.K_at_max_growth,
+            "K_resolved": self.K_resolved,
+            "K_sampled": self.K_sampled,
+            "certified": self.certified,
+        }
 
 
 def _relative_growth(w, kappa):
     Kv = 2 * np.pi / kappa
-    return np.asarray(w.continuum_growth(Kv)) / kappa          # Im omega / (c k) = growth h/c over k h
+    return np.asarray(w.continuum_growth(Kv)) / kappa  # Im omega / (c k) = growth h/c over k h
 
 
 def continuum_stability(w):
@@ -294,10 +320,15 @@ def continuum_stability(w):
     long_wave = w.long_wave_stability()[0]
     nu_max = max([t.nu for blk in w.blocks for t in blk.concrete.sums[0].terms] + [1])
     k_res = 2 * math.pi / K_RESOLVED
-    kappa = np.unique(np.concatenate([
-        np.geomspace(2 * math.pi / validate.K_MAX, 1.0, 400),
-        np.arange(1.0, k_res, math.pi / (16 * nu_max)),
-        np.geomspace(k_res, 2 * math.pi / K_SAMPLED, 400)]))
+    kappa = np.unique(
+        np.concatenate(
+            [
+                np.geomspace(2 * math.pi / validate.K_MAX, 1.0, 400),
+                np.arange(1.0, k_res, math.pi / (16 * nu_max)),
+                np.geomspace(k_res, 2 * math.pi / K_SAMPLED, 400),
+            ]
+        )
+    )
     g = _relative_growth(w, kappa)
     growing = g > GROWTH_TOLERANCE
     if not growing.any():
@@ -327,7 +358,7 @@ def continuum_stability(w):
             j += 1
         lo = bisect(kappa[i], kappa[i - 1]) if i > 0 else kappa[i]
         hi = bisect(kappa[j], kappa[j + 1]) if j + 1 < kappa.size else kappa[j]
-        bands.append((2 * math.pi / hi, 2 * math.pi / lo))            # in K, ascending
+        bands.append((2 * math.pi / hi, 2 * math.pi / lo))  # in K, ascending
         i = j + 1
     # the largest growth rate (in c/h, not relative): golden sections around the best sample
     rate = g * kappa
@@ -348,22 +379,27 @@ def continuum_stability(w):
     if g_best < rate[best]:
         k_best, g_best = float(kappa[best]), float(rate[best])
     certified = _confirm_growth(w, 2 * math.pi / k_best)
-    return ContinuumStability("unstable", long_wave, tuple(bands), g_best, 2 * math.pi / k_best, K_RESOLVED,
-                              K_SAMPLED, certified)
+    return ContinuumStability(
+        "unstable", long_wave, tuple(bands), g_best, 2 * math.pi / k_best, K_RESOLVED, K_SAMPLED, certified
+    )
 
 
 def _confirm_growth(w, Kv, dps=50):
     """Whether a mode of the continuum relation grows at ``K`` by the 50-digit blocks (their
     continuum integrals from high-precision moments or quadrature) and mpmath roots."""
     import mpmath
+
     try:
         with mpmath.workdps(dps + 15):
             Y = [blk.continuum_mp(Kv) for blk in w.blocks]
             kk = 2 * mpmath.pi / mpmath.mpf(Kv)
             args = (kk, *Y, *[y - 1 for y in Y])
             a = [mpmath.mpc(f(*args)) for f in w._a_mp]
-            roots = mpmath.polyroots(list(reversed(a[w._zero_low:])), maxsteps=400, extraprec=4 * dps) \
-                if len(a) - w._zero_low > 1 else []
+            roots = (
+                mpmath.polyroots(list(reversed(a[w._zero_low :])), maxsteps=400, extraprec=4 * dps)
+                if len(a) - w._zero_low > 1
+                else []
+            )
             return bool(roots) and max(mpmath.im(r) for r in roots) > mpmath.mpf(GROWTH_TOLERANCE) / 10
-    except Exception:                    # no high-precision continuum for this block: not confirmed
+    except Exception:  # no high-precision continuum for this block: not confirmed
         return False

@@ -43,6 +43,7 @@ from typing import NamedTuple
 import numpy as np
 import sympy as sp
 
+from ..core.values import concise_repr, deprecated
 from ..core import cache, validate
 from ..core.errors import DomainError
 from ..core.geometry import lattice_of
@@ -53,9 +54,23 @@ from ..numeric.trigpoly import LatticePolynomial, exact_sign
 from .dispersion import dispersion
 
 __all__ = [
-    "TOLERANCE", "REFERENCE_PHI", "N_SCAN", "Margin", "PhiVerdict", "stability_margin", "verdict_at",
-    "max_eigen_coefficient", "fastest_wave", "dt_coefficient", "continuum_condition", "continuum_margin",
-    "nonnegative_by_structure", "Stability", "analyse_stability", "stability_lookup", "describe_pattern",
+    "TOLERANCE",
+    "REFERENCE_PHI",
+    "N_SCAN",
+    "Margin",
+    "PhiVerdict",
+    "stability_margin",
+    "verdict_at",
+    "max_eigen_coefficient",
+    "fastest_wave",
+    "dt_coefficient",
+    "continuum_condition",
+    "continuum_margin",
+    "nonnegative_by_structure",
+    "Stability",
+    "analyse_stability",
+    "stability_lookup",
+    "describe_pattern",
     "STABILITY_DEPEND",
 ]
 
@@ -76,15 +91,26 @@ PHI_SCAN_MIN = 1.0 / N_SCAN
 #: fails (certified) and a spacing within EDGE_RTOL of it beyond the interval passes.
 EDGE_RTOL = 1e-3
 
-STABILITY_DEPEND = ("symsph.analysis.stability", "symsph.numeric.trigpoly", "symsph.derivation.asymptotics",
-                    "symsph.derivation.lattice", "symsph.definitions.kernels", "symsph.definitions.schemes",
-                    "symsph.definitions._integrals", "symsph.core.geometry", "symsph.core.integrators",
-                    "symsph.numeric.evaluator", "symsph.numeric.native", "numeric/_kernels.c")
+STABILITY_DEPEND = (
+    "symsph.analysis.stability",
+    "symsph.numeric.trigpoly",
+    "symsph.derivation.asymptotics",
+    "symsph.derivation.lattice",
+    "symsph.definitions.kernels",
+    "symsph.definitions.schemes",
+    "symsph.definitions._integrals",
+    "symsph.core.geometry",
+    "symsph.core.integrators",
+    "symsph.numeric.evaluator",
+    "symsph.numeric.native",
+    "numeric/_kernels.c",
+)
 
 
 class Margin(NamedTuple):
     """Minimum of ``M`` over resolvable ``K`` (including ``K -> oo``), where it is attained
     (``inf``: the long-wave limit), and whether its sign is certified."""
+
     M_min: np.ndarray | float
     K_at_min: np.ndarray | float
     certified: np.ndarray | bool
@@ -92,12 +118,13 @@ class Margin(NamedTuple):
 
 class PhiVerdict(NamedTuple):
     """Everything the scan records at one spacing."""
+
     phi: float
     M_min: float
     K_at_min: float
-    sign: int                # +1 certified stable, -1 certified unstable, 0 undecided
-    M_long: float            # K -> oo limit of M
-    M_nyquist: float         # M at the shortest wave, k dx = pi
+    sign: int  # +1 certified stable, -1 certified unstable, 0 undecided
+    M_long: float  # K -> oo limit of M
+    M_nyquist: float  # M at the shortest wave, k dx = pi
 
 
 @functools.lru_cache(maxsize=None)
@@ -145,19 +172,20 @@ def _verdict(sch, kern, ph, refine=1, edge="exclude"):
     if _structural(sch):
         # M = L_0^2 >= 0 by structure: only the Nyquist value and the long-wave limit are needed
         f_pi, M_long = lp.endpoint_values(ph, edge)
-        M_nyq = f_pi / math.pi ** 2
+        M_nyq = f_pi / math.pi**2
         return PhiVerdict(ph, min(max(M_nyq, 0.0), M_long), 2 * ph, 1, M_long, M_nyq)
     f = lp.cosine(ph, edge)
     zero_origin, origin_sign = lp.zero_at_origin, None
     # (the exact path is for polynomial kernels, which vanish at the edge: edge makes no difference)
     if not zero_origin and lp.exact_capable:
-        sign0 = exact_sign(lp.exact_value(ph, "zero"))   # f(0): a lattice moment, often exactly 0
+        sign0 = exact_sign(lp.exact_value(ph, "zero"))  # f(0): a lattice moment, often exactly 0
         if sign0 == 0:
             f, zero_origin = f.with_zero_at_origin(), True
         else:
             origin_sign = sign0
-    res = f.minimum_of_ratio(zero_origin, TOLERANCE, 2 * math.pi * ph / validate.K_MAX, refine=refine,
-                             origin_sign=origin_sign)
+    res = f.minimum_of_ratio(
+        zero_origin, TOLERANCE, 2 * math.pi * ph / validate.K_MAX, refine=refine, origin_sign=origin_sign
+    )
     K_at = math.inf if res.theta == 0 else 2 * math.pi * ph / res.theta
     return PhiVerdict(ph, res.M_min, K_at, res.sign, res.M_long, res.M_nyquist)
 
@@ -207,7 +235,7 @@ def fastest_wave(scheme, kernel, phi, edge="exclude"):
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     ph = float(validate.spacing(phi))
     fmax, theta, _ = _lattice_polynomial(sch, kern).cosine(ph, validate.edge(edge)).maximum()
-    return max(fmax, 0.0) / ph ** 2, (math.inf if theta == 0 else 2 * math.pi * ph / theta)
+    return max(fmax, 0.0) / ph**2, (math.inf if theta == 0 else 2 * math.pi * ph / theta)
 
 
 def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False, edge="exclude"):
@@ -232,9 +260,11 @@ def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False, edge
         for ph in np.atleast_1d(arr).ravel():
             v = _verdict(sch, kern, float(ph), edge=edge)
             if v.sign < 0:
-                raise DomainError(f"{sch.name} x {kern.name} is unstable at phi = {ph:g} (M = {v.M_min:.3g} at "
-                                  f"K = {v.K_at_min:.4g}): no time step is stable; pass allow_unstable=True "
-                                  "for the spectral-radius coefficient anyway")
+                raise DomainError(
+                    f"{sch.name} x {kern.name} is unstable at phi = {ph:g} (M = {v.M_min:.3g} at "
+                    f"K = {v.K_at_min:.4g}): no time step is stable; pass allow_unstable=True "
+                    "for the spectral-radius coefficient anyway"
+                )
     rho = np.asarray(max_eigen_coefficient(sch, kern, arr, edge), dtype=float)
     with np.errstate(divide="ignore"):
         C = np.where(rho > 0, REAL_AXIS_LIMIT[method] / np.where(rho > 0, rho, 1.0), np.inf)
@@ -244,11 +274,12 @@ def dt_coefficient(scheme, kernel, phi, method="rk4", allow_unstable=False, edge
 # ---- the continuum condition --------------------------------------------------------
 _CONTINUUM = {
     "difference": ("Fourier transform", r"\hat W(\kappa) = 2\int_0^1 w(q)\cos(\kappa q)\,dq \ge 0"),
-    "direct": ("Fourier transform (plus edge terms in w(1), w'(1))",
-               r"\hat W(\kappa) + \text{edge terms} \ge 0"),
+    "direct": ("Fourier transform (plus edge terms in w(1), w'(1))", r"\hat W(\kappa) + \text{edge terms} \ge 0"),
     "nested": ("square of the Fourier transform (always >= 0)", r"\hat W(\kappa)^2 \ge 0"),
-    "brookshaw": ("cosine transform of -w'(q)/q",
-                  r"\frac{4}{\kappa^2}\int_0^1 (1-\cos\kappa q)\,\frac{-w'(q)}{q}\,dq \ge 0"),
+    "brookshaw": (
+        "cosine transform of -w'(q)/q",
+        r"\frac{4}{\kappa^2}\int_0^1 (1-\cos\kappa q)\,\frac{-w'(q)}{q}\,dq \ge 0",
+    ),
 }
 
 
@@ -320,43 +351,54 @@ def describe_pattern(unstable, n_max, moduli=(1, 2, 3, 4, 5, 6, 8, 10, 12)):
         shown = ", ".join(map(str, bad[:16]))
         return f"N = {shown}" + (f" and {len(bad) - 16} more" if len(bad) > 16 else "")
     m, start, res = best
-    start = min(n for n in bad if n >= start)          # the first failing N of the pattern
+    start = min(n for n in bad if n >= start)  # the first failing N of the pattern
     cls = "every N" if m == 1 else "every N = " + ", ".join(map(str, res)) + f" (mod {m})"
     text = f"{cls} from N = {start} to {n_max}"
     below = [n for n in bad if n < start]
     if below:
-        text += "; below that N = " + ", ".join(map(str, below[:16])) + \
-            (f" and {len(below) - 16} more" if len(below) > 16 else "")
+        text += (
+            "; below that N = "
+            + ", ".join(map(str, below[:16]))
+            + (f" and {len(below) - 16} more" if len(below) > 16 else "")
+        )
     return text
 
 
 @dataclass(frozen=True)
 class Stability:
     """The stability verdict of one (scheme, kernel) as plain data."""
+
+    __repr__ = concise_repr
     scheme: str
     kernel: str
-    stable: bool                    # M >= -TOLERANCE at every resolvable K for every scanned phi
-    failing_phi_intervals: list     # [[phi_lo, phi_hi], ...]: ends bracketed to EDGE_RTOL relative;
-                                    # an unstable integer 1/phi whose failure does not reach
-                                    # EDGE_RTOL away is a degenerate interval [1/N, 1/N]
+    stable: bool  # M >= -TOLERANCE at every resolvable K for every scanned phi
+    failing_phi_intervals: list  # [[phi_lo, phi_hi], ...]: ends bracketed to EDGE_RTOL relative;
+    # an unstable integer 1/phi whose failure does not reach
+    # EDGE_RTOL away is a degenerate interval [1/N, 1/N]
     continuum_stable: bool
     continuum_min_M0: float
     continuum_transform: str
-    N_scanned: int                  # every integer 1/phi up to this
-    unstable_N: list                # the integer 1/phi that fail (certified)
-    undecided_N: list               # rounding leaves these undecided
-    unstable_pattern: str           # the pattern of unstable_N in words
-    M_min_by_N: list                # min_K M for N = 1 .. N_scanned
-    M_nyquist_by_N: list            # M at k dx = pi for N = 1 .. N_scanned (damping of the shortest wave)
-    phi_scan_min: float             # smallest phi scanned (below it only the continuum is known)
-    phi_scanned: int                # spacings scanned in all (integer and not)
-    phi_certified: int              # of which the sign was certified
-    dt_coefficient_phi: float       # the reference phi of dt_coefficient
-    dt_coefficient: dict | None     # {method: C}, dt_max = C h^2 / A^2; None where unstable there
+    N_scanned: int  # every integer 1/phi up to this
+    unstable_N: list  # the integer 1/phi that fail (certified)
+    undecided_N: list  # rounding leaves these undecided
+    unstable_pattern: str  # the pattern of unstable_N in words
+    M_min_by_N: list  # min_K M for N = 1 .. N_scanned
+    M_nyquist_by_N: list  # M at k dx = pi for N = 1 .. N_scanned (damping of the shortest wave)
+    phi_scan_min: float  # smallest phi scanned (below it only the continuum is known)
+    phi_scanned: int  # spacings scanned in all (integer and not)
+    phi_certified: int  # of which the sign was certified
+    dt_coefficient_phi: float  # the reference phi of dt_coefficient
+    dt_coefficient: dict | None  # {method: C}, dt_max = C h^2 / A^2; None where unstable there
     margin_at_reference_phi: float
     nyquist_M_at_reference_phi: float
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("Stability.as_record()", "Stability.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
+        """Plain JSON data: every field, named."""
         rec = asdict(self)
         if rec["dt_coefficient"] is not None:
             rec["dt_coefficient"] = {k: (None if math.isinf(v) else v) for k, v in rec["dt_coefficient"].items()}
@@ -383,9 +425,13 @@ def analyse_stability(scheme, kernel, reference_phi=REFERENCE_PHI, progress=None
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     reference_phi = float(validate.spacing(reference_phi))
     edge = validate.edge(edge)
-    return cache.cached("stability", _parts(sch, kern, reference_phi, edge),
-                        lambda: _analyse(sch, kern, reference_phi, progress, edge), depends=STABILITY_DEPEND,
-                        label=f"stability:{sch.name}/{kern.name}")
+    return cache.cached(
+        "stability",
+        _parts(sch, kern, reference_phi, edge),
+        lambda: _analyse(sch, kern, reference_phi, progress, edge),
+        depends=STABILITY_DEPEND,
+        label=f"stability:{sch.name}/{kern.name}",
+    )
 
 
 def _analyse(sch, kern, reference_phi, progress=None, edge="exclude"):
@@ -457,8 +503,24 @@ def _analyse(sch, kern, reference_phi, progress=None, edge="exclude"):
         rho = max_eigen_coefficient(sch, kern, reference_phi, edge)
         dt = {m: (REAL_AXIS_LIMIT[m] / rho if rho > 0 else math.inf) for m in REAL_AXIS_LIMIT}
     return Stability(
-        sch.name, kern.name, not intervals, intervals, cont >= -TOLERANCE, cont, continuum_condition(sch)[0],
-        N_SCAN, unstable_N, undecided_N, describe_pattern(unstable_N, N_SCAN),
-        [v.M_min for v in by_N], [v.M_nyquist for v in by_N],
-        PHI_SCAN_MIN, int(phis.size), int(np.count_nonzero(signs != 0)),
-        reference_phi, dt, ref.M_min, ref.M_nyquist)
+        sch.name,
+        kern.name,
+        not intervals,
+        intervals,
+        cont >= -TOLERANCE,
+        cont,
+        continuum_condition(sch)[0],
+        N_SCAN,
+        unstable_N,
+        undecided_N,
+        describe_pattern(unstable_N, N_SCAN),
+        [v.M_min for v in by_N],
+        [v.M_nyquist for v in by_N],
+        PHI_SCAN_MIN,
+        int(phis.size),
+        int(np.count_nonzero(signs != 0)),
+        reference_phi,
+        dt,
+        ref.M_min,
+        ref.M_nyquist,
+    )

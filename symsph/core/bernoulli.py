@@ -37,7 +37,7 @@ def polynomial(n, x):
     numbers(n)
     B = _NUMBERS
     total, power = Fraction(0), Fraction(1)
-    for k in range(n, -1, -1):          # Horner-free: powers of x built upwards
+    for k in range(n, -1, -1):  # Horner-free: powers of x built upwards
         total += comb(n, k) * B[k] * power
         power *= x
     return total

@@ -32,9 +32,25 @@ from pathlib import Path
 
 from .errors import SymsphError
 
-__all__ = ["cached", "lookup", "store", "ledger", "note", "cache_dir", "set_cache_dir", "set_enabled", "enabled",
-           "clear_cache", "prune", "info", "content_key", "source_fingerprint", "CacheWarning",
-           "MARKER", "DEFAULT_MAX_MB"]
+__all__ = [
+    "cached",
+    "lookup",
+    "store",
+    "ledger",
+    "note",
+    "cache_dir",
+    "set_cache_dir",
+    "set_enabled",
+    "enabled",
+    "clear_cache",
+    "prune",
+    "info",
+    "content_key",
+    "source_fingerprint",
+    "CacheWarning",
+    "MARKER",
+    "DEFAULT_MAX_MB",
+]
 
 _MAGIC = b"symsph-cache-v2\n"
 MARKER = "SYMSPH-CACHE"
@@ -59,6 +75,7 @@ def source_fingerprint(modules):
     key = tuple(modules)
     if key not in _fingerprints:
         import sympy
+
         h = hashlib.sha256(sympy.__version__.encode())
         for name in sorted(key):
             if "/" in name:
@@ -113,7 +130,7 @@ def _max_bytes():
         mb = float(text) if text else DEFAULT_MAX_MB
     except ValueError:
         raise SymsphError(f"$SYMSPH_CACHE_MAX_MB must be a number, got {text!r}") from None
-    return mb * 2 ** 20
+    return mb * 2**20
 
 
 def _is_cache_folder(root):
@@ -126,17 +143,22 @@ def _is_cache_folder(root):
         return True
     children = list(root.iterdir())
     # empty, or a cache written before the marker existed: only key-shaped entries
-    return all(c.is_dir() and re.fullmatch(r"[0-9a-f]{2}", c.name)
-               and all(_ENTRY.match(f.name) or f.name.startswith(".tmp-") for f in c.iterdir())
-               for c in children)
+    return all(
+        c.is_dir()
+        and re.fullmatch(r"[0-9a-f]{2}", c.name)
+        and all(_ENTRY.match(f.name) or f.name.startswith(".tmp-") for f in c.iterdir())
+        for c in children
+    )
 
 
 def _require_cache_folder(root):
     if root in _checked_dirs:
         return
     if not _is_cache_folder(root):
-        raise SymsphError(f"{str(root)!r} is not a symsph cache (no {MARKER} marker and not empty); "
-                          "choose a new or empty folder for --cache-dir / $SYMSPH_CACHE_DIR")
+        raise SymsphError(
+            f"{str(root)!r} is not a symsph cache (no {MARKER} marker and not empty); "
+            "choose a new or empty folder for --cache-dir / $SYMSPH_CACHE_DIR"
+        )
     _checked_dirs.add(root)
 
 
@@ -161,22 +183,23 @@ def _read(key):
         if not blob.startswith(_MAGIC):
             raise ValueError("bad header")
         end = blob.index(b"\n", len(_MAGIC))
-        digest, payload = blob[end + 1:end + 65], blob[end + 65:]
+        digest, payload = blob[end + 1 : end + 65], blob[end + 65 :]
         if hashlib.sha256(payload).hexdigest().encode() != digest:
             raise ValueError("checksum mismatch (truncated or corrupted)")
         value = pickle.loads(payload)
     except Exception as exc:  # any unreadable entry is recomputed
         if key not in _reported:
             _reported.add(key)
-            warnings.warn(f"symsph cache entry {path} is unreadable ({exc}); recomputing it",
-                          CacheWarning, stacklevel=3)
+            warnings.warn(
+                f"symsph cache entry {path} is unreadable ({exc}); recomputing it", CacheWarning, stacklevel=3
+            )
         try:
             path.unlink()
         except OSError:
             pass
         return False, None
     try:
-        os.utime(path)          # least-recently-used order for pruning
+        os.utime(path)  # least-recently-used order for pruning
     except OSError:
         pass
     return True, value
@@ -334,9 +357,14 @@ def info():
             step = "?"
         count, total = steps.get(step, (0, 0))
         steps[step] = (count + 1, total + size)
-    return {"folder": str(root), "is_cache": (root / MARKER).is_file(), "entries": len(entries),
-            "bytes": sum(s for _, s, _ in entries), "max_bytes": _max_bytes(),
-            "steps": {k: {"entries": c, "bytes": b} for k, (c, b) in sorted(steps.items())}}
+    return {
+        "folder": str(root),
+        "is_cache": (root / MARKER).is_file(),
+        "entries": len(entries),
+        "bytes": sum(s for _, s, _ in entries),
+        "max_bytes": _max_bytes(),
+        "steps": {k: {"entries": c, "bytes": b} for k, (c, b) in sorted(steps.items())},
+    }
 
 
 def clear_cache(memory=True, disk=True):
@@ -365,7 +393,7 @@ def clear_cache(memory=True, disk=True):
         for sub in root.iterdir():
             if sub.is_dir() and re.fullmatch(r"[0-9a-f]{2}", sub.name):
                 try:
-                    sub.rmdir()          # only when empty
+                    sub.rmdir()  # only when empty
                 except OSError:
                     pass
         return removed

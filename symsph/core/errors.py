@@ -5,8 +5,9 @@ Every error a user can provoke with bad input is a :class:`SymsphError`
 print that line and exit non-zero instead of showing a traceback.
 """
 
-__all__ = ["SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError",
-           "ResourceError"]
+import difflib
+
+__all__ = ["SymsphError", "UnknownNameError", "KernelError", "SchemeError", "DomainError", "ResourceError"]
 
 
 class SymsphError(ValueError):
@@ -18,7 +19,9 @@ class UnknownNameError(SymsphError, KeyError):
 
     def __init__(self, kind, name, valid):
         self.kind, self.name, self.valid = kind, name, tuple(valid)
-        super().__init__(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(map(str, self.valid))}")
+        close = difflib.get_close_matches(str(name), [str(v) for v in self.valid], n=1, cutoff=0.6)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        super().__init__(f"unknown {kind} {name!r}{hint}; valid {kind}s: {', '.join(map(str, self.valid))}")
 
     def __str__(self):  # KeyError would otherwise quote the message
         return self.args[0]

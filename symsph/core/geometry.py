@@ -27,8 +27,17 @@ from typing import NamedTuple
 import numpy as np
 import sympy as sp
 
-__all__ = ["SNAP_ULPS", "Lattice", "lattice_of", "lattices", "offset", "offsets", "exact_phi",
-           "snap_to_points", "interacting_neighbours"]
+__all__ = [
+    "SNAP_ULPS",
+    "Lattice",
+    "lattice_of",
+    "lattices",
+    "offset",
+    "offsets",
+    "exact_phi",
+    "snap_to_points",
+    "interacting_neighbours",
+]
 
 #: A float within this many ulps of a lattice point or breakpoint lies on it.
 SNAP_ULPS = 8

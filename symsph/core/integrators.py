@@ -22,8 +22,18 @@ import numpy as np
 
 from .errors import UnknownNameError
 
-__all__ = ["AMPLIFICATION", "METHODS", "REAL_AXIS_LIMIT", "IMAGINARY_AXIS_LIMIT", "amplification",
-           "max_stable_step", "invert_amplification", "invert_real_amplification", "invert_increment", "method"]
+__all__ = [
+    "AMPLIFICATION",
+    "METHODS",
+    "REAL_AXIS_LIMIT",
+    "IMAGINARY_AXIS_LIMIT",
+    "amplification",
+    "max_stable_step",
+    "invert_amplification",
+    "invert_real_amplification",
+    "invert_increment",
+    "method",
+]
 
 #: ``R(z)`` coefficients from the constant term up.
 AMPLIFICATION = {"euler": (1.0, 1.0), "rk2": (1.0, 1.0, 1 / 2), "rk4": (1.0, 1.0, 1 / 2, 1 / 6, 1 / 24)}
@@ -52,11 +62,11 @@ def _ray_limit(coeffs, direction):
     ``|R(t d)|^2 - 1`` is a real polynomial in ``t`` with a root at 0; the limit is its
     smallest positive root where it turns positive (0 when it is positive right away).
     """
-    p = np.polynomial.Polynomial([c * direction ** k for k, c in enumerate(coeffs)])
+    p = np.polynomial.Polynomial([c * direction**k for k, c in enumerate(coeffs)])
     pc = np.polynomial.Polynomial([complex(c).conjugate() for c in p.coef])
     q = (p * pc).coef.real
     q[0] -= 1.0
-    q[np.abs(q) < 1e-14 * np.max(np.abs(q))] = 0.0     # rounding of the exact cancellations
+    q[np.abs(q) < 1e-14 * np.max(np.abs(q))] = 0.0  # rounding of the exact cancellations
     poly = np.polynomial.Polynomial(q).trim(tol=1e-300)
     roots = sorted(r.real for r in poly.roots() if abs(r.imag) <= 1e-9 * max(1.0, abs(r)) and r.real > 1e-9)
     # sign just after t = 0: the first nonzero coefficient beyond the constant
@@ -96,7 +106,7 @@ def max_stable_step(eigenvalues, name):
 def _newton(coeffs, target, z):
     """Newton on ``R(z) - 1 = target`` from ``z`` (``R - 1`` has no constant: no cancellation)."""
     for _ in range(80):
-        f = sum(c * z ** k for k, c in enumerate(coeffs) if k) - target
+        f = sum(c * z**k for k, c in enumerate(coeffs) if k) - target
         df = sum(k * c * z ** (k - 1) for k, c in enumerate(coeffs) if k)
         dz = f / df
         z -= dz
@@ -138,5 +148,5 @@ def invert_increment(mu, name):
     coeffs = AMPLIFICATION[method(name)]
     mu = complex(mu)
     # start: log(1 + mu), by its series where 1 + mu would cancel
-    z = sum((-1) ** (n + 1) * mu ** n / n for n in range(1, 12)) if abs(mu) < 1e-3 else cmath.log(1 + mu)
+    z = sum((-1) ** (n + 1) * mu**n / n for n in range(1, 12)) if abs(mu) < 1e-3 else cmath.log(1 + mu)
     return _newton(coeffs, mu, z)

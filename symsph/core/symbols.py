@@ -10,10 +10,10 @@ import sympy as sp
 
 __all__ = ["q", "j", "K", "phi", "N", "kappa", "theta"]
 
-q = sp.Symbol("q", nonnegative=True)          # dimensionless distance |x|/h
+q = sp.Symbol("q", nonnegative=True)  # dimensionless distance |x|/h
 j = sp.Symbol("j", integer=True, positive=True)  # neighbour index
-K = sp.Symbol("K", positive=True)             # wavelength in support radii
-phi = sp.Symbol("phi", positive=True)         # particle spacing in support radii
+K = sp.Symbol("K", positive=True)  # wavelength in support radii
+phi = sp.Symbol("phi", positive=True)  # particle spacing in support radii
 N = sp.Symbol("N", integer=True, positive=True)  # floor(1/phi)
-kappa = sp.Symbol("kappa", positive=True)     # k h = 2 pi / K
-theta = sp.Symbol("theta", positive=True)     # k dx = kappa phi
+kappa = sp.Symbol("kappa", positive=True)  # k h = 2 pi / K
+theta = sp.Symbol("theta", positive=True)  # k dx = kappa phi

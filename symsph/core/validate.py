@@ -31,9 +31,25 @@ import numpy as np
 
 from .errors import DomainError, ResourceError, UnknownNameError
 
-__all__ = ["DomainError", "PHI_MIN", "K_MAX", "PRECISION_RANGE", "real", "integer", "real_array", "resolution",
-           "spacing", "wavelength", "precision", "choice", "memory_budget", "check_memory",
-           "time_budget", "check_time", "worker_count"]
+__all__ = [
+    "DomainError",
+    "PHI_MIN",
+    "K_MAX",
+    "PRECISION_RANGE",
+    "real",
+    "integer",
+    "real_array",
+    "resolution",
+    "spacing",
+    "wavelength",
+    "precision",
+    "choice",
+    "memory_budget",
+    "check_memory",
+    "time_budget",
+    "check_time",
+    "worker_count",
+]
 
 #: Smallest spacing ``phi = dx/h`` the evaluators accept (100 000 neighbours per support radius).
 PHI_MIN = 1e-5
@@ -87,14 +103,16 @@ def real_array(value, name):
     try:
         arr = np.asarray(value)
     except ValueError:
-        raise DomainError(f"{name} must be a real number or a rectangular array of them "
-                          "(got a ragged sequence)") from None
+        raise DomainError(
+            f"{name} must be a real number or a rectangular array of them (got a ragged sequence)"
+        ) from None
     if arr.dtype == object:
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
-            raise DomainError(f"{name} must be a real number or a rectangular array of them, "
-                              f"got {_describe(value)}") from None
+            raise DomainError(
+                f"{name} must be a real number or a rectangular array of them, got {_describe(value)}"
+            ) from None
     if arr.dtype.kind == "b":
         raise DomainError(f"{name} must be real numbers, got booleans")
     if arr.dtype.kind == "c":
@@ -113,12 +131,15 @@ def spacing(phi, name="phi", *, phi_min=PHI_MIN):
     ph = real_array(phi, name)
     bad = (ph <= 0) | (ph > 1)
     if bad.any():
-        raise DomainError(f"{name} = dx/h must lie in (0, 1]; got {name} = {float(ph[bad].flat[0])!r} "
-                          f"({int(bad.sum())} value(s))")
+        raise DomainError(
+            f"{name} = dx/h must lie in (0, 1]; got {name} = {float(ph[bad].flat[0])!r} ({int(bad.sum())} value(s))"
+        )
     bad = ph < phi_min
     if bad.any():
-        raise DomainError(f"{name} = {float(ph[bad].flat[0])!r} is below the validated range {name} >= {phi_min:g} "
-                          f"({int(bad.sum())} value(s))")
+        raise DomainError(
+            f"{name} = {float(ph[bad].flat[0])!r} is below the validated range {name} >= {phi_min:g} "
+            f"({int(bad.sum())} value(s))"
+        )
     return ph
 
 
@@ -130,8 +151,10 @@ def wavelength(K, name="K"):
         raise DomainError(f"{name} = lambda/h must be positive; got {float(Kv[bad].flat[0])!r}")
     bad = Kv > K_MAX
     if bad.any():
-        raise DomainError(f"{name} = {float(Kv[bad].flat[0])!r} is above the validated range {name} <= {K_MAX:g} "
-                          f"({int(bad.sum())} value(s))")
+        raise DomainError(
+            f"{name} = {float(Kv[bad].flat[0])!r} is above the validated range {name} <= {K_MAX:g} "
+            f"({int(bad.sum())} value(s))"
+        )
     return Kv
 
 
@@ -149,8 +172,10 @@ def resolution(K, phi):
     bad = Kv < 2 * ph * (1 - 4 * _EPS)
     if bad.any():
         i = np.flatnonzero(bad.ravel())[0]
-        raise DomainError(f"K = {float(Kv.flat[i])!r} is below the resolvable limit 2*phi = {2 * float(ph.flat[i])!r} "
-                          f"({int(bad.sum())} value(s)); the shortest lattice wave has K = 2 phi")
+        raise DomainError(
+            f"K = {float(Kv.flat[i])!r} is below the resolvable limit 2*phi = {2 * float(ph.flat[i])!r} "
+            f"({int(bad.sum())} value(s)); the shortest lattice wave has K = 2 phi"
+        )
     return Kv, ph
 
 
@@ -201,7 +226,7 @@ def _physical_memory():
     try:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):
-        return 8 * 2 ** 30
+        return 8 * 2**30
 
 
 def memory_budget():
@@ -214,8 +239,10 @@ def check_memory(estimate_bytes, what, hint=""):
     """Refuse work whose estimated memory exceeds :func:`memory_budget` (before it starts)."""
     budget = memory_budget()
     if estimate_bytes > budget:
-        raise ResourceError(f"{what} needs about {_bytes(estimate_bytes)}, above the memory budget of "
-                            f"{_bytes(budget)} ($SYMSPH_MEMORY_BUDGET)" + (f"; {hint}" if hint else ""))
+        raise ResourceError(
+            f"{what} needs about {_bytes(estimate_bytes)}, above the memory budget of "
+            f"{_bytes(budget)} ($SYMSPH_MEMORY_BUDGET)" + (f"; {hint}" if hint else "")
+        )
 
 
 def time_budget():
@@ -227,8 +254,10 @@ def check_time(estimate_seconds, what, hint=""):
     """Refuse work whose estimated run time exceeds :func:`time_budget` (before it starts)."""
     budget = time_budget()
     if estimate_seconds > budget:
-        raise ResourceError(f"{what} would take about {estimate_seconds:.3g} s, above the time budget of "
-                            f"{budget:.3g} s ($SYMSPH_TIME_BUDGET)" + (f"; {hint}" if hint else ""))
+        raise ResourceError(
+            f"{what} would take about {estimate_seconds:.3g} s, above the time budget of "
+            f"{budget:.3g} s ($SYMSPH_TIME_BUDGET)" + (f"; {hint}" if hint else "")
+        )
 
 
 def _bytes(n):

@@ -22,8 +22,8 @@ def _gaussian_moment(n, c, a, b):
         r = sp.sqrt(c)
         return sp.sqrt(sp.pi) / (2 * r) * (sp.erf(r * b) - sp.erf(r * a))
     if n == 1:
-        return (sp.exp(-c * a ** 2) - sp.exp(-c * b ** 2)) / (2 * c)
-    boundary = (a ** (n - 1) * sp.exp(-c * a ** 2) - b ** (n - 1) * sp.exp(-c * b ** 2)) / (2 * c)
+        return (sp.exp(-c * a**2) - sp.exp(-c * b**2)) / (2 * c)
+    boundary = (a ** (n - 1) * sp.exp(-c * a**2) - b ** (n - 1) * sp.exp(-c * b**2)) / (2 * c)
     return boundary + sp.Rational(n - 1) / (2 * c) * _gaussian_moment(n - 2, c, a, b)
 
 
@@ -37,7 +37,7 @@ def _split_gaussian(term):
             poly = sp.Poly(sp.expand(f.args[0]), q) if f.args[0].is_polynomial(q) else None
             if poly is None or poly.degree() != 2 or poly.coeff_monomial(q) != 0:
                 return None
-            c += -poly.coeff_monomial(q ** 2)
+            c += -poly.coeff_monomial(q**2)
             coeff *= sp.exp(poly.coeff_monomial(1))
         else:
             base, e = f.as_base_exp()
@@ -109,6 +109,7 @@ def integral_or_number(expr, a, b, dps=60, exact=True):
     if exact and not any(e.has(q) for e in expr.atoms(sp.exp)):
         return integrate_q(expr, a, b)
     import mpmath
+
     f = sp.lambdify(q, expr, "mpmath")
     a, b = sp.Rational(a), sp.Rational(b)
     with mpmath.workdps(dps + 10):
@@ -184,7 +185,7 @@ def _exp_rational_derivatives(expr, point, m_max):
                         return None
                     g += sign * power * base.args[0]
                 else:
-                    rest *= f ** sign
+                    rest *= f**sign
         g = sp.expand(g)
         parts[g] = parts.get(g, 0) + rest
     values = [sp.Integer(0)] * (m_max + 1)
@@ -218,7 +219,7 @@ def _rational_taylor(expr, point, m_max):
     p = sp.Poly(sp.expand(num.subs(q, point + t)), t).all_coeffs()[::-1]
     d = sp.Poly(sp.expand(den.subs(q, point + t)), t).all_coeffs()[::-1]
     if d[0] == 0:
-        return None            # a pole at the point: let the caller take limits
+        return None  # a pole at the point: let the caller take limits
     series = []
     for k in range(m_max + 1):
         acc = p[k] if k < len(p) else 0
@@ -236,6 +237,7 @@ def numeric_moments(expr, a, b, p_max, dps):
     run with enough guard digits for its growth.  Anything else: mpmath quadrature.
     """
     import mpmath
+
     expr = sp.sympify(expr)
     a, b = sp.Rational(a), sp.Rational(b)
     with mpmath.workdps(dps + 10):
@@ -248,18 +250,17 @@ def numeric_moments(expr, a, b, p_max, dps):
                 for i, c in enumerate(coeffs):
                     if c != 0:
                         n = p + i + 1
-                        total += c * (b ** n - a ** n) / n
+                        total += c * (b**n - a**n) / n
                 out.append(mpmath.mpf(total.p) / total.q if total.is_Rational else mpmath.mpf(sp.N(total, dps + 10)))
             return out
         form = _exp_polynomial_form(expr)
-        if form is not None and all(sp.Poly(g, q).degree() <= 2 and sp.Poly(g, q).coeff_monomial(q) == 0
-                                    for g in form):
-            guard = int(p_max * 0.6) + 20        # the forward recursion loses ~log10(n!/(2c)^(n/2)) digits
+        if form is not None and all(sp.Poly(g, q).degree() <= 2 and sp.Poly(g, q).coeff_monomial(q) == 0 for g in form):
+            guard = int(p_max * 0.6) + 20  # the forward recursion loses ~log10(n!/(2c)^(n/2)) digits
             with mpmath.workdps(dps + 10 + guard):
                 out = [mpmath.mpf(0)] * (p_max + 1)
                 for g, (P, constants) in form.items():
                     poly = sp.Poly(g, q)
-                    c = -poly.coeff_monomial(q ** 2)
+                    c = -poly.coeff_monomial(q**2)
                     shift = mpmath.exp(mpmath.mpf(sp.N(poly.coeff_monomial(1).xreplace(constants), dps + guard + 20)))
                     Pc = [mpmath.mpf(sp.N(v.xreplace(constants), dps + guard + 20)) for v in P.all_coeffs()[::-1]]
                     top = p_max + len(Pc)
@@ -270,7 +271,7 @@ def numeric_moments(expr, a, b, p_max, dps):
                             G[n] = (B2 ** (n + 1) - A2 ** (n + 1)) / (n + 1)
                     else:
                         cm = mpmath.mpf(sp.N(c, dps + guard + 20))
-                        ea, eb = mpmath.exp(-cm * A2 ** 2), mpmath.exp(-cm * B2 ** 2)
+                        ea, eb = mpmath.exp(-cm * A2**2), mpmath.exp(-cm * B2**2)
                         r = mpmath.sqrt(cm)
                         G[0] = mpmath.sqrt(mpmath.pi) / (2 * r) * (mpmath.erf(r * B2) - mpmath.erf(r * A2))
                         if top >= 1:
@@ -281,4 +282,4 @@ def numeric_moments(expr, a, b, p_max, dps):
                         out[p] += shift * sum(Pc[i] * G[p + i] for i in range(len(Pc)) if Pc[i] != 0)
             return [+v for v in out]
         f = sp.lambdify(q, expr, "mpmath")
-        return [mpmath.quad(lambda x, p=p: x ** p * f(x), [A, Bv]) for p in range(p_max + 1)]
+        return [mpmath.quad(lambda x, p=p: x**p * f(x), [A, Bv]) for p in range(p_max + 1)]

@@ -43,8 +43,15 @@ from ._integrals import integrate_q
 from ..core.symbols import q
 
 __all__ = [
-    "Kernel", "Piece", "kernel", "KERNELS", "high_order",
-    "Resolution", "PySPHResolution", "pysph_to_symsph", "symsph_to_pysph",
+    "Kernel",
+    "Piece",
+    "kernel",
+    "KERNELS",
+    "high_order",
+    "Resolution",
+    "PySPHResolution",
+    "pysph_to_symsph",
+    "symsph_to_pysph",
 ]
 
 #: derivative orders checked when looking for the smoothness of a
@@ -76,23 +83,23 @@ def _exact_number(value, what):
         raise KernelError(f"{what} must be a real number, got {value}")
     value = sp.nsimplify(value, rational=True) if value.is_Float else value
     if not value.is_Rational:
-        raise KernelError(f"{what} must be rational (the lattice residues N mod s need exact breakpoints), "
-                          f"got {value}")
+        raise KernelError(f"{what} must be rational (the lattice residues N mod s need exact breakpoints), got {value}")
     return value
 
 
 def _as_expression(expr, name):
     if expr is None or isinstance(expr, (bool, bytes)):
-        raise KernelError(f"kernel {name!r}: give an expression in q, a Piecewise or a list of (start, end, "
-                          f"expression) pieces, got {expr!r}")
+        raise KernelError(
+            f"kernel {name!r}: give an expression in q, a Piecewise or a list of (start, end, "
+            f"expression) pieces, got {expr!r}"
+        )
     try:
         expr = sp.sympify(expr)
     except (sp.SympifyError, TypeError) as exc:
         raise KernelError(f"kernel {name!r}: cannot read expression {expr!r}") from exc
     free = expr.free_symbols
     if len(free) > 1:
-        raise KernelError(f"kernel {name!r}: expression depends on {sorted(map(str, free))}; "
-                          "it must depend on q alone")
+        raise KernelError(f"kernel {name!r}: expression depends on {sorted(map(str, free))}; it must depend on q alone")
     if free:
         expr = expr.subs(next(iter(free)), q)
     if expr.has(sp.Piecewise):
@@ -106,19 +113,26 @@ def _pieces_from_piecewise(expr, name):
     for e, cond in expr.args:
         if cond is sp.true:
             if sp.expand(e) != 0:
-                raise KernelError(f"kernel {name!r}: the kernel must vanish beyond its support radius "
-                                  f"(the Piecewise ends with ({e}, True)); support radius 1 means q < 1")
-            if start < 1:                   # zero from the last condition on (compact support < 1)
+                raise KernelError(
+                    f"kernel {name!r}: the kernel must vanish beyond its support radius "
+                    f"(the Piecewise ends with ({e}, True)); support radius 1 means q < 1"
+                )
+            if start < 1:  # zero from the last condition on (compact support < 1)
                 pieces.append((start, sp.Integer(1), sp.Integer(0)))
                 start = sp.Integer(1)
             break
-        if not isinstance(cond, (sp.StrictLessThan, sp.LessThan)) or cond.lhs.free_symbols != {cond.lhs} \
-                or not cond.rhs.is_number:
+        if (
+            not isinstance(cond, (sp.StrictLessThan, sp.LessThan))
+            or cond.lhs.free_symbols != {cond.lhs}
+            or not cond.rhs.is_number
+        ):
             raise KernelError(f"kernel {name!r}: Piecewise conditions must read 'q < b', got {cond}")
         end = cond.rhs
         if end > 1 and sp.expand(e.subs(cond.lhs, q)) != 0:
-            raise KernelError(f"kernel {name!r} is nonzero up to q = {end}: symsph kernels have support radius "
-                              f"1 (q = |x|/h); rescale the kernel to q -> {end} q (and normalise it)")
+            raise KernelError(
+                f"kernel {name!r} is nonzero up to q = {end}: symsph kernels have support radius "
+                f"1 (q = |x|/h); rescale the kernel to q -> {end} q (and normalise it)"
+            )
         end = min(end, sp.Integer(1))
         if end > start:
             pieces.append((start, end, e.subs(cond.lhs, q)))
@@ -151,22 +165,22 @@ class Kernel:
         by :func:`pysph_to_symsph`.
     """
 
-    def __init__(self, name, pieces, *, description="", normalise=False,
-                 pysph_radius_scale=None, check=True):
+    def __init__(self, name, pieces, *, description="", normalise=False, pysph_radius_scale=None, check=True):
         self.name = str(name)
         self.description = description
         if not isinstance(pieces, (list, tuple)):
             expr = _as_expression(pieces, self.name) if not isinstance(pieces, sp.Piecewise) else pieces
-            pieces = _pieces_from_piecewise(expr, self.name) if isinstance(expr, sp.Piecewise) \
-                else [(0, 1, expr)]
+            pieces = _pieces_from_piecewise(expr, self.name) if isinstance(expr, sp.Piecewise) else [(0, 1, expr)]
         self.pieces = self._read_pieces(pieces)
         if normalise:
             total = self._normalisation()
             if total == 0:
                 raise KernelError(f"kernel {self.name!r} integrates to zero; it cannot be normalised")
             if sp.N(total, 30) < 0:
-                raise KernelError(f"kernel {self.name!r} integrates to {sp.N(total, 6)} < 0; normalise=True "
-                                  "rescales by a positive factor only (flip the sign yourself if you mean it)")
+                raise KernelError(
+                    f"kernel {self.name!r} integrates to {sp.N(total, 6)} < 0; normalise=True "
+                    "rescales by a positive factor only (flip the sign yourself if you mean it)"
+                )
             self.pieces = tuple(Piece(a, b, e / total) for a, b, e in self.pieces)
         self.pysph_radius_scale = pysph_radius_scale
         if check:
@@ -185,15 +199,18 @@ class Kernel:
             a = _exact_number(a, f"kernel {self.name!r}: piece start")
             b = _exact_number(b, f"kernel {self.name!r}: piece end")
             if a != expected:
-                raise KernelError(f"kernel {self.name!r}: pieces must be contiguous from q=0; "
-                                  f"expected a piece starting at {expected}, got {a}")
+                raise KernelError(
+                    f"kernel {self.name!r}: pieces must be contiguous from q=0; "
+                    f"expected a piece starting at {expected}, got {a}"
+                )
             if not b > a:
                 raise KernelError(f"kernel {self.name!r}: piece [{a}, {b}) is empty")
             out.append(Piece(a, b, _as_expression(e, self.name)))
             expected = b
         if expected != 1:
-            raise KernelError(f"kernel {self.name!r}: support must end at q=1 (support radius h); "
-                              f"pieces end at {expected}")
+            raise KernelError(
+                f"kernel {self.name!r}: support must end at q=1 (support radius h); pieces end at {expected}"
+            )
         return tuple(out)
 
     def _normalisation(self):
@@ -231,12 +248,15 @@ class Kernel:
         total = self._normalisation()
         if abs(sp.N(total - 1, 30)) > 1e-12:
             shown = total if self.is_polynomial else sp.N(total, 12)
-            raise KernelError(f"kernel {name!r} is not normalised: int W dx = {shown} (expected 1); "
-                              "pass normalise=True to rescale it")
+            raise KernelError(
+                f"kernel {name!r} is not normalised: int W dx = {shown} (expected 1); pass normalise=True to rescale it"
+            )
         slope = sp.diff(self.pieces[0].expr, q).subs(q, 0)
         if abs(sp.N(slope, 30)) > 1e-12:
-            raise KernelError(f"kernel {name!r}: w'(0) = {sp.N(slope, 6)}; it must vanish "
-                              "(the even kernel must be differentiable at the origin)")
+            raise KernelError(
+                f"kernel {name!r}: w'(0) = {sp.N(slope, 6)}; it must vanish "
+                "(the even kernel must be differentiable at the origin)"
+            )
 
     # ---- exact structure -------------------------------------------------------------
     @property
@@ -258,6 +278,7 @@ class Kernel:
         return _derivative_pieces(self.pieces, n)
 
     def derivative_expression(self, n):
+        """``w^(n)(q)`` as one SymPy ``Piecewise`` over the support (0 outside)."""
         return sp.Piecewise(*[(e, q < b) for _, b, e in self.derivative_pieces(n)], (0, True))
 
     def jump(self, point, n):
@@ -279,8 +300,7 @@ class Kernel:
 
     def smoothness_at(self, point):
         """Largest ``s`` such that the even kernel is ``C^s`` at ``point`` (``inf`` if smooth)."""
-        cap = max(sp.degree(e, q) for _, _, e in self.pieces) + 1 if self.is_polynomial \
-            else SMOOTHNESS_CAP
+        cap = max(sp.degree(e, q) for _, _, e in self.pieces) + 1 if self.is_polynomial else SMOOTHNESS_CAP
         for n in range(cap + 1):
             if abs(sp.N(self.jump(point, n), 30)) > 1e-25:
                 return n - 1
@@ -306,7 +326,7 @@ class Kernel:
         """Exact moment ``int_{-1}^{1} q^n w(q) dq`` (zero for odd ``n``)."""
         if n % 2:
             return sp.Integer(0)
-        total = sum(integrate_q(q ** n * e, a, b) for a, b, e in self.pieces)
+        total = sum(integrate_q(q**n * e, a, b) for a, b, e in self.pieces)
         return sp.nsimplify(2 * total) if self.is_polynomial else sp.expand(2 * total)
 
     @functools.cached_property
@@ -396,7 +416,7 @@ class Kernel:
 
     def __getstate__(self):
         state = dict(self.__dict__)
-        state.pop("_numeric_cache", None)          # lambdified functions are rebuilt on use
+        state.pop("_numeric_cache", None)  # lambdified functions are rebuilt on use
         return state
 
     def __repr__(self):
@@ -411,16 +431,20 @@ class Kernel:
 
 # ---- built-in kernels ------------------------------------------------------------------
 
+
 def _bspline(n):
     """Centred cardinal B-spline ``M_n`` rescaled to support radius 1."""
     x = sp.Symbol("x")
-    knots = [sp.Rational(2 * k - n, n) for k in range(n + 1)]        # in q units
+    knots = [sp.Rational(2 * k - n, n) for k in range(n + 1)]  # in q units
     cuts = sorted({sp.Integer(0)} | {abs(k) for k in knots})
     pieces = []
     for a, b in zip(cuts[:-1], cuts[1:]):
         mid_x = (a + b) / 2 * sp.Rational(n, 2)
-        expr = sum((-1) ** k * sp.binomial(n, k) * (x + sp.Rational(n, 2) - k) ** (n - 1)
-                   for k in range(n + 1) if mid_x + sp.Rational(n, 2) - k > 0) / sp.factorial(n - 1)
+        expr = sum(
+            (-1) ** k * sp.binomial(n, k) * (x + sp.Rational(n, 2) - k) ** (n - 1)
+            for k in range(n + 1)
+            if mid_x + sp.Rational(n, 2) - k > 0
+        ) / sp.factorial(n - 1)
         pieces.append((a, b, sp.expand(sp.Rational(n, 2) * expr.subs(x, sp.Rational(n, 2) * q))))
     return pieces
 
@@ -440,22 +464,30 @@ def high_order(base, name=None, check=True):
         outer = [e for s, t, e in base.pieces if s <= mid < t][0]
         expr = -outer / 3 + (8 * inner[0].subs(q, 2 * q) / 3 if inner else 0)
         pieces.append((a, b, sp.expand(expr)))
-    return Kernel(name or f"{base.name}_ho4", pieces, pysph_radius_scale=base.pysph_radius_scale,
-                  description=f"fourth-order kernel (8 w(2q) - w(q))/3 built from {base.name}",
-                  check=check)
+    return Kernel(
+        name or f"{base.name}_ho4",
+        pieces,
+        pysph_radius_scale=base.pysph_radius_scale,
+        description=f"fourth-order kernel (8 w(2q) - w(q))/3 built from {base.name}",
+        check=check,
+    )
 
 
 def _builtin_definition(name):
     """Constructor arguments of the built-in kernel ``name`` (computed on demand)."""
     wendland = {
         "wendland_c2": ((1 - q) ** 3 * (1 + 3 * q), "Wendland C2, (5/4)(1-q)^3(1+3q)"),
-        "wendland_c4": ((1 - q) ** 5 * (1 + 5 * q + 8 * q ** 2), "Wendland C4, (3/2)(1-q)^5(1+5q+8q^2)"),
-        "wendland_c6": ((1 - q) ** 7 * (1 + 7 * q + 19 * q ** 2 + 21 * q ** 3),
-                        "Wendland C6, (55/32)(1-q)^7(1+7q+19q^2+21q^3)"),
+        "wendland_c4": ((1 - q) ** 5 * (1 + 5 * q + 8 * q**2), "Wendland C4, (3/2)(1-q)^5(1+5q+8q^2)"),
+        "wendland_c6": (
+            (1 - q) ** 7 * (1 + 7 * q + 19 * q**2 + 21 * q**3),
+            "Wendland C6, (55/32)(1-q)^7(1+7q+19q^2+21q^3)",
+        ),
     }
-    splines = {"cubic_spline": (4, 2, "cubic B-spline M4"),
-               "quartic_spline": (5, sp.Rational(5, 2), "quartic B-spline M5"),
-               "quintic_spline": (6, 3, "quintic B-spline M6")}
+    splines = {
+        "cubic_spline": (4, 2, "cubic B-spline M4"),
+        "quartic_spline": (5, sp.Rational(5, 2), "quartic B-spline M5"),
+        "quintic_spline": (6, 3, "quintic B-spline M6"),
+    }
     if name in wendland:
         shape, text = wendland[name]
         return dict(pieces=[(0, 1, _normalised(shape))], pysph_radius_scale=2, description=text)
@@ -463,19 +495,33 @@ def _builtin_definition(name):
         n, scale, text = splines[name]
         return dict(pieces=_bspline(n), pysph_radius_scale=scale, description=text)
     if name == "gaussian":
-        return dict(pieces=[(0, 1, sp.exp(-9 * q ** 2))], normalise=True, pysph_radius_scale=3,
-                    description="Gaussian exp(-(3q)^2) truncated at q = 1 (PySPH's 3h) "
-                                "and renormalised on the truncated support")
+        return dict(
+            pieces=[(0, 1, sp.exp(-9 * q**2))],
+            normalise=True,
+            pysph_radius_scale=3,
+            description="Gaussian exp(-(3q)^2) truncated at q = 1 (PySPH's 3h) "
+            "and renormalised on the truncated support",
+        )
     if name == "super_gaussian":
-        return dict(pieces=[(0, 1, (sp.Rational(3, 2) - 9 * q ** 2) * sp.exp(-9 * q ** 2))],
-                    normalise=True, pysph_radius_scale=3,
-                    description="super-Gaussian (3/2 - (3q)^2) exp(-(3q)^2) truncated at q = 1 "
-                                "and renormalised")
+        return dict(
+            pieces=[(0, 1, (sp.Rational(3, 2) - 9 * q**2) * sp.exp(-9 * q**2))],
+            normalise=True,
+            pysph_radius_scale=3,
+            description="super-Gaussian (3/2 - (3q)^2) exp(-(3q)^2) truncated at q = 1 and renormalised",
+        )
     raise UnknownNameError("kernel", name, KERNELS)
 
 
-_BASE_NAMES = ("wendland_c2", "wendland_c4", "wendland_c6", "cubic_spline", "quartic_spline",
-               "quintic_spline", "gaussian", "super_gaussian")
+_BASE_NAMES = (
+    "wendland_c2",
+    "wendland_c4",
+    "wendland_c6",
+    "cubic_spline",
+    "quartic_spline",
+    "quintic_spline",
+    "gaussian",
+    "super_gaussian",
+)
 _HO4_NAMES = ("wendland_c2_ho4", "wendland_c4_ho4", "cubic_spline_ho4")
 
 #: names of the built-in kernels, in the order tables list them
@@ -516,6 +562,7 @@ def _build(name):
 
 # ---- PySPH conventions -----------------------------------------------------------------
 
+
 class Resolution(NamedTuple):
     """symsph's resolution: ``K = lambda/h`` and ``phi = dx/h`` with ``h`` the support radius."""
 
@@ -548,8 +595,10 @@ def pysph_to_symsph(kern, h_over_dx, wavelength_over_h):
     wavelength_over_h = validate.real(wavelength_over_h, "wavelength_over_h", lo=0, lo_open=True)
     phi = 1.0 / (s * h_over_dx)
     if phi > 1:
-        raise KernelError(f"h/dx = {h_over_dx:g} gives phi = dx/h_support = {phi:.4g} > 1: fewer than one "
-                          f"neighbour per support radius ({s:g} h) on each side")
+        raise KernelError(
+            f"h/dx = {h_over_dx:g} gives phi = dx/h_support = {phi:.4g} > 1: fewer than one "
+            f"neighbour per support radius ({s:g} h) on each side"
+        )
     return Resolution(K=wavelength_over_h / s, phi=phi)
 
 

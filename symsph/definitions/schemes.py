@@ -29,8 +29,23 @@ import sympy as sp
 
 from ..core.errors import SchemeError, UnknownNameError
 
-__all__ = ["u_a", "u_b", "x_ab", "dx", "h", "W", "dW", "NeighbourSum", "Scheme",
-           "scheme", "SCHEMES", "DIRECT", "DIFFERENCE", "NESTED", "BROOKSHAW"]
+__all__ = [
+    "u_a",
+    "u_b",
+    "x_ab",
+    "dx",
+    "h",
+    "W",
+    "dW",
+    "NeighbourSum",
+    "Scheme",
+    "scheme",
+    "SCHEMES",
+    "DIRECT",
+    "DIFFERENCE",
+    "NESTED",
+    "BROOKSHAW",
+]
 
 u_a, u_b = sp.symbols("u_a u_b")
 x_ab = sp.Symbol("x_ab", real=True)
@@ -106,25 +121,33 @@ class Scheme:
 
 
 DIRECT = Scheme(
-    "direct", NeighbourSum(dx * u_b * dW(2), self_term=True),
+    "direct",
+    NeighbourSum(dx * u_b * dW(2), self_term=True),
     description="L_a = sum_b dx u_b W''_ab, self term included",
-    reference="Monaghan (1992); Fatehi & Manzari (2011)")
+    reference="Monaghan (1992); Fatehi & Manzari (2011)",
+)
 
 DIFFERENCE = Scheme(
-    "difference", NeighbourSum(dx * (u_b - u_a) * dW(2)),
+    "difference",
+    NeighbourSum(dx * (u_b - u_a) * dW(2)),
     description="L_a = sum_b dx (u_b - u_a) W''_ab (seed scheme (1))",
-    reference="Stoyanovskaya et al., seed scheme (1)")
+    reference="Stoyanovskaya et al., seed scheme (1)",
+)
 
 _GRADIENT = NeighbourSum(dx * (u_b - u_a) * dW(1))
 NESTED = Scheme(
-    "nested", NeighbourSum(dx * (u_b - u_a) * dW(1), operand=_GRADIENT),
+    "nested",
+    NeighbourSum(dx * (u_b - u_a) * dW(1), operand=_GRADIENT),
     description="g_a = sum_b dx (u_b - u_a) W'_ab; L_a = sum_b dx (g_b - g_a) W'_ab",
-    reference="double summation (SPH gradient of the SPH gradient)")
+    reference="double summation (SPH gradient of the SPH gradient)",
+)
 
 BROOKSHAW = Scheme(
-    "brookshaw", NeighbourSum(2 * dx * (u_a - u_b) * dW(1) / x_ab),
+    "brookshaw",
+    NeighbourSum(2 * dx * (u_a - u_b) * dW(1) / x_ab),
     description="L_a = 2 sum_b dx (u_a - u_b) W'_ab / x_ab (seed scheme (2))",
-    reference="Brookshaw (1985); Cleary & Monaghan (1999)")
+    reference="Brookshaw (1985); Cleary & Monaghan (1999)",
+)
 
 _BUILTIN = {s.name: s for s in (DIRECT, DIFFERENCE, NESTED, BROOKSHAW)}
 

@@ -41,21 +41,52 @@ from ..core.errors import SchemeError, UnknownNameError
 from . import schemes as _schemes
 from .schemes import W, dW, dx, h, x_ab
 
-__all__ = ["v_a", "v_b", "rho_a", "rho_b", "P_a", "P_b", "g_a", "g_b", "m", "c", "beta", "nu", "alpha", "D",
-           "x_ab", "dW", "h", "Term", "Pde", "System", "formulation", "DENSITIES", "PRESSURES", "VISCOSITIES",
-           "SUMMATION_DENSITY", "CONTINUITY", "PARAMETERS", "EFFECTIVE", "SWITCHES", "L_a", "DELTA_SPH_FORMS",
-           "antuono_delta_sph_terms", "RENORMALISATION"]
+__all__ = [
+    "v_a",
+    "v_b",
+    "rho_a",
+    "rho_b",
+    "P_a",
+    "P_b",
+    "g_a",
+    "g_b",
+    "m",
+    "c",
+    "beta",
+    "nu",
+    "alpha",
+    "D",
+    "x_ab",
+    "dW",
+    "h",
+    "Term",
+    "Pde",
+    "System",
+    "formulation",
+    "DENSITIES",
+    "PRESSURES",
+    "VISCOSITIES",
+    "SUMMATION_DENSITY",
+    "CONTINUITY",
+    "PARAMETERS",
+    "EFFECTIVE",
+    "SWITCHES",
+    "L_a",
+    "DELTA_SPH_FORMS",
+    "antuono_delta_sph_terms",
+    "RENORMALISATION",
+]
 
 v_a, v_b = sp.symbols("v_a v_b", real=True)
 rho_a, rho_b = sp.symbols("rho_a rho_b", positive=True)
 P_a, P_b = sp.symbols("P_a P_b", real=True)
-g_a, g_b = sp.symbols("g_a g_b", real=True)        # output of an inner neighbour sum
-m = sp.Symbol("m", positive=True)                  # particle mass (m = rho_0 dx, rho_0 = 1)
-c = sp.Symbol("c", positive=True)                  # sound speed (1 in the results)
-beta = sp.Symbol("beta", nonnegative=True)         # background pressure P_bg / (rho_bg c^2)
-nu = sp.Symbol("nu", nonnegative=True)             # kinematic viscosity / (c h)
-alpha = sp.Symbol("alpha", nonnegative=True)       # Monaghan's artificial-viscosity coefficient
-D = sp.Symbol("D", nonnegative=True)               # density diffusivity / (c h)
+g_a, g_b = sp.symbols("g_a g_b", real=True)  # output of an inner neighbour sum
+m = sp.Symbol("m", positive=True)  # particle mass (m = rho_0 dx, rho_0 = 1)
+c = sp.Symbol("c", positive=True)  # sound speed (1 in the results)
+beta = sp.Symbol("beta", nonnegative=True)  # background pressure P_bg / (rho_bg c^2)
+nu = sp.Symbol("nu", nonnegative=True)  # kinematic viscosity / (c h)
+alpha = sp.Symbol("alpha", nonnegative=True)  # Monaghan's artificial-viscosity coefficient
+D = sp.Symbol("D", nonnegative=True)  # density diffusivity / (c h)
 #: the 1D renormalisation factor of a kernel gradient at particle a,
 #: ``L_a = [sum_b (x_b - x_a) W'_ab V_b]^-1`` (Antuono et al.'s matrix in one dimension)
 L_a = sp.Symbol("L_a", positive=True)
@@ -85,8 +116,12 @@ class Term:
     name: str = ""
 
     def __post_init__(self):
-        summand = _schemes.check_summand(self.summand, _ALLOWED, f"term {self.name or self.summand}",
-                                         "v_a, v_b, rho_a, rho_b, P_a, P_b, x_ab, m, c, h, the parameters and dW(n)")
+        summand = _schemes.check_summand(
+            self.summand,
+            _ALLOWED,
+            f"term {self.name or self.summand}",
+            "v_a, v_b, rho_a, rho_b, P_a, P_b, x_ab, m, c, h, the parameters and dW(n)",
+        )
         object.__setattr__(self, "summand", summand)
         if summand.has(g_a, g_b) and self.operand is None:
             raise SchemeError(f"term {self.name or summand} uses g_a/g_b but has no operand")
@@ -146,17 +181,26 @@ class System:
             raise SchemeError(f"system {self.name!r}: the continuity equation needs at least one term")
         names = [t.name for t in self.momentum + self.continuity]
         if self.pde.nu == EFFECTIVE and self.pde.effective_term not in names:
-            raise SchemeError(f"system {self.name!r}: the PDE's effective viscosity names term "
-                              f"{self.pde.effective_term!r}, which the system does not have")
+            raise SchemeError(
+                f"system {self.name!r}: the PDE's effective viscosity names term "
+                f"{self.pde.effective_term!r}, which the system does not have"
+            )
 
     @functools.cached_property
     def content_key(self):
         """A hash of the declaration, used to key cached derivations."""
+
         def chain(t):
             return [(sp.srepr(s.summand), s.self_term) for s in t.chain]
-        parts = (self.density, [chain(t) for t in self.momentum], [chain(t) for t in self.continuity],
-                 sp.srepr(self.pde.nu) if self.pde.nu != EFFECTIVE else EFFECTIVE, sp.srepr(self.pde.D),
-                 self.pde.effective_term)
+
+        parts = (
+            self.density,
+            [chain(t) for t in self.momentum],
+            [chain(t) for t in self.continuity],
+            sp.srepr(self.pde.nu) if self.pde.nu != EFFECTIVE else EFFECTIVE,
+            sp.srepr(self.pde.D),
+            self.pde.effective_term,
+        )
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:24]
 
     @property
@@ -172,7 +216,7 @@ VISCOSITIES = (None, *_schemes.SCHEMES, "monaghan")
 
 _PRESSURE_TERMS = {
     # -sum_b m (P_a/rho_a^2 + P_b/rho_b^2) W'_ab
-    "symmetric": Term(-m * (P_a / rho_a ** 2 + P_b / rho_b ** 2) * dW(1), name="pressure:symmetric"),
+    "symmetric": Term(-m * (P_a / rho_a**2 + P_b / rho_b**2) * dW(1), name="pressure:symmetric"),
     # -sum_b m (P_b - P_a)/(rho_a rho_b) W'_ab
     "difference": Term(-m * (P_b - P_a) / (rho_a * rho_b) * dW(1), name="pressure:difference"),
 }
@@ -213,7 +257,7 @@ def monaghan_term(hs, eps, switch="averaged"):
         approach = sp.Min(approach, 0)
     elif switch != "off":
         raise UnknownNameError("switch", switch, SWITCHES)
-    mu = hs_len * approach / (x_ab ** 2 + eps * hs_len ** 2)
+    mu = hs_len * approach / (x_ab**2 + eps * hs_len**2)
     Pi = -alpha * c * mu / ((rho_a + rho_b) / 2)
     return Term(-m * Pi * dW(1), name="viscosity:monaghan")
 
@@ -245,8 +289,9 @@ def antuono_delta_sph_terms(eps=0, coefficient=D):
     sum (``D`` by default; a code's ``delta h c0`` in its own ``h``)."""
     eps, D_ = sp.sympify(eps), sp.sympify(coefficient)
     volume = m / rho_b
-    laplacian = Term(D_ * (-2) * (rho_b - rho_a) * x_ab * dW(1) * volume / (x_ab ** 2 + eps * h ** 2),
-                     name="diffusion:antuono-laplacian")
+    laplacian = Term(
+        D_ * (-2) * (rho_b - rho_a) * x_ab * dW(1) * volume / (x_ab**2 + eps * h**2), name="diffusion:antuono-laplacian"
+    )
     gradient = Term(L_a * (rho_b - rho_a) * dW(1) * volume, name="renormalised density gradient")
     correction = Term(-D_ * (g_a + g_b) * dW(1) * volume, operand=gradient, name="diffusion:antuono-gradient")
     return laplacian, correction
@@ -258,8 +303,16 @@ def _rational(value, what, lo=None, lo_open=False, hi=None):
     return sp.nsimplify(value, rational=True) if not isinstance(value, sp.Rational) else value
 
 
-def formulation(density="summation", pressure="symmetric", viscosity=None, diffusion=False, hs=0.5, eps=0.01,
-                switch="averaged", delta_sph="molteni"):
+def formulation(
+    density="summation",
+    pressure="symmetric",
+    viscosity=None,
+    diffusion=False,
+    hs=0.5,
+    eps=0.01,
+    switch="averaged",
+    delta_sph="molteni",
+):
     """The built-in :class:`System` for a choice of density, pressure gradient and
     dissipation.  ``viscosity``: ``None``, one of the Laplacian schemes (physical
     viscosity ``nu L(v)``) or ``"monaghan"`` (artificial viscosity with smoothing length
@@ -297,8 +350,14 @@ def formulation(density="summation", pressure="symmetric", viscosity=None, diffu
             parts.append("delta-sph")
         elif delta_sph == "antuono":
             continuity.extend(antuono_delta_sph_terms())
-            parts.append("antuono-delta-sph")            # a higher-order term: the PDE is inviscid
+            parts.append("antuono-delta-sph")  # a higher-order term: the PDE is inviscid
         else:
             raise UnknownNameError("delta-SPH form", delta_sph, DELTA_SPH_FORMS)
-    return System("/".join(parts), density, tuple(momentum), tuple(continuity),
-                  Pde(pde_nu, pde_D, effective), description=", ".join(parts))
+    return System(
+        "/".join(parts),
+        density,
+        tuple(momentum),
+        tuple(continuity),
+        Pde(pde_nu, pde_D, effective),
+        description=", ".join(parts),
+    )

@@ -39,16 +39,29 @@ import mpmath
 import sympy as sp
 
 from . import lattice
+from ..core.values import deprecated
 from ..core.errors import SchemeError
 from ..definitions.kernels import Kernel
 from .lattice import KernelDerivative
 from ..definitions._integrals import derivatives_at, integral_or_number, integrate_q, numeric_moments
 from ..core.symbols import K, kappa, phi, q
 
-__all__ = ["Term", "ConcreteTerm", "ConcreteSum", "ConcreteMultiplier", "concretise",
-           "trig_derivative", "Orders", "LatticeOrders", "analyse", "lattice_orders", "closed_form", "continuum_transform"]
+__all__ = [
+    "Term",
+    "ConcreteTerm",
+    "ConcreteSum",
+    "ConcreteMultiplier",
+    "concretise",
+    "trig_derivative",
+    "Orders",
+    "LatticeOrders",
+    "analyse",
+    "lattice_orders",
+    "closed_form",
+    "continuum_transform",
+]
 
-_X = sp.Symbol("x")   # fractional lattice offset
+_X = sp.Symbol("x")  # fractional lattice offset
 _Y = sp.Symbol("y")
 
 
@@ -101,8 +114,7 @@ def decompose(F):
             if factor.has(K):
                 cls = _classify_trig(factor)
                 if cls is None or kind != "one":
-                    raise SchemeError(f"lattice integrand term {term} is not of the form "
-                                      "A(K) T(nu 2 pi q/K) r(q)")
+                    raise SchemeError(f"lattice integrand term {term} is not of the form A(K) T(nu 2 pi q/K) r(q)")
                 kind, nu = cls
             else:
                 radial *= factor
@@ -125,7 +137,7 @@ class ConcreteTerm:
     prefactor: sp.Expr
     kind: str
     nu: int
-    pieces: tuple   # ((a, b, r_i(q)), ...)
+    pieces: tuple  # ((a, b, r_i(q)), ...)
 
     @property
     def polynomial(self):
@@ -161,8 +173,7 @@ class ConcreteTerm:
             for i, bp in enumerate(bps):
                 right = derivs[i][0] if i < len(self.pieces) else [0] * (m_max + 1)
                 left = derivs[i - 1][1] if i > 0 else [0] * (m_max + 1)
-                vals = [sp.nsimplify(r - l) if self.polynomial else sp.expand(r - l)
-                        for r, l in zip(right, left)]
+                vals = [sp.nsimplify(r - l) if self.polynomial else sp.expand(r - l) for r, l in zip(right, left)]
                 out[bp] = tuple(vals)
             cache[m_max] = out
         return cache[m_max]
@@ -197,8 +208,7 @@ class ConcreteTerm:
         (see :func:`~symsph.definitions._integrals.integral_or_number`)."""
         cache = self.__dict__.setdefault("_moment_cache", {})
         if p not in cache:
-            cache[p] = sum((integral_or_number(q ** p * r, a, b) for a, b, r in self.pieces if r != 0),
-                           sp.Integer(0))
+            cache[p] = sum((integral_or_number(q**p * r, a, b) for a, b, r in self.pieces if r != 0), sp.Integer(0))
         return cache[p]
 
     def numeric_moments(self, p_max, dps):
@@ -236,7 +246,7 @@ class ConcreteTerm:
 
     def kappa_series(self, order):
         """Taylor series of ``int A T r dq`` in ``kappa`` up to ``kappa**order`` (exact)."""
-        return sp.Add(*[v * kappa ** p for p, v in self.kappa_coefficients(order).items()])
+        return sp.Add(*[v * kappa**p for p, v in self.kappa_coefficients(order).items()])
 
     def continuum_mp(self, Kv):
         """``int A T(nu 2 pi q/K) r dq`` at the working precision, from the Taylor series of
@@ -248,7 +258,7 @@ class ConcreteTerm:
             raise SchemeError("continuum_mp is meant for kappa nu <= 8")
         dps = mpmath.mp.dps
         p_max = 40
-        while p_max < 400 and (y ** p_max / mpmath.factorial(p_max)) > mpmath.mpf(10) ** (-dps - 5):
+        while p_max < 400 and (y**p_max / mpmath.factorial(p_max)) > mpmath.mpf(10) ** (-dps - 5):
             p_max += 20
         moments = self.numeric_moments(p_max, dps + 20)
         total, power = mpmath.mpf(0), mpmath.mpf(1)
@@ -257,7 +267,7 @@ class ConcreteTerm:
             if t:
                 total += t * power * moments[n] / mpmath.factorial(n)
             power *= y
-        return mpmath.mpf(sp.N(c, dps + 5)) * Kv ** s_ * total
+        return mpmath.mpf(sp.N(c, dps + 5)) * Kv**s_ * total
 
 
 def _trig0(kind, n):
@@ -327,8 +337,9 @@ class ConcreteSum:
         """``((a, b, F_i(q, K)), ...)``: the full integrand on each kernel piece."""
         out = []
         for i, (a, b, _) in enumerate(self.terms[0].pieces):
-            expr = sum(t.prefactor * trig_derivative(t.kind, 0, t.nu * 2 * sp.pi * q / K) * t.pieces[i][2]
-                       for t in self.terms)
+            expr = sum(
+                t.prefactor * trig_derivative(t.kind, 0, t.nu * 2 * sp.pi * q / K) * t.pieces[i][2] for t in self.terms
+            )
             out.append((a, b, expr))
         return tuple(out)
 
@@ -382,13 +393,13 @@ def concretise(multiplier, kern: Kernel):
         sums.append(ConcreteSum(tuple(terms)))
     first = kern.pieces[0].expr
     combination = multiplier.combination.replace(
-        lambda e: isinstance(e, KernelDerivative),
-        lambda e: _limit_at(sp.diff(first, q, int(e.args[0])), e.args[1]))
-    return ConcreteMultiplier(multiplier.scheme, kern.name, sp.expand(combination),
-                              multiplier.symbols, tuple(sums))
+        lambda e: isinstance(e, KernelDerivative), lambda e: _limit_at(sp.diff(first, q, int(e.args[0])), e.args[1])
+    )
+    return ConcreteMultiplier(multiplier.scheme, kern.name, sp.expand(combination), multiplier.symbols, tuple(sums))
 
 
 # ---- orders ------------------------------------------------------------------------------
+
 
 def _integer_offsets(bps, residue, modulus):
     """``x_b`` for ``1/phi = N`` with ``N = residue (mod modulus)``."""
@@ -433,8 +444,9 @@ class _Expansion:
             return self.c_sym(i, k)
         key = (i, b, k)
         if key not in self._power:
-            self._power[key] = sp.expand(sum(self._power_coefficient(i, b - 1, m) * self.c_sym(i, k - m)
-                                             for m in range(k + 1)))
+            self._power[key] = sp.expand(
+                sum(self._power_coefficient(i, b - 1, m) * self.c_sym(i, k - m) for m in range(k + 1))
+            )
         return self._power[key]
 
     def _product_coefficient(self, powers, k):
@@ -443,8 +455,9 @@ class _Expansion:
         if not active:
             return sp.Integer(1 if k == 0 else 0)
         (i, b), rest = active[0], [p if j != active[0][0] else 0 for j, p in enumerate(powers)]
-        return sp.expand(sum(self._power_coefficient(i, b, m) * self._product_coefficient(rest, k - m)
-                             for m in range(k + 1)))
+        return sp.expand(
+            sum(self._power_coefficient(i, b, m) * self._product_coefficient(rest, k - m) for m in range(k + 1))
+        )
 
     def coefficient_placeholders(self, k):
         """``C_k`` as a polynomial in ``I_i`` and ``c_{i,k}``."""
@@ -547,7 +560,7 @@ class Orders:
     ``order_phi_by_residue`` and ``leading_term_by_residue`` are keyed by ``N mod
     residue_modulus`` (integers).  ``condition`` is the quantity that must tend to 0
     for convergence (``None`` when unconditional or divergent); :attr:`verdict` says
-    it in words.  :meth:`as_record` renders everything as JSON-ready strings.
+    it in words.  :meth:`to_dict` renders everything as JSON-ready strings.
     """
 
     scheme: str
@@ -589,28 +602,44 @@ class Orders:
         return "does not converge"
 
     def as_record(self):
+        """Deprecated: :meth:`to_dict`."""
+        deprecated("Orders.as_record()", "Orders.to_dict()")
+        return self.to_dict()
+
+    def to_dict(self):
         """JSON-ready record (exact expressions as strings; LaTeX alongside)."""
+
         def plain(v):
             if isinstance(v, float) and math.isinf(v):
                 return "inf"
             return v
+
         return {
-            "scheme": self.scheme, "kernel": self.kernel, "order_phi": self.order_phi,
+            "scheme": self.scheme,
+            "kernel": self.kernel,
+            "order_phi": self.order_phi,
             "order_phi_by_residue": {str(r): v for r, v in self.order_phi_by_residue.items()},
-            "residue_modulus": self.residue_modulus, "order_phi_generic": self.order_phi_generic,
-            "order_K": self.order_K, "converges": self.converges, "unconditional": self.unconditional,
+            "residue_modulus": self.residue_modulus,
+            "order_phi_generic": self.order_phi_generic,
+            "order_K": self.order_K,
+            "converges": self.converges,
+            "unconditional": self.unconditional,
             "condition": self.verdict if not self.unconditional else None,
-            "leading_term": sp.sstr(self.leading_term), "leading_term_latex": sp.latex(self.leading_term),
+            "leading_term": sp.sstr(self.leading_term),
+            "leading_term_latex": sp.latex(self.leading_term),
             "leading_term_by_residue": {str(r): sp.sstr(e) for r, e in self.leading_term_by_residue.items()},
             "leading_term_large_K": sp.sstr(self.leading_term_large_K),
-            "leading_term_large_K_by_residue": {str(r): sp.sstr(e)
-                                                for r, e in self.leading_term_large_K_by_residue.items()},
+            "leading_term_large_K_by_residue": {
+                str(r): sp.sstr(e) for r, e in self.leading_term_large_K_by_residue.items()
+            },
             "leading_term_generic": sp.sstr(self.leading_term_generic),
             "leading_term_generic_latex": sp.latex(self.leading_term_generic_readable),
-            "leading_term_K": sp.sstr(self.leading_term_K), "leading_term_K_latex": sp.latex(self.leading_term_K),
+            "leading_term_K": sp.sstr(self.leading_term_K),
+            "leading_term_K_latex": sp.latex(self.leading_term_K),
             "continuum_bias": None if self.continuum_bias is None else sp.sstr(self.continuum_bias),
             "growth_exponents": {str(k): v for k, v in self.growth_exponents.items()},
-            "smoothness": plain(self.smoothness), "edge_smoothness": plain(self.edge_smoothness),
+            "smoothness": plain(self.smoothness),
+            "edge_smoothness": plain(self.edge_smoothness),
             "kernel_order": plain(self.kernel_order),
         }
 
@@ -648,6 +677,7 @@ def offset_symbols(bps):
 def _by_residue(values, modulus):
     """One expression if every residue agrees, else a ``Piecewise`` in ``N mod modulus``."""
     from ..core.symbols import N as Nsym
+
     if len(set(map(sp.srepr, values.values()))) == 1:
         return next(iter(values.values()))
     return sp.Piecewise(*[(v, sp.Eq(sp.Mod(Nsym, modulus), r)) for r, v in values.items()], (sp.nan, True))
@@ -709,8 +739,9 @@ def _lattice_part(cm, exp_obj, progress, every_residue=False, generic_samples=()
     # generic 1/phi (a lower order than the integer one needs only be looked for below it)
     order_generic = None
     for k in range(1, k_max + 1):
-        if any(num.nonzero(k, generic(rho, fgen), Kv)[0]
-               for rho in range(L) for fgen in _GENERIC_F for Kv in _TEST_K[1:]):
+        if any(
+            num.nonzero(k, generic(rho, fgen), Kv)[0] for rho in range(L) for fgen in _GENERIC_F for Kv in _TEST_K[1:]
+        ):
             order_generic = k
             break
     # leading term of every residue class at its own order (or of the lowest ones only, all
@@ -720,7 +751,7 @@ def _lattice_part(cm, exp_obj, progress, every_residue=False, generic_samples=()
         if kk is not None and (every_residue or kk == order_phi):
             offs = _integer_offsets(bps, rho, L)
             expr = exp_obj.coefficient(kk, offs, continuum=lambda i: cm.sums[i].continuum())
-            leading_by_residue[rho] = _tidy(expr) * phi ** kk
+            leading_by_residue[rho] = _tidy(expr) * phi**kk
     samples = {}
     if order_generic is not None:
         for inv_phi, Kv in generic_samples:
@@ -750,7 +781,7 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
             if lead is not None:
                 exps[rho] = lead[1]
                 if k == order_phi and rho in lowest:
-                    large_K[rho] = lead[0] * K ** lead[1] * phi ** k
+                    large_K[rho] = lead[0] * K ** lead[1] * phi**k
         if exps:
             growth[k] = max(exps.values())
     leading = _by_residue(leading_by_residue, L) if order_phi else sp.Integer(0)
@@ -760,11 +791,13 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
     if order_generic:
         syms = offset_symbols(bps)
         expr = exp_obj.coefficient(order_generic, syms, BernoulliB, continuum=lambda i: cm.sums[i].continuum())
-        expr = expr.subs({syms[0]: 0})    # the origin is always a lattice point
-        generic_readable = sp.factor_terms(sp.collect(sp.expand(expr), list(expr.atoms(BernoulliB)))) \
-            * phi ** order_generic
-        explicit = generic_readable.replace(lambda e: isinstance(e, BernoulliB),
-                                            lambda e: _bernoulli_poly(int(e.args[0]), e.args[1]))
+        expr = expr.subs({syms[0]: 0})  # the origin is always a lattice point
+        generic_readable = (
+            sp.factor_terms(sp.collect(sp.expand(expr), list(expr.atoms(BernoulliB)))) * phi**order_generic
+        )
+        explicit = generic_readable.replace(
+            lambda e: isinstance(e, BernoulliB), lambda e: _bernoulli_poly(int(e.args[0]), e.args[1])
+        )
         generic_term = explicit.subs({syms[b]: sp.ceiling(b / phi) - b / phi for b in bps})
     # continuum: 1/K expansion
     order_K, lead_K, bias = _continuum_order(cm, exp_obj)
@@ -774,18 +807,31 @@ def analyse(cm: ConcreteMultiplier, kern: Kernel, progress=None) -> Orders:
     condition = None
     if converges and not unconditional:
         k_star = max(growth, key=lambda kk: (growth[kk] / kk, -kk))
-        condition = K ** growth[k_star] * phi ** k_star
+        condition = K ** growth[k_star] * phi**k_star
     return Orders(
-        scheme=cm.scheme, kernel=cm.kernel,
-        order_phi=order_phi, order_phi_by_residue=dict(by_residue), residue_modulus=L,
+        scheme=cm.scheme,
+        kernel=cm.kernel,
+        order_phi=order_phi,
+        order_phi_by_residue=dict(by_residue),
+        residue_modulus=L,
         order_phi_generic=order_generic,
-        order_K=order_K, converges=converges, unconditional=unconditional, condition=condition,
-        leading_term=leading, leading_term_by_residue=leading_by_residue,
-        leading_term_large_K=large, leading_term_large_K_by_residue=large_K,
-        leading_term_generic=generic_term, leading_term_generic_readable=generic_readable,
-        leading_term_K=lead_K, continuum_bias=bias,
+        order_K=order_K,
+        converges=converges,
+        unconditional=unconditional,
+        condition=condition,
+        leading_term=leading,
+        leading_term_by_residue=leading_by_residue,
+        leading_term_large_K=large,
+        leading_term_large_K_by_residue=large_K,
+        leading_term_generic=generic_term,
+        leading_term_generic_readable=generic_readable,
+        leading_term_K=lead_K,
+        continuum_bias=bias,
         growth_exponents=growth,
-        smoothness=kern.smoothness, edge_smoothness=kern.edge_smoothness, kernel_order=kern.order)
+        smoothness=kern.smoothness,
+        edge_smoothness=kern.edge_smoothness,
+        kernel_order=kern.order,
+    )
 
 
 def _tidy(expr):
@@ -796,6 +842,7 @@ def _tidy(expr):
 
 
 # ---- exact Laurent series in kappa = 2 pi / K ---------------------------------------------
+
 
 def _is_zero(c):
     c = sp.expand(c)
@@ -875,10 +922,10 @@ def _kappa_series(expr, depth):
         if c.has(kappa):
             raise SchemeError(f"cannot expand {expr} in powers of 1/K")
         coeffs = {}
-        for n in range(depth + 1):       # d^n/dy^n of cos or sin at 0
+        for n in range(depth + 1):  # d^n/dy^n of cos or sin at 0
             deriv = (1, 0, -1, 0)[n % 4] if isinstance(expr, sp.cos) else (0, 1, 0, -1)[n % 4]
             if deriv:
-                coeffs[n] = deriv * c ** n / sp.factorial(n)
+                coeffs[n] = deriv * c**n / sp.factorial(n)
         return _Series(coeffs, depth + 1)
     # anything else: SymPy's own series (rare: user schemes)
     ser = sp.series(expr, kappa, 0, depth + 1).removeO()
@@ -896,7 +943,7 @@ def _reciprocal(s, depth):
     minus_u = _Series({p - p0: -v / c0 for p, v in s.c.items() if p != p0}, s.valid - p0)
     out = _Series({0: sp.Integer(1)}, math.inf)
     term = _Series({0: sp.Integer(1)}, math.inf)
-    for _ in range(depth):          # 1/(1 + u) = sum (-u)^n, u = O(kappa)
+    for _ in range(depth):  # 1/(1 + u) = sum (-u)^n, u = O(kappa)
         term = term * minus_u
         out = out + term
     out = _Series(out.c, min(out.valid, depth + 1))
@@ -924,8 +971,7 @@ def _continuum_order(cm, exp_obj, order=12):
     ``order_K = p`` means ``M_0 - 1 ~ c (2 pi/K)^p``; ``p = 0`` is a bias that
     survives ``K -> oo`` and ``p < 0`` a continuum limit that grows with ``K``.
     """
-    m0 = exp_obj.coefficient_placeholders(0).subs(
-        {I: s.kappa_series(order) for I, s in zip(exp_obj.I_syms, cm.sums)})
+    m0 = exp_obj.coefficient_placeholders(0).subs({I: s.kappa_series(order) for I, s in zip(exp_obj.I_syms, cm.sums)})
     m0 = sp.expand(sp.expand(m0) - 1)
     by_power = {}
     for term in sp.Add.make_args(m0):
@@ -1001,7 +1047,7 @@ def _pole_sum(kind, nu, A_idx, B_idx, theta_):
     harmonic = sp.harmonic(B_idx) - sp.harmonic(A_idx - 1)
     if kind == "one":
         return harmonic
-    lerch = z ** A_idx * sp.lerchphi(z, 1, A_idx) - z ** (B_idx + 1) * sp.lerchphi(z, 1, B_idx + 1)
+    lerch = z**A_idx * sp.lerchphi(z, 1, A_idx) - z ** (B_idx + 1) * sp.lerchphi(z, 1, B_idx + 1)
     if kind == "cos":
         return sp.re(lerch)
     if kind == "sin":
@@ -1071,8 +1117,11 @@ def continuum_transform(multiplier):
             if len(kds) != 1:
                 raise SchemeError("continuum transform needs one kernel derivative per term")
             n = int(kds[0].args[0])
-            g = term.prefactor * trig_derivative(term.kind, 0, term.nu * 2 * sp.pi * q / K) * \
-                term.radial.subs(kds[0], 1)
+            g = (
+                term.prefactor
+                * trig_derivative(term.kind, 0, term.nu * 2 * sp.pi * q / K)
+                * term.radial.subs(kds[0], 1)
+            )
             # int g w^(n) = sum_{i<n} (-1)^i [g^(i) w^(n-1-i)]_0^1 + (-1)^n int g^(n) w
             for i in range(n):
                 gi = sp.diff(g, q, i)

@@ -35,8 +35,16 @@ from ..definitions import schemes as sch
 from ..core.errors import SchemeError
 from ..core.symbols import K, N, j, phi, q
 
-__all__ = ["KernelDerivative", "wd", "LatticeSum", "LatticeMultiplier", "derive",
-           "SEED_FORMULAS", "seed_agreement", "concrete_integrand"]
+__all__ = [
+    "KernelDerivative",
+    "wd",
+    "LatticeSum",
+    "LatticeMultiplier",
+    "derive",
+    "SEED_FORMULAS",
+    "seed_agreement",
+    "concrete_integrand",
+]
 
 k = sp.Symbol("k", positive=True)
 # Fourier phases exp(+- i k j dx) are carried as symbols so that no algebra step can move
@@ -110,8 +118,9 @@ def _split_power(expr, symbol, what):
         powers.add(p)
         rest.append(coeff)
     if len(powers) != 1:
-        raise SchemeError(f"{what} mixes powers {sorted(powers)} of {symbol}: the neighbour "
-                          "sum is not dimensionally consistent")
+        raise SchemeError(
+            f"{what} mixes powers {sorted(powers)} of {symbol}: the neighbour sum is not dimensionally consistent"
+        )
     return powers.pop(), sp.Add(*rest)
 
 
@@ -132,19 +141,21 @@ def _fourier_symbol(ns):
     """``(self_part, folded summand in j)`` of one neighbour sum applied to ``exp(i k x)``."""
     atoms = _kernel_atoms(ns.summand)
     folded = 0
-    for side in (1, -1):   # x_b = x_a + side j dx, so x_ab = -side j dx
+    for side in (1, -1):  # x_b = x_a + side j dx, so x_ab = -side j dx
         rep = {d: (-side) ** n * wd(n, j * sch.dx / sch.h) / sch.h ** (n + 1) for d, n in atoms.items()}
         term = ns.summand.xreplace(rep)
-        folded += term.subs({sch.u_a: 1, sch.u_b: _zp if side == 1 else _zm,
-                             sch.x_ab: -side * j * sch.dx}, simultaneous=True)
+        folded += term.subs(
+            {sch.u_a: 1, sch.u_b: _zp if side == 1 else _zm, sch.x_ab: -side * j * sch.dx}, simultaneous=True
+        )
     self_part = sp.Integer(0)
     if ns.self_term:
         rep = {d: (wd(n, 0) / sch.h ** (n + 1) if n % 2 == 0 else 0) for d, n in atoms.items()}
         # x_ab -> 0 before u_b -> u_a, so that a 0/0 such as (u_a - u_b)/x_ab is caught
         self_part = ns.summand.xreplace(rep).subs(sch.x_ab, 0).subs({sch.u_a: 1, sch.u_b: 1})
         if self_part.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
-            raise SchemeError(f"the self term (b = a) of {ns.summand} is undefined; "
-                              "declare the neighbour sum with self_term=False")
+            raise SchemeError(
+                f"the self term (b = a) of {ns.summand} is undefined; declare the neighbour sum with self_term=False"
+            )
     return self_part, folded
 
 
@@ -154,9 +165,11 @@ _sin = sp.sin(2 * sp.pi * q / K)
 
 def _euler(expr):
     """``exp(i x) -> cos x + i sin x`` for imaginary exponents (and nothing else)."""
+
     def split(e):
         arg = sp.expand(-sp.I * e.args[0])
         return sp.cos(arg) + sp.I * sp.sin(arg) if arg.is_real else e
+
     return expr.replace(lambda e: isinstance(e, sp.exp), split)
 
 
@@ -202,8 +215,7 @@ def _is_real(expr):
 def _reference_sign(F):
     """Sign of the large-K continuum limit of ``int F dq`` for the Wendland C2 kernel."""
     w = sp.Rational(5, 4) * (1 - q) ** 3 * (1 + 3 * q)
-    g = F.replace(lambda e: isinstance(e, KernelDerivative),
-                  lambda e: sp.diff(w, q, int(e.args[0])).subs(q, e.args[1]))
+    g = F.replace(lambda e: isinstance(e, KernelDerivative), lambda e: sp.diff(w, q, int(e.args[0])).subs(q, e.args[1]))
     f = sp.lambdify(q, g.subs(K, 1000), "mpmath")
     return 1 if mpmath.quad(f, [0, 1]) >= 0 else -1
 
@@ -217,23 +229,26 @@ def _derive(sch_obj):
         self_part, folded = _fourier_symbol(ns)
         summand = folded.subs(scale).subs(j, q / phi) / phi
         p_sum, F = _split_power(summand, sch.h, f"neighbour sum {ns.summand}")
-        phase = 2 * sp.pi * q / K      # k j dx
+        phase = 2 * sp.pi * q / K  # k j dx
         F = F.subs({_zp: sp.cos(phase) + sp.I * sp.sin(phase), _zm: sp.cos(phase) - sp.I * sp.sin(phase)})
         p_self, S = _split_power(self_part.subs(scale) / phi, sch.h, f"self term of {ns.summand}")
         if p_self is not None and p_sum is not None and p_self != p_sum:
             raise SchemeError(f"self term and neighbours of {ns.summand} scale differently with h")
         for part, what in ((F, "neighbour sum"), (S, "self term")):
             if part.has(phi) or part.has(j):
-                raise SchemeError(f"the {what} of {ns.summand} is not a function of x_ab/h alone "
-                                  "(it depends on dx/h separately)")
+                raise SchemeError(
+                    f"the {what} of {ns.summand} is not a function of x_ab/h alone (it depends on dx/h separately)"
+                )
         h_power += p_sum
         stages.append((S, F))
     # M = -sigma/k^2 = -(K h / 2 pi)^2 * prod_i h^{p_i} (phi S_i + L_i)
     if h_power + 2 != 0:
-        raise SchemeError(f"scheme {sch_obj.name!r} does not approximate a second derivative: "
-                          f"its symbol scales as h^{h_power} (declare a rate over its diffusivity, which "
-                          "scales as h^-2: divide an artificial viscosity by its coefficient, e.g. alpha h c/6)")
-    prefactor = -(K / (2 * sp.pi)) ** 2
+        raise SchemeError(
+            f"scheme {sch_obj.name!r} does not approximate a second derivative: "
+            f"its symbol scales as h^{h_power} (declare a rate over its diffusivity, which "
+            "scales as h^-2: divide an artificial viscosity by its coefficient, e.g. alpha h c/6)"
+        )
+    prefactor = -((K / (2 * sp.pi)) ** 2)
     n = len(stages)
     if n in (1, 2):
         root = prefactor if n == 1 else sp.I * K / (2 * sp.pi)
@@ -243,11 +258,10 @@ def _derive(sch_obj):
     sums, combination = [], prefactor
     for (S, F), Ls in zip(stages, symbols):
         if not (_is_real(F) and _is_real(S)):
-            raise SchemeError(f"scheme {sch_obj.name!r} has a complex multiplier: "
-                              "the operator is not symmetric")
+            raise SchemeError(f"scheme {sch_obj.name!r} has a complex multiplier: the operator is not symmetric")
         F = _canonical_trig(_real_part(_euler(F)))
         S = sp.factor_terms(_real_part(_euler(S)))
-        if n == 2 and _reference_sign(F) < 0:   # orientation only: M is unchanged
+        if n == 2 and _reference_sign(F) < 0:  # orientation only: M is unchanged
             F, S = -F, -S
         sums.append(LatticeSum(F))
         combination *= phi * S + Ls
@@ -263,11 +277,9 @@ def derive(scheme_or_name):
 
 SEED_FORMULAS = {
     # scheme (1): omega = -i A^2 k^2 sum_j (phi K^2/pi^2) sin^2(pi j phi/K) W_2(j phi)
-    "difference": sp.Sum(phi * K ** 2 / sp.pi ** 2 * sp.sin(sp.pi * j * phi / K) ** 2 * wd(2, j * phi),
-                         (j, 1, N)),
+    "difference": sp.Sum(phi * K**2 / sp.pi**2 * sp.sin(sp.pi * j * phi / K) ** 2 * wd(2, j * phi), (j, 1, N)),
     # scheme (2): omega = i A^2 k^2 sum_j (2 K^2/(pi^2 j)) sin^2(pi j phi/K) W_1(j phi)
-    "brookshaw": -sp.Sum(2 * K ** 2 / (sp.pi ** 2 * j) * sp.sin(sp.pi * j * phi / K) ** 2 * wd(1, j * phi),
-                         (j, 1, N)),
+    "brookshaw": -sp.Sum(2 * K**2 / (sp.pi**2 * j) * sp.sin(sp.pi * j * phi / K) ** 2 * wd(1, j * phi), (j, 1, N)),
 }
 
 
@@ -282,5 +294,6 @@ def seed_agreement(name):
 
 def concrete_integrand(expr, piece_expr):
     """Replace ``w^(n)(x)`` in ``expr`` by derivatives of one kernel piece."""
-    return expr.replace(lambda e: isinstance(e, KernelDerivative),
-                        lambda e: sp.diff(piece_expr, q, int(e.args[0])).subs(q, e.args[1]))
+    return expr.replace(
+        lambda e: isinstance(e, KernelDerivative), lambda e: sp.diff(piece_expr, q, int(e.args[0])).subs(q, e.args[1])
+    )

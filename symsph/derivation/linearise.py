@@ -37,13 +37,24 @@ from ..definitions import schemes as sch
 from ..definitions import systems as sy
 from . import lattice
 
-__all__ = ["Block", "LinearSystem", "linearise", "Omega", "k", "R", "pde_polynomial", "block_symbol_of",
-           "symbol_of_neighbour_sum", "describing_gain", "average_switches"]
+__all__ = [
+    "Block",
+    "LinearSystem",
+    "linearise",
+    "Omega",
+    "k",
+    "R",
+    "pde_polynomial",
+    "block_symbol_of",
+    "symbol_of_neighbour_sum",
+    "describing_gain",
+    "average_switches",
+]
 
-Omega = sp.Symbol("Omega")                  # omega / (c k)
-k = sp.Symbol("k", positive=True)           # wavenumber (h = 1: k = kappa = 2 pi / K)
-R = sp.Symbol("R", positive=True)           # background density
-_s = sp.Symbol("s")                          # -i omega
+Omega = sp.Symbol("Omega")  # omega / (c k)
+k = sp.Symbol("k", positive=True)  # wavenumber (h = 1: k = kappa = 2 pi / K)
+R = sp.Symbol("R", positive=True)  # background density
+_s = sp.Symbol("s")  # -i omega
 _eps = sp.Symbol("epsilon")
 
 _X_a, _X_b, _V_a, _V_b, _Q_a, _Q_b, _G_a, _G_b = sp.symbols("X_a X_b V_a V_b Q_a Q_b G_a G_b", real=True)
@@ -58,7 +69,7 @@ class Block:
 
     symbol: sp.Symbol
     multiplier: lattice.LatticeMultiplier
-    origin: str                          # which term and field it came from (first use)
+    origin: str  # which term and field it came from (first use)
 
 
 @dataclass(frozen=True)
@@ -71,17 +82,20 @@ class LinearSystem:
     states: tuple
     matrix: sp.Matrix
     blocks: tuple
-    density_block: sp.Symbol | None      # the block that is the background density (summation)
+    density_block: sp.Symbol | None  # the block that is the background density (summation)
     polynomial: sp.Poly
     pde: sy.Pde
 
 
 # ---- linearisation of one neighbour sum ------------------------------------------------
 
+
 def _eos(expr):
     """``P = P_bg + c^2 (rho - rho_bg)``, ``P_bg = beta rho_bg c^2``; ``m = rho_0 dx = dx``."""
-    pressure = {sy.P_a: sy.beta * R * sy.c ** 2 + sy.c ** 2 * (sy.rho_a - R),
-                sy.P_b: sy.beta * R * sy.c ** 2 + sy.c ** 2 * (sy.rho_b - R)}
+    pressure = {
+        sy.P_a: sy.beta * R * sy.c**2 + sy.c**2 * (sy.rho_a - R),
+        sy.P_b: sy.beta * R * sy.c**2 + sy.c**2 * (sy.rho_b - R),
+    }
     return expr.xreplace(pressure).xreplace({sy.m: sch.dx})
 
 
@@ -95,7 +109,8 @@ def _odd_part_vanishes(expr):
     atoms[sch.W(sch.x_ab)] = sp.Symbol("_W0")
     plain = expr.xreplace(atoms)
     flipped = plain.xreplace({sch.x_ab: -sch.x_ab}).xreplace(
-        {sym: (-1) ** int(sym.name[2:]) * sym for sym in atoms.values()})
+        {sym: (-1) ** int(sym.name[2:]) * sym for sym in atoms.values()}
+    )
     return sp.simplify(plain + flipped) == 0
 
 
@@ -104,8 +119,10 @@ def _check_equilibrium(summand, name, self_term):
     ``x_ab`` (pairs ``j``, ``-j`` cancel) and the self term vanishes."""
     bg = _eos(summand).xreplace(_BACKGROUND)
     if not _odd_part_vanishes(bg):
-        raise SchemeError(f"term {name}: the lattice at rest is not an equilibrium of this term "
-                          f"(its background value {bg} does not cancel between neighbours j and -j)")
+        raise SchemeError(
+            f"term {name}: the lattice at rest is not an equilibrium of this term "
+            f"(its background value {bg} does not cancel between neighbours j and -j)"
+        )
     if self_term:
         at0 = bg.xreplace({d: 0 for d in bg.atoms(sp.Derivative) if d.derivative_count % 2}).subs(sch.x_ab, 0)
         if sp.simplify(at0) != 0:
@@ -145,11 +162,13 @@ def describing_gain(switch, u):
 def average_switches(expr):
     """``expr`` with every switch ``Min(u, 0)`` / ``Max(u, 0)`` of a quantity that vanishes at
     rest replaced by ``N u`` (:func:`describing_gain`): the averaged linearisation."""
+
     def gain_times_argument(f):
         args = [a for a in f.args if a != 0]
         if len(args) != 1 or len(f.args) != 2:
             raise SchemeError(f"switch {f}: only Min(u, 0) and Max(u, 0) are linearised")
         return describing_gain(type(f)(_switch_u, 0), _switch_u) * args[0]
+
     return expr.replace(lambda e: isinstance(e, (sp.Min, sp.Max)), gain_times_argument)
 
 
@@ -166,8 +185,10 @@ def _first_order(summand, fields):
         # must vanish (a gradient of a field at rest)
         at_rest = sp.diff(expr, sy.L_a).xreplace(_BACKGROUND)
         if not _odd_part_vanishes(at_rest) and sp.simplify(at_rest) != 0:
-            raise SchemeError(f"summand {summand}: the renormalisation L_a multiplies a sum that does not vanish "
-                              "at rest, so its own perturbation would enter (not linearised)")
+            raise SchemeError(
+                f"summand {summand}: the renormalisation L_a multiplies a sum that does not vanish "
+                "at rest, so its own perturbation would enter (not linearised)"
+            )
     lin = sp.diff(expr, sch.x_ab).xreplace(_BACKGROUND) * (_X_a - _X_b)
     for name, (fa, fb) in (("v", (sy.v_a, sy.v_b)), ("rho", (sy.rho_a, sy.rho_b)), ("g", (sy.g_a, sy.g_b))):
         if name not in fields:
@@ -213,6 +234,7 @@ def _linear_forms(term, fields):
 
 # ---- Fourier symbols -------------------------------------------------------------------
 
+
 def symbol_of_neighbour_sum(ns):
     """``(real, imaginary)``: each ``None`` or ``(S, F)`` with the Fourier symbol of the
     neighbour sum ``ns`` (``u_b = exp(i k x_b)``, ``h = 1``) equal to
@@ -222,8 +244,7 @@ def symbol_of_neighbour_sum(ns):
     summand = folded.subs(scale).subs(j, q / phi) / phi
     p_sum, F = lattice._split_power(summand, sch.h, f"neighbour sum {ns.summand}")
     phase = 2 * sp.pi * q / K
-    F = F.subs({lattice._zp: sp.cos(phase) + sp.I * sp.sin(phase),
-                lattice._zm: sp.cos(phase) - sp.I * sp.sin(phase)})
+    F = F.subs({lattice._zp: sp.cos(phase) + sp.I * sp.sin(phase), lattice._zm: sp.cos(phase) - sp.I * sp.sin(phase)})
     p_self, S = lattice._split_power(self_part.subs(scale) / phi, sch.h, f"self term of {ns.summand}")
     if p_self is not None and p_sum is not None and p_self != p_sum:
         raise SchemeError(f"self term and neighbours of {ns.summand} scale differently with h")
@@ -232,7 +253,7 @@ def symbol_of_neighbour_sum(ns):
             raise SchemeError(f"the {what} of {ns.summand} is not a function of x_ab/h alone")
     F, S = sp.expand(lattice._euler(F)), sp.expand(lattice._euler(S))
     parts = []
-    for rotate in (1, -sp.I):                   # real part, then the coefficient of i
+    for rotate in (1, -sp.I):  # real part, then the coefficient of i
         Fr = lattice._real_part(sp.expand(rotate * F))
         Sr = lattice._real_part(sp.expand(rotate * S))
         Fr = lattice._canonical_trig(Fr) if Fr != 0 else sp.Integer(0)
@@ -251,9 +272,10 @@ class _Registry:
 
     def symbol(self, S, F, origin):
         if F == 0:
-            return sp.expand(phi * S)           # a self term alone: no lattice sum, no block
-        mult = lattice.LatticeMultiplier(origin, sp.expand(phi * S + sp.Symbol("L_0")),
-                                         (lattice.LatticeSum(F),), (sp.Symbol("L_0"),))
+            return sp.expand(phi * S)  # a self term alone: no lattice sum, no block
+        mult = lattice.LatticeMultiplier(
+            origin, sp.expand(phi * S + sp.Symbol("L_0")), (lattice.LatticeSum(F),), (sp.Symbol("L_0"),)
+        )
         # one block per sum up to a rational factor (its content, sign included)
         content, primitive = sp.expand(phi * S + phi * F).as_content_primitive()
         if primitive.could_extract_minus_sign():
@@ -287,8 +309,9 @@ def _term_symbols(term, registry, fields):
     if len(chain) == 1:
         out = {}
         for field_name, groups in _linear_forms(term, fields).items():
-            out[field_name] = sum(const * block_symbol_of(ns, registry, f"{label} [{field_name}]")
-                                  for const, ns in groups.items())
+            out[field_name] = sum(
+                const * block_symbol_of(ns, registry, f"{label} [{field_name}]") for const, ns in groups.items()
+            )
         return out
     if len(chain) > 2:
         raise SchemeError(f"term {label}: at most one operand (two nested neighbour sums) is supported")
@@ -304,6 +327,7 @@ def _term_symbols(term, registry, fields):
 
 # ---- the system ------------------------------------------------------------------------
 
+
 @functools.lru_cache(maxsize=None)
 def _linearise(system):
     registry = _Registry()
@@ -311,7 +335,7 @@ def _linearise(system):
     n = len(states)
     index = {s: i for i, s in enumerate(states)}
     A = sp.zeros(n, n)
-    A[index["x"], index["v"]] = 1                             # dx_a/dt = v_a
+    A[index["x"], index["v"]] = 1  # dx_a/dt = v_a
     fields = {"v", "rho"}
     density_block = None
     density_of_x = None
@@ -321,8 +345,9 @@ def _linearise(system):
         bg = sch.NeighbourSum(sch.dx * sch.W(sch.x_ab) * sch.u_a, self_term=True)
         density_block = block_symbol_of(bg, registry, "density:summation [background]")
         forms = _linear_forms(sy.SUMMATION_DENSITY, set())
-        density_of_x = sum(const * block_symbol_of(ns, registry, "density:summation [x]")
-                           for const, ns in forms.get("x", {}).items())
+        density_of_x = sum(
+            const * block_symbol_of(ns, registry, "density:summation [x]") for const, ns in forms.get("x", {}).items()
+        )
     for term in system.momentum:
         _check_equilibrium(term.chain[-1].summand, term.name, term.chain[-1].self_term)
         for field_name, symbol in _term_symbols(term, registry, fields).items():
@@ -341,15 +366,14 @@ def _linearise(system):
         A = A.subs(sy.L_a, R / block_symbol_of(rest, registry, "renormalisation [background]"))
         A = A.applyfunc(sp.expand)
     if system.density == "summation":
-        A = A.subs(R, density_block)              # the background is the lattice's own density
+        A = A.subs(R, density_block)  # the background is the lattice's own density
     else:
         A = A.subs(R, 1)
     A = A.subs(sy.c, 1)
     det = (_s * sp.eye(n) - A).det(method="berkowitz")
     # s = -i omega = -i k Omega (c = 1); P(Omega) = det / (-i k)^n, monic
     P = sp.expand(sp.expand(det.subs(_s, -sp.I * k * Omega)) / (-sp.I * k) ** n)
-    return LinearSystem(system.name, states, A, tuple(registry.blocks), density_block,
-                        sp.Poly(P, Omega), system.pde)
+    return LinearSystem(system.name, states, A, tuple(registry.blocks), density_block, sp.Poly(P, Omega), system.pde)
 
 
 def linearise(system):
@@ -364,8 +388,8 @@ def pde_polynomial(states, nu_value, D_value):
     i = sp.I
     if states == ("x", "v"):
         # rho = -rho_bg xi_x: v_t = c^2 xi_xx + nu v_xx
-        A = sp.Matrix([[0, 1], [-k ** 2, -nu_value * k ** 2]])
+        A = sp.Matrix([[0, 1], [-(k**2), -nu_value * k**2]])
     else:
-        A = sp.Matrix([[0, 1, 0], [0, -nu_value * k ** 2, -i * k], [0, -i * k, -D_value * k ** 2]])
+        A = sp.Matrix([[0, 1, 0], [0, -nu_value * k**2, -i * k], [0, -i * k, -D_value * k**2]])
     det = (_s * sp.eye(n) - A).det(method="berkowitz")
     return sp.Poly(sp.expand(sp.expand(det.subs(_s, -i * k * Omega)) / (-i * k) ** n), Omega)

@@ -63,17 +63,17 @@ from ..core.symbols import K, kappa, phi, q
 
 __all__ = ["Evaluator", "KAPPA_SWITCH"]
 
-KAPPA_SWITCH = 4.0       # Taylor series below, integration by parts above (measured)
+KAPPA_SWITCH = 4.0  # Taylor series below, integration by parts above (measured)
 TAYLOR_TERMS = 48
-M_NONPOLY = 30           # derivatives kept for non-polynomial pieces
-N_DIRECT = 4             # M by direct summation for N <= N_DIRECT (exact zeros stay zero)
+M_NONPOLY = 30  # derivatives kept for non-polynomial pieces
+N_DIRECT = 4  # M by direct summation for N <= N_DIRECT (exact zeros stay zero)
 THETA_E = 2 * math.pi / 3  # short waves: closed E-form (or direct sums) above this k dx
-N_SHORT_DIRECT = 8       # ... direct sums only for tiny N: at short waves a direct sum of
-                         # N oscillating terms loses ~N eps |terms|/|M|, the E-form does not
-OMEGA_LONG = 0.5         # long waves (omega = nu 2 pi/K below this): the moment series for D
-P_LONG = 24              # ... its highest power of omega: (1/2)^24/24! ~ 1e-31 (tables: build cost)
+N_SHORT_DIRECT = 8  # ... direct sums only for tiny N: at short waves a direct sum of
+# N oscillating terms loses ~N eps |terms|/|M|, the E-form does not
+OMEGA_LONG = 0.5  # long waves (omega = nu 2 pi/K below this): the moment series for D
+P_LONG = 24  # ... its highest power of omega: (1/2)^24/24! ~ 1e-31 (tables: build cost)
 N_DIRECT_MAX = 2_000_000  # longest direct sum a float evaluation does (singularities near the lattice)
-_DIRECT_ELEMENTS = 4_000_000   # values held at once by a direct sum (points x terms)
+_DIRECT_ELEMENTS = 4_000_000  # values held at once by a direct sum (points x terms)
 _KIND = {"one": 0, "cos": 1, "sin": 2, "sin2": 3}
 _EPS = np.finfo(float).eps
 
@@ -103,18 +103,22 @@ def _polynomial_moment(r, a, b, p):
     if key not in _POLY_COEFFS:
         if len(_POLY_COEFFS) > 4096:
             _POLY_COEFFS.clear()
-        _POLY_COEFFS[key] = ([_fraction(c) for c in sp.Poly(sp.expand(r), q).all_coeffs()[::-1]],
-                             _fraction(a), _fraction(b))
+        _POLY_COEFFS[key] = (
+            [_fraction(c) for c in sp.Poly(sp.expand(r), q).all_coeffs()[::-1]],
+            _fraction(a),
+            _fraction(b),
+        )
     coeffs, fa, fb = _POLY_COEFFS[key]
     total = Fraction(0)
     for i, c in enumerate(coeffs):
         if c:
             n = p + i + 1
-            total += c * (fb ** n - fa ** n) / n
+            total += c * (fb**n - fa**n) / n
     return total
 
 
 # ---- per-term data ------------------------------------------------------------------------
+
 
 class _TermData:
     """Floats derived once from one :class:`~symsph.asymptotics.ConcreteTerm`."""
@@ -136,20 +140,25 @@ class _TermData:
         self.singular_distance = self._singular_distance(term)
         self.piece_data = [(float(a), float(b), _piece_data(r, b)) for a, b, r in term.pieces]
         self._parts_data(term)
-        if continuum_only:          # the continuum integral needs nothing else
+        if continuum_only:  # the continuum integral needs nothing else
             return
         jumps = term.jumps(self.m_max)
         bps = list(jumps)
         self.bp_p = np.array([int(sp.Rational(b).p) for b in bps], dtype=np.int64)
         self.bp_s = np.array([int(sp.Rational(b).q) for b in bps], dtype=np.int64)
         self.jumps = np.array([[_float(v) / math.factorial(m) for m, v in enumerate(jumps[b])] for b in bps])
-        self.m_top = np.array([max([m for m, v in enumerate(jumps[b]) if v != 0], default=-1) for b in bps],
-                              dtype=np.int64)
-        self.jump_sums = np.array([
-            _float(sum(vals[m] for b, vals in jumps.items() if not (b == 0 and m == 0)))
-            for m in range(self.m_max + 1)])
-        self.zf_table = self._zero_frequency_table(jumps, modulus) if term.kind == "cos" and term.polynomial \
-            else np.zeros((0, 0))
+        self.m_top = np.array(
+            [max([m for m, v in enumerate(jumps[b]) if v != 0], default=-1) for b in bps], dtype=np.int64
+        )
+        self.jump_sums = np.array(
+            [
+                _float(sum(vals[m] for b, vals in jumps.items() if not (b == 0 and m == 0)))
+                for m in range(self.m_max + 1)
+            ]
+        )
+        self.zf_table = (
+            self._zero_frequency_table(jumps, modulus) if term.kind == "cos" and term.polynomial else np.zeros((0, 0))
+        )
         self.bern_table = self._bernoulli_table(bps, modulus)
         self.angle_den = int(np.lcm.reduce(self.bp_s)) if len(self.bp_s) else 1
         self.origin_r = _float(sp.sympify(term.origin_value))
@@ -209,8 +218,12 @@ class _TermData:
             self.int_ready = False
             self.col_nonzero = np.zeros((modulus, nb, mm), dtype=np.bool_)
             return
-        cyc = {"cos": [(1, 0), (0, -1), (-1, 0), (0, 1)], "sin": [(0, 1), (1, 0), (0, -1), (-1, 0)],
-               "sin2": [(-0.5, 0), (0, 0.5), (0.5, 0), (0, -0.5)], "one": [(0, 0)] * 4}[self.kind]
+        cyc = {
+            "cos": [(1, 0), (0, -1), (-1, 0), (0, 1)],
+            "sin": [(0, 1), (1, 0), (0, -1), (-1, 0)],
+            "sin2": [(-0.5, 0), (0, 0.5), (0.5, 0), (0, -0.5)],
+            "one": [(0, 0)] * 4,
+        }[self.kind]
         exact = {b: [_fraction(v) for v in jumps[b]] for b in bps}
         for rho in range(modulus):
             n = rho + modulus
@@ -223,8 +236,13 @@ class _TermData:
                     for l in range(LT):
                         if b == 0 and m == 0 and l == 0:
                             continue
-                        c = jm / math.factorial(m) * bernoulli.polynomial(m + l + 1, x) / (m + l + 1) \
+                        c = (
+                            jm
+                            / math.factorial(m)
+                            * bernoulli.polynomial(m + l + 1, x)
+                            / (m + l + 1)
                             / math.factorial(l)
+                        )
                         if c == 0:
                             continue
                         cf = float(c)
@@ -262,9 +280,9 @@ class _TermData:
         self.moment_ready = False
         p0, step = {"one": (0, 1), "cos": (0, 2), "sin": (1, 2), "sin2": (2, 2)}[self.kind]
         plist = [0] if self.kind == "one" else list(range(p0, P_LONG + 1, step))
-        base = []                     # exact coefficients of q^p0 r on each piece, lowest first
+        base = []  # exact coefficients of q^p0 r on each piece, lowest first
         for a, b, r in term.pieces:
-            g = sp.cancel(sp.expand(q ** p0 * r)) if r != 0 else sp.Integer(0)
+            g = sp.cancel(sp.expand(q**p0 * r)) if r != 0 else sp.Integer(0)
             if not g.is_polynomial(q):
                 return
             coeffs = sp.Poly(g, q).all_coeffs()[::-1] if g != 0 else [sp.Integer(0)]
@@ -282,7 +300,7 @@ class _TermData:
             for k, c in enumerate(coeffs):
                 if c:
                     power = Fraction(1)
-                    for j in range(k, -1, -1):      # C(k, j) x^(k-j) t^j
+                    for j in range(k, -1, -1):  # C(k, j) x^(k-j) t^j
                         out[j] += c * math.comb(k, j) * power
                         power *= x
             return out
@@ -291,30 +309,41 @@ class _TermData:
         factorial = [math.factorial(n) for n in range(nn)]
         for a, b, coeffs in base:
             ends = []
-            for x, sign in ((a, 1), (b, -1)):     # right limit at the left end, left limit at the right end
+            for x, sign in ((a, 1), (b, -1)):  # right limit at the left end, left limit at the right end
                 fx = Fraction(int(x.p), int(x.q))
                 ends.append((brs.index(x), sign, fx, taylor_at(coeffs, fx)))
             for ib, sign, fx, taylor in ends:
                 shift = 0
                 for ip, p in enumerate(plist):
-                    while shift < p - p0:           # g_p = q^(p - p0) (q^p0 r): multiply by q = x + t
-                        taylor = [fx * taylor[0]] + [fx * taylor[j] + taylor[j - 1] for j in range(1, len(taylor))] \
+                    while shift < p - p0:  # g_p = q^(p - p0) (q^p0 r): multiply by q = x + t
+                        taylor = (
+                            [fx * taylor[0]]
+                            + [fx * taylor[j] + taylor[j - 1] for j in range(1, len(taylor))]
                             + [taylor[-1]]
+                        )
                         shift += 1
                     for n in range(min(nn, len(taylor))):
                         if taylor[n]:
                             H[ip][ib][n] += sign * taylor[n] * factorial[n]
         for ip in range(len(plist)):
-            H[ip][brs.index(0)][0] = Fraction(0)   # -phi F(0+)/2 is outside D (see L = I + D - phi F0/2)
+            H[ip][brs.index(0)][0] = Fraction(0)  # -phi F(0+)/2 is outside D (see L = I + D - phi F0/2)
         # max |B_k(x)|/k! on [0, 1]: 1/2 for k = 1, 2 zeta(k)/(2 pi)^k above
         bmax = [0.5] + [2.0 * float(sp.zeta(k)) / (2 * math.pi) ** k for k in range(2, nn + 2)]
         self.moment_plist = np.array(plist, dtype=np.int64)
-        sign = {"one": lambda p: 1, "cos": lambda p: (-1) ** (p // 2), "sin": lambda p: (-1) ** ((p - 1) // 2),
-                "sin2": lambda p: -(-1) ** (p // 2) / 2}[self.kind]
+        sign = {
+            "one": lambda p: 1,
+            "cos": lambda p: (-1) ** (p // 2),
+            "sin": lambda p: (-1) ** ((p - 1) // 2),
+            "sin2": lambda p: -((-1) ** (p // 2)) / 2,
+        }[self.kind]
         self.moment_tsign = np.array([float(sign(p)) for p in plist])
         self.moment_H = np.array([[[cc.dd_pair(v) for v in row] for row in Hp] for Hp in H])
-        self.moment_Jabs = np.array([[sum(abs(float(H[ip][ib][n])) for ib in range(len(brs))) * bmax[n]
-                                      for n in range(nn)] for ip in range(len(plist))])
+        self.moment_Jabs = np.array(
+            [
+                [sum(abs(float(H[ip][ib][n])) for ib in range(len(brs))) * bmax[n] for n in range(nn)]
+                for ip in range(len(plist))
+            ]
+        )
         G = np.zeros((modulus, len(plist), nn))
         scaled = {}
         for rho in range(modulus):
@@ -325,23 +354,34 @@ class _TermData:
                         scaled[(n + 1, x)] = bernoulli.polynomial(n + 1, x) / math.factorial(n + 1)
             for ip in range(len(plist)):
                 for n in range(nn):
-                    total = sum((scaled[(n + 1, x)] * H[ip][ib][n] for ib, x in enumerate(offsets) if H[ip][ib][n]),
-                                Fraction(0))
+                    total = sum(
+                        (scaled[(n + 1, x)] * H[ip][ib][n] for ib, x in enumerate(offsets) if H[ip][ib][n]), Fraction(0)
+                    )
                     G[rho, ip, n] = float(total)
         self.moment_G = G
         # exact sums at reference offsets: bit b of the pattern puts knot b at 1/2, else at 0
         # (patterns only for up to 5 breakpoints: 32 tables)
         n_pat = 2 ** len(brs) if len(brs) <= 5 else 1
-        ref = {y: [bernoulli.polynomial(n + 1, y) / math.factorial(n + 1) for n in range(nn)]
-               for y in (Fraction(0), Fraction(1, 2))}
+        ref = {
+            y: [bernoulli.polynomial(n + 1, y) / math.factorial(n + 1) for n in range(nn)]
+            for y in (Fraction(0), Fraction(1, 2))
+        }
         rng_p, rng_n, half, zero = range(len(plist)), range(nn), ref[Fraction(1, 2)], ref[Fraction(0)]
-        exact = [[[sum((H[ip][ib][n] * zero[n] for ib in range(len(brs)) if H[ip][ib][n]), Fraction(0))
-                   for n in rng_n] for ip in rng_p]]
-        for pat in range(1, n_pat):               # pattern = a smaller one plus its lowest knot at 1/2
+        exact = [
+            [
+                [sum((H[ip][ib][n] * zero[n] for ib in range(len(brs)) if H[ip][ib][n]), Fraction(0)) for n in rng_n]
+                for ip in rng_p
+            ]
+        ]
+        for pat in range(1, n_pat):  # pattern = a smaller one plus its lowest knot at 1/2
             ib = (pat & -pat).bit_length() - 1
             prev = exact[pat & (pat - 1)]
-            exact.append([[prev[ip][n] + H[ip][ib][n] * (half[n] - zero[n]) if H[ip][ib][n] else prev[ip][n]
-                           for n in rng_n] for ip in rng_p])
+            exact.append(
+                [
+                    [prev[ip][n] + H[ip][ib][n] * (half[n] - zero[n]) if H[ip][ib][n] else prev[ip][n] for n in rng_n]
+                    for ip in rng_p
+                ]
+            )
         self.moment_E0 = np.array([[[cc.dd_pair(v) for v in row] for row in tab] for tab in exact])
         self.moment_ready = True
 
@@ -355,19 +395,20 @@ class _TermData:
                 c = 0 if p % 2 else (-1) ** (p // 2) * sp.Rational(1, math.factorial(p))
             elif self.kind == "sin":
                 c = 0 if p % 2 == 0 else (-1) ** ((p - 1) // 2) * sp.Rational(1, math.factorial(p))
-            else:   # sin^2(y/2) = (1 - cos y)/2
+            else:  # sin^2(y/2) = (1 - cos y)/2
                 c = 0 if (p % 2 or p == 0) else (-1) ** (p // 2 + 1) * sp.Rational(1, 2 * math.factorial(p))
             moment = 0
             if c != 0 and term.polynomial:
-                moment = sp.Rational(sum((_polynomial_moment(r, a, b, p) for a, b, r in term.pieces if r != 0),
-                                         Fraction(0)))
+                moment = sp.Rational(
+                    sum((_polynomial_moment(r, a, b, p) for a, b, r in term.pieces if r != 0), Fraction(0))
+                )
             elif c != 0:
                 for a, b, r in term.pieces:
-                    if r != 0:      # 40 digits where no closed form: the float series needs no more
-                        moment += integral_or_number(q ** p * r, a, b, dps=40, exact=False)
+                    if r != 0:  # 40 digits where no closed form: the float series needs no more
+                        moment += integral_or_number(q**p * r, a, b, dps=40, exact=False)
                 if not term.polynomial:
                     moment = sp.Float(sp.N(moment, 40), 40)
-            coeffs.append(sp.nsimplify(c * nu ** p * moment) if term.polynomial else c * nu ** p * moment)
+            coeffs.append(sp.nsimplify(c * nu**p * moment) if term.polynomial else c * nu**p * moment)
         return coeffs
 
     @staticmethod
@@ -379,8 +420,13 @@ class _TermData:
         for a, b, r in term.pieces:
             # exponential factors (a Gaussian kernel) have no poles: the rest of the
             # denominator is the regularised term's polynomial
-            den = sp.Mul(*[f for f in sp.Mul.make_args(sp.factor_terms(sp.denom(sp.together(r))))
-                           if not (isinstance(f, sp.exp) or (isinstance(f, sp.Pow) and isinstance(f.base, sp.exp)))])
+            den = sp.Mul(
+                *[
+                    f
+                    for f in sp.Mul.make_args(sp.factor_terms(sp.denom(sp.together(r))))
+                    if not (isinstance(f, sp.exp) or (isinstance(f, sp.Pow) and isinstance(f.base, sp.exp)))
+                ]
+            )
             if den.has(q) and den.is_polynomial(q):
                 for root in sp.Poly(den, q).nroots():
                     re, im = float(sp.re(root)), float(sp.im(root))
@@ -415,9 +461,11 @@ class _TermData:
         self.direct_coeffs = np.zeros((len(term.pieces), max(deg) + 1))
         for i, (a, b, r) in enumerate(term.pieces):
             coeffs = sp.Poly(sp.expand(r.subs(q, b - t)), t).all_coeffs() if r != 0 else [0]
-            self.direct_coeffs[i, :len(coeffs)] = [_float(c) for c in coeffs]
-        self.direct_deg = np.array([len(sp.Poly(sp.expand(r.subs(q, b - t)), t).all_coeffs()) - 1
-                                    if r != 0 else 0 for a, b, r in term.pieces], dtype=np.int64)
+            self.direct_coeffs[i, : len(coeffs)] = [_float(c) for c in coeffs]
+        self.direct_deg = np.array(
+            [len(sp.Poly(sp.expand(r.subs(q, b - t)), t).all_coeffs()) - 1 if r != 0 else 0 for a, b, r in term.pieces],
+            dtype=np.int64,
+        )
 
 
 def _piece_data(r, end):
@@ -446,7 +494,9 @@ def _piece_function(data):
         return lambda x: np.polyval(b, a - np.asarray(x, dtype=float))
     if kind == "rational":
         num, den = b
-        return lambda x: np.polyval(num, a - np.asarray(x, dtype=float)) / np.polyval(den, a - np.asarray(x, dtype=float))
+        return lambda x: (
+            np.polyval(num, a - np.asarray(x, dtype=float)) / np.polyval(den, a - np.asarray(x, dtype=float))
+        )
     return sp.lambdify(q, a, "numpy")
 
 
@@ -484,10 +534,12 @@ def _trig(kind, y):
 def _edge_function(text):
     """The float function of ``K`` of an edge value ``F(1-)`` (its ``srepr``)."""
     from sympy import parse_expr
+
     return sp.lambdify(K, parse_expr(text, local_dict=dict(vars(sp))), "numpy")
 
 
 # ---- the evaluator ------------------------------------------------------------------------
+
 
 class Evaluator:
     """Float64 evaluators of ``M`` and ``B = M - 1`` for one concrete multiplier.
@@ -545,8 +597,9 @@ class Evaluator:
             total = 0
             for td in ts:
                 scale = td.prefactor_coeff * (2 * sp.pi) ** td.prefactor_power
-                total += sum(scale * c * kappa ** (p - td.prefactor_power)
-                             for p, c in enumerate(td.taylor_exact) if c != 0)
+                total += sum(
+                    scale * c * kappa ** (p - td.prefactor_power) for p, c in enumerate(td.taylor_exact) if c != 0
+                )
             series.append(sp.expand(total))
         expr = sp.expand(m0.subs(K, 2 * sp.pi / kappa).subs(dict(zip(I_s, series))) - 1)
         by_power = {}
@@ -570,8 +623,20 @@ class Evaluator:
     def _term_continuum(self, td, Kv):
         out = np.empty_like(Kv)
         if td.polynomial:
-            cc.continuum_polynomial(Kv, td.code, td.nu, td.pre_a, td.pre_s, td.taylor, td.parts_ends,
-                                    td.parts_vals, td.parts_deg, td.plain, KAPPA_SWITCH, out)
+            cc.continuum_polynomial(
+                Kv,
+                td.code,
+                td.nu,
+                td.pre_a,
+                td.pre_s,
+                td.taylor,
+                td.parts_ends,
+                td.parts_vals,
+                td.parts_deg,
+                td.plain,
+                KAPPA_SWITCH,
+                out,
+            )
             return out
         kap = 2 * np.pi / Kv
         small = kap <= KAPPA_SWITCH
@@ -580,8 +645,20 @@ class Evaluator:
         for mask, switch in ((small, np.inf), (far, 0.0)):
             if mask.any():
                 sub = np.empty(int(mask.sum()))
-                cc.continuum_polynomial(Kv[mask], td.code, td.nu, td.pre_a, td.pre_s, td.taylor,
-                                        td.parts_ends, td.parts_vals, td.parts_deg, td.plain, switch, sub)
+                cc.continuum_polynomial(
+                    Kv[mask],
+                    td.code,
+                    td.nu,
+                    td.pre_a,
+                    td.pre_s,
+                    td.taylor,
+                    td.parts_ends,
+                    td.parts_vals,
+                    td.parts_deg,
+                    td.plain,
+                    switch,
+                    sub,
+                )
                 out[mask] = sub
         mid = ~small & ~far
         if mid.any():
@@ -609,9 +686,26 @@ class Evaluator:
             if on_int.any():
                 sub = np.empty(int(on_int.sum()))
                 _, _, rho, _ = self._geometry(ph[on_int])
-                cc.lattice_correction_integer(Kv[on_int], ph[on_int], rho, td.code, td.nu, td.pre_a, td.pre_s,
-                                              td.bp_p, td.bp_s, td.angle_den, td.C0, td.Cc, td.Cs,
-                                              td.col_top, td.col_nonzero, td.zf_table, td.m_max, sub)
+                cc.lattice_correction_integer(
+                    Kv[on_int],
+                    ph[on_int],
+                    rho,
+                    td.code,
+                    td.nu,
+                    td.pre_a,
+                    td.pre_s,
+                    td.bp_p,
+                    td.bp_s,
+                    td.angle_den,
+                    td.C0,
+                    td.Cc,
+                    td.Cs,
+                    td.col_top,
+                    td.col_nonzero,
+                    td.zf_table,
+                    td.m_max,
+                    sub,
+                )
                 out[on_int] = sub
                 rest = ~on_int | np.isnan(out)
                 if not rest.any():
@@ -626,8 +720,26 @@ class Evaluator:
 
     def _general_correction(self, td, Kv, ph, out):
         _, on, rho, offs = self._geometry(ph)
-        cc.lattice_correction(Kv, ph, on, rho, offs, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s,
-                              td.jumps, td.m_top, td.jump_sums, td.zf_table, td.bern_table, td.angle_den, out)
+        cc.lattice_correction(
+            Kv,
+            ph,
+            on,
+            rho,
+            offs,
+            td.code,
+            td.nu,
+            td.pre_a,
+            td.pre_s,
+            td.bp_p,
+            td.bp_s,
+            td.jumps,
+            td.m_top,
+            td.jump_sums,
+            td.zf_table,
+            td.bern_table,
+            td.angle_den,
+            out,
+        )
 
     def _direct_sum(self, ts, Kv, ph, N):
         """``phi sum_{j=1}^{N} F(j phi)`` by direct summation (small ``N`` only)."""
@@ -636,18 +748,21 @@ class Evaluator:
         for td in polynomial:
             out = np.empty_like(ph)
             Ng, on, _, _ = self._geometry(ph)
-            cc.direct_sum_polynomial(Kv, ph, Ng, on, td.code, td.nu, td.pre_a, td.pre_s, td.direct_ends,
-                                     td.direct_coeffs, td.direct_deg, out)
+            cc.direct_sum_polynomial(
+                Kv, ph, Ng, on, td.code, td.nu, td.pre_a, td.pre_s, td.direct_ends, td.direct_coeffs, td.direct_deg, out
+            )
             total += out
         rest = [td for td in ts if not td.polynomial]
         if rest and N.size:
             n_max = int(N.max())
             if n_max > N_DIRECT_MAX:
-                raise DomainError(f"the float evaluator would need direct sums of {n_max} terms at phi = "
-                                  f"{float(ph[np.argmax(N)]):.3g} (a singularity {1 / self.N_em * 7:.2g} h from the "
-                                  f"lattice: the series needs N >= {self.N_em}); use precision= for this point")
+                raise DomainError(
+                    f"the float evaluator would need direct sums of {n_max} terms at phi = "
+                    f"{float(ph[np.argmax(N)]):.3g} (a singularity {1 / self.N_em * 7:.2g} h from the "
+                    f"lattice: the series needs N >= {self.N_em}); use precision= for this point"
+                )
             rows = max(1, _DIRECT_ELEMENTS // max(n_max, 1))
-            if ph.size > rows:                # bounded memory: points in chunks
+            if ph.size > rows:  # bounded memory: points in chunks
                 for start in range(0, ph.size, rows):
                     sl = slice(start, start + rows)
                     total[sl] += self._direct_rest(rest, Kv[sl], ph[sl], N[sl])
@@ -675,7 +790,7 @@ class Evaluator:
                     if mask.any():
                         vals[mask] = np.broadcast_to(f(qs[mask]), qs[mask].shape)
                 trig = _trig(td.kind, td.nu * kap * qs)
-                total = total + td.pre_a * Kv ** td.pre_s * phe * np.sum(trig * vals, axis=1)
+                total = total + td.pre_a * Kv**td.pre_s * phe * np.sum(trig * vals, axis=1)
         return total
 
     @staticmethod
@@ -687,8 +802,9 @@ class Evaluator:
         """``(N, on_integer (uint8), N mod L, offsets[point, breakpoint])`` from
         :mod:`symsph.core.geometry` (the one copy of the lattice rule)."""
         N, on, offs = lattice_offsets(ph, self.breakpoints)
-        matrix = np.stack([offs[b] for b in self.breakpoints], axis=-1) if self.breakpoints else \
-            np.zeros(ph.shape + (0,))
+        matrix = (
+            np.stack([offs[b] for b in self.breakpoints], axis=-1) if self.breakpoints else np.zeros(ph.shape + (0,))
+        )
         return N, on.astype(np.uint8), N % self.modulus, np.ascontiguousarray(matrix)
 
     def _lattice_N(self, ph):
@@ -759,15 +875,50 @@ class Evaluator:
         N, on, rho, offs = self._geometry(ph)
         # a spacing snapped to an integer lattice is 1/N (rounded once), not the float's own value
         ph = np.where(on.astype(bool), 1.0 / np.maximum(N, 1), ph)
-        cc.moment_correction(Kv, ph, on, rho, offs, td.nu, td.pre_a, td.pre_s, td.moment_plist, td.moment_tsign,
-                             td.bp_p, td.bp_s, td.moment_H, td.moment_E0, td.moment_Jabs, td.moment_G, out)
+        cc.moment_correction(
+            Kv,
+            ph,
+            on,
+            rho,
+            offs,
+            td.nu,
+            td.pre_a,
+            td.pre_s,
+            td.moment_plist,
+            td.moment_tsign,
+            td.bp_p,
+            td.bp_s,
+            td.moment_H,
+            td.moment_E0,
+            td.moment_Jabs,
+            td.moment_G,
+            out,
+        )
         return out
 
     def _term_eform(self, td, Kv, ph):
         out = np.empty_like(Kv)
         _, on, rho, offs = self._geometry(ph)
-        cc.lattice_sum_eform(Kv, ph, on, rho, offs, td.code, td.nu, td.pre_a, td.pre_s, td.bp_p, td.bp_s,
-                             td.jumps, td.m_top, td.origin_r, td.plain, td.bern_table, td.pcoef, out)
+        cc.lattice_sum_eform(
+            Kv,
+            ph,
+            on,
+            rho,
+            offs,
+            td.code,
+            td.nu,
+            td.pre_a,
+            td.pre_s,
+            td.bp_p,
+            td.bp_s,
+            td.jumps,
+            td.m_top,
+            td.origin_r,
+            td.plain,
+            td.bern_table,
+            td.pcoef,
+            out,
+        )
         return out
 
     # -- public ---------------------------------------------------------------------------
@@ -848,11 +999,11 @@ class Evaluator:
         M = np.empty_like(Kf)
         long_ = ~short
         if long_.any():
-            M[long_] = np.broadcast_to(self._M(Kf[long_], pf[long_], *[a[long_] for a in I],
-                                               *[a[long_] for a in D]), (int(long_.sum()),))
+            M[long_] = np.broadcast_to(
+                self._M(Kf[long_], pf[long_], *[a[long_] for a in I], *[a[long_] for a in D]), (int(long_.sum()),)
+            )
         if short.any():
-            M[short] = np.broadcast_to(self._E(Kf[short], pf[short], *[a[short] for a in L_short]),
-                                       (int(short.sum()),))
+            M[short] = np.broadcast_to(self._E(Kf[short], pf[short], *[a[short] for a in L_short]), (int(short.sum()),))
         N = self._lattice_N(pf)
         few = (N <= N_DIRECT) & long_
         if few.any():
@@ -870,8 +1021,9 @@ class Evaluator:
         if long_.any():
             Il = [a[long_] for a in I]
             B[long_] = self.continuum_minus_one(Kf[long_], Il) + np.broadcast_to(
-                self._Bdiff(Kf[long_], pf[long_], *Il, *[a[long_] for a in D]), (int(long_.sum()),))
-        if short.any():   # short waves: M is far from 1, so M - 1 loses nothing
+                self._Bdiff(Kf[long_], pf[long_], *Il, *[a[long_] for a in D]), (int(long_.sum()),)
+            )
+        if short.any():  # short waves: M is far from 1, so M - 1 loses nothing
             B[short] = self._multiplier_flat(Kf[short], pf[short], edge=edge) - 1.0
         return B
 

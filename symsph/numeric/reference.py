@@ -95,8 +95,11 @@ class ReferenceEvaluator:
         Kv, ph = validate.resolution(K_in, phi_in)
         terms = float(np.sum(np.floor(1.0 / ph))) * len(self._pieces)
         # measured: about 6 microseconds per lattice term at 50 digits, growing like dps^1.6
-        validate.check_time(terms * 6e-6 * (dps / 50) ** 1.6, f"the {dps}-digit reference sum",
-                            "use fewer points, fewer digits or a larger phi")
+        validate.check_time(
+            terms * 6e-6 * (dps / 50) ** 1.6,
+            f"the {dps}-digit reference sum",
+            "use fewer points, fewer digits or a larger phi",
+        )
         fn = self.multiplier if what == "multiplier" else self.error
         out = np.empty(Kv.shape, dtype=object)
         for idx in np.ndindex(Kv.shape):

@@ -16,7 +16,6 @@ The tables are plain arrays; the per-point loop is compiled (``symsph_small_latt
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 
 import mpmath
@@ -56,8 +55,11 @@ def _mp(value):
     if value.is_Rational:
         return mpmath.mpf(int(value.p)) / int(value.q)
     c = complex(sp.N(value, _DPS + 5))
-    return mpmath.mpc(sp.N(sp.re(value), _DPS + 5), sp.N(sp.im(value), _DPS + 5)) if c.imag else \
-        mpmath.mpf(sp.N(value, _DPS + 5))
+    return (
+        mpmath.mpc(sp.N(sp.re(value), _DPS + 5), sp.N(sp.im(value), _DPS + 5))
+        if c.imag
+        else mpmath.mpf(sp.N(value, _DPS + 5))
+    )
 
 
 class SmallLattices:
@@ -65,6 +67,7 @@ class SmallLattices:
 
     def __init__(self, cm, n_max=N_SMALL):
         from .trigpoly import LatticePolynomial
+
         lp = LatticePolynomial(cm)
         self.n_max = n_max
         self.nlam = len(lp.lambdas)
@@ -140,12 +143,21 @@ class SmallLattices:
                     tn = _trig0(t.kind, n)
                     if tn == 0:
                         continue
-                    moment = sum((v * j ** n for j, v in enumerate(r, 1)), Fraction(0)) \
-                        if all(isinstance(v, Fraction) for v in r) else sum(v * j ** n for j, v in enumerate(r, 1))
+                    moment = (
+                        sum((v * j**n for j, v in enumerate(r, 1)), Fraction(0))
+                        if all(isinstance(v, Fraction) for v in r)
+                        else sum(v * j**n for j, v in enumerate(r, 1))
+                    )
                     if isinstance(moment, Fraction):
                         moment = mpmath.mpf(moment.numerator) / moment.denominator
-                    total[n] += weight * mpmath.mpf(tn.numerator) / tn.denominator * \
-                        mpmath.mpf(t.nu) ** n / mpmath.factorial(n) * moment
+                    total[n] += (
+                        weight
+                        * mpmath.mpf(tn.numerator)
+                        / tn.denominator
+                        * mpmath.mpf(t.nu) ** n
+                        / mpmath.factorial(n)
+                        * moment
+                    )
             lam_series.append(total)
         f = [mpmath.mpc(0)] * (order + 1)
         for exps, coeff in lp.poly.terms():

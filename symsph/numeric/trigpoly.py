@@ -44,8 +44,8 @@ P_MAX = 16
 LOCAL_ORDER = 19
 _q = np.arange(LOCAL_ORDER + 1)
 #: Taylor shift ``p(s + t) = sum_p t^p sum_q binom(q, p) c_q s^(q-p)``: binom(q, p) (0 for q < p)
-_BINOMIAL = np.array([[math.comb(int(b), int(a)) for b in _q] for a in _q], dtype=float)   # [p, q]
-_SHIFT_EXPONENT = np.maximum(_q[None, :] - _q[:, None], 0)                                   # [p, q]
+_BINOMIAL = np.array([[math.comb(int(b), int(a)) for b in _q] for a in _q], dtype=float)  # [p, q]
+_SHIFT_EXPONENT = np.maximum(_q[None, :] - _q[:, None], 0)  # [p, q]
 del _q
 #: grid points per degree (at least): the Taylor models cover radius pi/(2 G) <= pi/(2 GRID_FACTOR n)
 GRID_FACTOR = 2
@@ -59,12 +59,13 @@ class RatioMinimum(NamedTuple):
     rounding was found, 0 when rounding leaves it undecided.  ``error`` bounds the
     rounding of ``M_min``.
     """
+
     M_min: float
     theta: float
     sign: int
     error: float
-    M_long: float          # the theta -> 0 limit (K -> oo); -inf / +inf for a 1/theta^2 term
-    M_nyquist: float       # M at theta = pi
+    M_long: float  # the theta -> 0 limit (K -> oo); -inf / +inf for a 1/theta^2 term
+    M_nyquist: float  # M at theta = pi
 
 
 _TABLE_ORDER = 21
@@ -89,7 +90,7 @@ class CosinePolynomial:
 
     def norm(self, p=0):
         """``sum_m m^p |a_m|``: a bound of ``|f^(p)|`` everywhere."""
-        return float(self._norms[p]) if p < self._norms.size else float(np.sum(self.m ** p * np.abs(self.a)))
+        return float(self._norms[p]) if p < self._norms.size else float(np.sum(self.m**p * np.abs(self.a)))
 
     def rounding(self, p=0, size=None):
         """A bound of the rounding error of ``f^(p)`` computed by summation or FFT."""
@@ -108,7 +109,7 @@ class CosinePolynomial:
         """``f^(p)(theta)`` by direct summation (vectorised over ``theta``)."""
         theta = np.asarray(theta, dtype=float)
         phase = np.multiply.outer(theta, self.m) + p * np.pi / 2
-        return np.cos(phase) @ (self.m ** p * self.a)
+        return np.cos(phase) @ (self.m**p * self.a)
 
     def grid_size(self):
         """``G``: the smallest power of two with ``G >= 4 n`` (so ``n r <= pi/8``)."""
@@ -171,7 +172,7 @@ class CosinePolynomial:
         fact = 2.0
         for P in range(3, P_MAX + 1):
             fact *= P
-            remainder = self.norm(P) * r ** P / fact
+            remainder = self.norm(P) * r**P / fact
             bound = self._taylor_model(v, d1, d2, acc + remainder, r, upper)
             miss = (bound > tg) if upper else (bound < tg)
             done = ~miss
@@ -185,7 +186,7 @@ class CosinePolynomial:
                 dp = self.derivative(idx * (math.pi / G), P)
             else:
                 dp = self.grid_derivative(G, P)[idx]
-            acc = acc + (np.abs(dp) + self.rounding(P, 2 * G)) * r ** P / fact
+            acc = acc + (np.abs(dp) + self.rounding(P, 2 * G)) * r**P / fact
         else:
             out[idx] = bound
         return out
@@ -194,18 +195,18 @@ class CosinePolynomial:
         """Newton on ``M'(theta) = 0`` for ``M = f/theta^2`` from ``t0``, kept in ``[lo, hi]``;
         returns the best ``(theta, M)`` seen (``M'' <= 0`` steps fall back to bisection)."""
         t = t0
-        best = (t0, float(self(np.array([t0]))[0]) / t0 ** 2)
+        best = (t0, float(self(np.array([t0]))[0]) / t0**2)
         for _ in range(iterations):
             phase = t * self.m
             c, s_ = np.cos(phase), np.sin(phase)
             f = float(c @ self.a)
             f1 = float(-(s_ @ (self.m * self.a)))
-            f2 = float(-(c @ (self.m ** 2 * self.a)))
-            M = f / t ** 2
+            f2 = float(-(c @ (self.m**2 * self.a)))
+            M = f / t**2
             if M < best[1]:
                 best = (t, M)
-            g1 = f1 / t ** 2 - 2 * f / t ** 3              # M'
-            g2 = f2 / t ** 2 - 4 * f1 / t ** 3 + 6 * f / t ** 4
+            g1 = f1 / t**2 - 2 * f / t**3  # M'
+            g2 = f2 / t**2 - 4 * f1 / t**3 + 6 * f / t**4
             step = -g1 / g2 if g2 > 0 else (-(t - lo) / 2 if g1 > 0 else (hi - t) / 2)
             t_new = min(max(t + step, lo), hi)
             if abs(t_new - t) <= 1e-15 * t:
@@ -236,7 +237,7 @@ class CosinePolynomial:
         M[1:] = f0[1:] / theta[1:] ** 2
         # long waves
         if zero_at_origin:
-            M_long = -float(self._moments[2]) / 2              # f = f''(0) theta^2 / 2 + ...
+            M_long = -float(self._moments[2]) / 2  # f = f''(0) theta^2 / 2 + ...
             long_err = self.rounding(2, 2 * G) / 2
         else:
             mu0 = float(self._moments[0])
@@ -247,7 +248,7 @@ class CosinePolynomial:
             elif mu0 < -err0:
                 M_long = -math.inf
             else:
-                M_long = math.nan          # f(0) within rounding of 0: undecided
+                M_long = math.nan  # f(0) within rounding of 0: undecided
             long_err = err0
         k = int(np.argmin(M[1:])) + 1
         best_theta, best_M = float(theta[k]), float(M[k])
@@ -267,7 +268,7 @@ class CosinePolynomial:
             best_theta, best_M = 0.0, M_long
         if not zero_at_origin and M_long == -math.inf:
             t = max(theta_floor, 1e-300)
-            value = float(np.sum(self.a * np.cos(self.m * t))) / t ** 2
+            value = float(np.sum(self.a * np.cos(self.m * t))) / t**2
             best_theta, best_M = t, value
         # certification
         err_at = err0 / max(best_theta, theta[1]) ** 2 if best_theta > 0 else long_err
@@ -303,12 +304,12 @@ class CosinePolynomial:
                         break
                 need = (theta + r > covered) & (theta - r < top)
                 tmin = np.maximum(theta - r, 0.0)
-                target = -tol * tmin ** 2
+                target = -tol * tmin**2
                 lower = self._taylor_bounds(G, f0, need, target)
                 open_ = need & (lower < target)
                 ok = not open_.any() or self._subdivide(G, np.flatnonzero(open_), tol, covered, top)
             sign = 1 if ok else 0
-        M_nyq = float(f0[G]) / math.pi ** 2
+        M_nyq = float(f0[G]) / math.pi**2
         return RatioMinimum(best_M, best_theta, sign, err_at, M_long, M_nyq)
 
     def _series_lower(self, rho, long_err, terms=8):
@@ -347,7 +348,7 @@ class CosinePolynomial:
             fact *= (2 * p - 1) * (2 * p)
             bracket -= (abs(nyq[p]) + self.rounding(2 * p, 2 * G)) * rho ** (2 * p - 2) / fact
         fact *= 19 * 20
-        bracket -= self.norm(20) * rho ** 18 / fact
+        bracket -= self.norm(20) * rho**18 / fact
         return bracket >= 0
 
     def _local_polynomials(self, G, idx):
@@ -360,15 +361,15 @@ class CosinePolynomial:
         if idx.size * (self.n + 1) < 2 * G * math.log2(2 * G):
             # few points: one matrix of cos/sin, every derivative from it
             phase = np.multiply.outer(idx * (math.pi / G), self.m)
-            weights = np.stack([self.m ** p * self.a for p in orders], axis=1)
+            weights = np.stack([self.m**p * self.a for p in orders], axis=1)
             C, S = np.cos(phase) @ weights, np.sin(phase) @ weights
             derivs = np.stack([(C[:, p], -S[:, p], -C[:, p], S[:, p])[p % 4] for p in orders], axis=1)
         else:
             derivs = np.stack([self.grid_derivative(G, p)[idx] for p in orders], axis=1)
         factorials = np.array([float(math.factorial(p)) for p in orders])
-        error = sum(self.rounding(p, 2 * G) * r ** p / factorials[p] for p in orders)
+        error = sum(self.rounding(p, 2 * G) * r**p / factorials[p] for p in orders)
         Q1 = LOCAL_ORDER + 1
-        error += self.norm(Q1) * r ** Q1 / math.factorial(Q1)
+        error += self.norm(Q1) * r**Q1 / math.factorial(Q1)
         return derivs / factorials, error
 
     def _subdivide(self, G, idx, tol, covered, top, depth=12, max_points=8192):
@@ -389,7 +390,7 @@ class CosinePolynomial:
         r = math.pi / (2 * G)
         c, error = self._local_polynomials(G, idx)
         theta_k = idx * (math.pi / G)
-        c[:, 0] += tol * theta_k ** 2
+        c[:, 0] += tol * theta_k**2
         c[:, 1] += 2 * tol * theta_k
         c[:, 2] += tol
         Q = LOCAL_ORDER
@@ -412,13 +413,14 @@ class CosinePolynomial:
             if cell.size == 0:
                 return True
             # b[j, p] = g^(p)(s_j)/p! = sum_q binom(q, p) c_q s_j^(q - p)
-            powers = np.cumprod(np.concatenate([np.ones((s.size, 1)), np.repeat(s[:, None], Q, axis=1)], axis=1),
-                                axis=1)
+            powers = np.cumprod(
+                np.concatenate([np.ones((s.size, 1)), np.repeat(s[:, None], Q, axis=1)], axis=1), axis=1
+            )
             b = np.einsum("jpq,jq->jp", _BINOMIAL[None] * powers[:, _SHIFT_EXPONENT], c[cell])
             tail = np.abs(b[:, 3:]) @ (rho ** np.arange(3, Q + 1))
             lower = self._quadratic_extreme(b[:, 0], b[:, 1], 2 * b[:, 2], rho, False) - tail - slack[cell]
             if (b[:, 0] < -slack[cell]).any():
-                return False        # g < 0 at a point: f < -tol theta^2 there, nothing to certify
+                return False  # g < 0 at a point: f < -tol theta^2 there, nothing to certify
             still = lower < 0
             s, cell = s[still], cell[still]
             if cell.size == 0:
@@ -433,7 +435,7 @@ class CosinePolynomial:
         k = int(np.argmax(f0))
         lo, hi = float(theta[max(k - 1, 0)]), float(theta[min(k + 1, G)])
         t, fmax, t_max = float(theta[k]), float(f0[k]), float(theta[k])
-        for _ in range(12):                    # Newton on f' = 0
+        for _ in range(12):  # Newton on f' = 0
             f1 = float(self.derivative(np.array([t]), 1)[0])
             f2 = float(self.derivative(np.array([t]), 2)[0])
             t = min(max(t - f1 / f2, lo), hi) if f2 < 0 else t
@@ -443,8 +445,9 @@ class CosinePolynomial:
             if f2 >= 0 or abs(f1 / f2) <= 1e-15 * max(t, 1.0):
                 break
         need = np.ones(G + 1, dtype=bool)
-        upper = self._taylor_bounds(G, f0, need, np.full(G + 1, fmax * (1 + rtol) + self.rounding(0, 2 * G)),
-                                    upper=True)
+        upper = self._taylor_bounds(
+            G, f0, need, np.full(G + 1, fmax * (1 + rtol) + self.rounding(0, 2 * G)), upper=True
+        )
         return fmax, t_max, float(np.max(upper))
 
 
@@ -478,9 +481,11 @@ class LatticePolynomial:
             poly_K = sp.Poly(coeff, K)
             for (a,), c in poly_K.terms():
                 if 2 - a - sum(e * s_ for e, s_ in zip(exps, self.sum_powers)) != 0:
-                    raise SchemeError("theta^2 M is not a polynomial in the lattice sums (the scheme does not "
-                                      "approximate a second derivative term by term)")
-                expr += c * (2 * sp.pi * phi) ** a * sp.Mul(*[lam ** e for lam, e in zip(lams, exps)])
+                    raise SchemeError(
+                        "theta^2 M is not a polynomial in the lattice sums (the scheme does not "
+                        "approximate a second derivative term by term)"
+                    )
+                expr += c * (2 * sp.pi * phi) ** a * sp.Mul(*[lam**e for lam, e in zip(lams, exps)])
         self.lambdas = lams
         self.poly = sp.Poly(expr, *lams)
         self.degree = self.poly.total_degree()
@@ -488,8 +493,9 @@ class LatticePolynomial:
         self.max_nu = max(t.nu for s in cm.sums for t in s.terms)
         self._pieces = [[self._term_data(t) for t in s.terms] for s in cm.sums]
         # theta^2 M vanishes at theta = 0 when every lattice sum does (differences u_b - u_a)
-        self.zero_at_origin = all(t.kind in ("sin", "sin2") for s in cm.sums for t in s.terms) and \
-            self.poly.coeff_monomial(1) == 0
+        self.zero_at_origin = (
+            all(t.kind in ("sin", "sin2") for s in cm.sums for t in s.terms) and self.poly.coeff_monomial(1) == 0
+        )
 
     @staticmethod
     def _term_data(t):
@@ -501,18 +507,28 @@ class LatticePolynomial:
             if r.is_polynomial(q):
                 u = sp.Symbol("u")
                 coeffs = [float(sp.N(v, 20)) for v in sp.Poly(sp.expand(r.subs(q, b - u)), u).all_coeffs()]
-                exact = [sp.Rational(v) for v in sp.Poly(sp.expand(r), q).all_coeffs()] \
-                    if all(v.is_Rational for v in sp.Poly(sp.expand(r), q).all_coeffs()) else None
+                exact = (
+                    [sp.Rational(v) for v in sp.Poly(sp.expand(r), q).all_coeffs()]
+                    if all(v.is_Rational for v in sp.Poly(sp.expand(r), q).all_coeffs())
+                    else None
+                )
                 fns.append((sp.Rational(a), sp.Rational(b), ("poly", coeffs, exact)))
             else:
                 fns.append((sp.Rational(a), sp.Rational(b), ("func", sp.lambdify(q, r, "numpy"), None)))
-        return {"kind": t.kind, "nu": t.nu, "coeff": c, "power": s_, "pieces": fns,
-                "scale": float(sp.N(c * (2 * sp.pi) ** s_, 20))}
+        return {
+            "kind": t.kind,
+            "nu": t.nu,
+            "coeff": c,
+            "power": s_,
+            "pieces": fns,
+            "scale": float(sp.N(c * (2 * sp.pi) ** s_, 20)),
+        }
 
     @property
     def exact_capable(self):
-        return all(kind[0] == "poly" and kind[2] is not None
-                   for ts in self._pieces for td in ts for _, _, kind in td["pieces"])
+        return all(
+            kind[0] == "poly" and kind[2] is not None for ts in self._pieces for td in ts for _, _, kind in td["pieces"]
+        )
 
     # -- float coefficients --------------------------------------------------------------
     def _values(self, td, qs, on_integer, N, edge="exclude"):
@@ -560,7 +576,7 @@ class LatticePolynomial:
                 elif kind == "sin":
                     arr[width + idx] += r / 2j
                     arr[width - idx] -= r / 2j
-                else:   # sin^2(y/2) = (1 - cos y)/2
+                else:  # sin^2(y/2) = (1 - cos y)/2
                     arr[width] += r.sum() / 2
                     arr[width + idx] -= r / 4
                     arr[width - idx] -= r / 4
@@ -582,12 +598,15 @@ class LatticePolynomial:
         for exps, coeff in self._monomials:
             c = complex(coeff(ph))
             value = c
-            poly = [c, 0.0, 0.0]                       # truncated Taylor series at 0
+            poly = [c, 0.0, 0.0]  # truncated Taylor series at 0
             for lam_pi, ser, e in zip(at_pi, series, exps):
                 for _ in range(e):
                     value *= lam_pi
-                    poly = [poly[0] * ser[0], poly[0] * ser[1] + poly[1] * ser[0],
-                            poly[0] * ser[2] + poly[1] * ser[1] + poly[2] * ser[0]]
+                    poly = [
+                        poly[0] * ser[0],
+                        poly[0] * ser[1] + poly[1] * ser[0],
+                        poly[0] * ser[2] + poly[1] * ser[1] + poly[2] * ser[0],
+                    ]
             f_pi += value.real
             c2 += poly[2].real
         return f_pi, c2
@@ -609,12 +628,12 @@ class LatticePolynomial:
                 pad = (total.size - term.size) // 2
                 total = total + np.pad(term, pad)
         n = (total.size - 1) // 2
-        d = total[n:]                                  # m = 0..n; symmetric by construction
+        d = total[n:]  # m = 0..n; symmetric by construction
         a = np.empty(n + 1)
         a[0] = d[0].real
         a[1:] = 2 * d[1:].real
         if self.zero_at_origin:
-            a[0] = -np.sum(a[1:])                      # f(0) = 0 exactly, not to rounding
+            a[0] = -np.sum(a[1:])  # f(0) = 0 exactly, not to rounding
         return CosinePolynomial(a)
 
     # -- exact values (integer 1/phi, polynomial kernels) ---------------------------------
@@ -623,12 +642,14 @@ class LatticePolynomial:
         """The exact data of :meth:`exact_value` in plain rationals: per term its prefactor
         ``c (2 pi)^s`` and per monomial of ``E~`` its coefficient, as polynomials in
         ``(phi, pi)`` with ``Fraction`` coefficients (``None`` when one is not of that form)."""
+
         def rational_poly(expr, *gens):
             try:
                 poly = sp.Poly(sp.expand(expr), *gens, domain="QQ")
             except (sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsNeeded):
                 return None
             return {m: Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
+
         prefactors = []
         for ts in self._pieces:
             row = []
@@ -675,7 +696,7 @@ class LatticePolynomial:
             for td, pre in zip(ts, pres):
                 kind = td["kind"]
                 if kind == "sin":
-                    continue                               # sin(0) = sin(j pi) = 0
+                    continue  # sin(0) = sin(j pi) = 0
                 if kind == "sin2" and theta_kind == "zero":
                     continue
                 alternating = theta_kind == "nyquist" and td["nu"] % 2 == 1 and kind in ("cos", "sin2")
@@ -686,16 +707,14 @@ class LatticePolynomial:
                     hi = math.ceil(Fraction(b.p, b.q) / ph) - 1
                     if hi < lo:
                         continue
-                    coeffs = [Fraction(int(c.p), int(c.q)) for c in exact][::-1]      # ascending powers
-                    plain = sum(c * _power_sum(i, lo, hi) * ph ** i for i, c in enumerate(coeffs) if c)
+                    coeffs = [Fraction(int(c.p), int(c.q)) for c in exact][::-1]  # ascending powers
+                    plain = sum(c * _power_sum(i, lo, hi) * ph**i for i, c in enumerate(coeffs) if c)
                     if kind == "one" or (kind == "cos" and not alternating):
                         acc += plain
                     elif kind == "cos":
-                        acc += sum(c * _alternating_power_sum(i, lo, hi) * ph ** i
-                                   for i, c in enumerate(coeffs) if c)
-                    elif alternating:                      # sin^2(j pi / 2): 1 for odd j, 0 for even j
-                        alt = sum(c * _alternating_power_sum(i, lo, hi) * ph ** i
-                                  for i, c in enumerate(coeffs) if c)
+                        acc += sum(c * _alternating_power_sum(i, lo, hi) * ph**i for i, c in enumerate(coeffs) if c)
+                    elif alternating:  # sin^2(j pi / 2): 1 for odd j, 0 for even j
+                        alt = sum(c * _alternating_power_sum(i, lo, hi) * ph**i for i, c in enumerate(coeffs) if c)
                         acc += (plain - alt) / 2
                 scale = acc * ph ** (td["power"] + 1)
                 for k, v in pre.items():
@@ -705,7 +724,7 @@ class LatticePolynomial:
         for exps, coeff in monomials:
             term = {}
             for (i_phi, i_pi), v in coeff.items():
-                term[i_pi] = term.get(i_pi, Fraction(0)) + v * ph ** i_phi
+                term[i_pi] = term.get(i_pi, Fraction(0)) + v * ph**i_phi
             for lam, e in zip(values, exps):
                 for _ in range(e):
                     term = _multiply(term, lam)
@@ -735,10 +754,11 @@ def exact_sign(value):
     if not value:
         return 0
     import mpmath
+
     for dps in (30, 60, 120, 240, 480, 960):
         with mpmath.workdps(dps):
             pi = mpmath.pi
-            terms = [mpmath.mpf(c.numerator) / c.denominator * pi ** k for k, c in value.items()]
+            terms = [mpmath.mpf(c.numerator) / c.denominator * pi**k for k, c in value.items()]
             total = mpmath.fsum(terms)
             bound = mpmath.fsum(abs(t) for t in terms) * mpmath.mpf(10) ** (5 - dps)
             if abs(total) > bound:
@@ -763,11 +783,12 @@ def _power_sum(i, lo, hi):
     """``sum_{j=lo}^{hi} j^i`` exactly, as an ``int`` (Faulhaber's formula)."""
     D, A = _faulhaber(i)
 
-    def S(n):                       # sum_{j<n} j^i
+    def S(n):  # sum_{j<n} j^i
         total = 0
         for a in reversed(A):
             total = total * n + a
         return total
+
     value, rem = divmod(S(hi + 1) - S(lo), D)
     assert rem == 0
     return value
@@ -775,5 +796,5 @@ def _power_sum(i, lo, hi):
 
 def _alternating_power_sum(i, lo, hi):
     """``sum_{j=lo}^{hi} (-1)^j j^i``: twice the even terms minus all of them."""
-    evens = 2 ** i * _power_sum(i, (lo + 1) // 2, hi // 2) if hi // 2 >= (lo + 1) // 2 else 0
+    evens = 2**i * _power_sum(i, (lo + 1) // 2, hi // 2) if hi // 2 >= (lo + 1) // 2 else 0
     return 2 * evens - _power_sum(i, lo, hi)

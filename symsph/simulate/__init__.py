@@ -11,14 +11,52 @@ suite checks this import graph.
 (100, 1)
 """
 
-from .diffusion import (REQUIRED_ACCURACY, SCHEMES, BurgersResult, GrowthResult, Laplacian, ModeResult,
-                        SimulationWarning, burgers, cole_hopf, growth_run, mode_multiplier, order_in_K, order_in_phi,
-                        stiffness_bound)
+from .diffusion import (
+    REQUIRED_ACCURACY,
+    SCHEMES,
+    BurgersResult,
+    GrowthResult,
+    Laplacian,
+    ModeResult,
+    SimulationWarning,
+    burgers,
+    cole_hopf,
+    growth_run,
+    mode_multiplier,
+    order_in_K,
+    order_in_phi,
+    stiffness_bound,
+)
 from .particles import SAFETY, Neighbours, neighbours, realise_lattice, stable_dt, step
 from .finite_amplitude import FiniteAmplitudeResult, finite_amplitude_wave, spectral_reference
 from .sound import SoundDecayResult, SoundModeResult, sound_decay, sound_mode
 
-__all__ = ["SCHEMES", "SAFETY", "Neighbours", "neighbours", "Laplacian", "stiffness_bound", "stable_dt", "step",
-           "ModeResult", "mode_multiplier", "realise_lattice", "GrowthResult", "growth_run", "cole_hopf",
-           "BurgersResult", "burgers", "order_in_K", "order_in_phi", "REQUIRED_ACCURACY", "SimulationWarning",
-           "SoundModeResult", "sound_mode", "SoundDecayResult", "sound_decay", "FiniteAmplitudeResult", "finite_amplitude_wave", "spectral_reference"]
+__all__ = [
+    "SCHEMES",
+    "SAFETY",
+    "Neighbours",
+    "neighbours",
+    "Laplacian",
+    "stiffness_bound",
+    "stable_dt",
+    "step",
+    "ModeResult",
+    "mode_multiplier",
+    "realise_lattice",
+    "GrowthResult",
+    "growth_run",
+    "cole_hopf",
+    "BurgersResult",
+    "burgers",
+    "order_in_K",
+    "order_in_phi",
+    "REQUIRED_ACCURACY",
+    "SimulationWarning",
+    "SoundModeResult",
+    "sound_mode",
+    "SoundDecayResult",
+    "sound_decay",
+    "FiniteAmplitudeResult",
+    "finite_amplitude_wave",
+    "spectral_reference",
+]

@@ -36,16 +36,37 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..core.values import concise_repr
 from ..core import validate
 from ..core.errors import DomainError, SymsphError, UnknownNameError
 from ..core.integrators import invert_real_amplification, method as check_method
-from .particles import (SAFETY, as_kernel, check_resources, kernel_distances, neighbours, realise_lattice,
-                        stable_dt, step, STAGES)
+from .particles import (
+    SAFETY,
+    as_kernel,
+    check_resources,
+    kernel_distances,
+    neighbours,
+    realise_lattice,
+    stable_dt,
+    step,
+    STAGES,
+)
 
 __all__ = [
-    "SCHEMES", "Laplacian", "stiffness_bound", "ModeResult", "mode_multiplier",
-    "GrowthResult", "growth_run", "cole_hopf", "BurgersResult", "burgers", "order_in_K", "order_in_phi",
-    "SimulationWarning", "REQUIRED_ACCURACY",
+    "SCHEMES",
+    "Laplacian",
+    "stiffness_bound",
+    "ModeResult",
+    "mode_multiplier",
+    "GrowthResult",
+    "growth_run",
+    "cole_hopf",
+    "BurgersResult",
+    "burgers",
+    "order_in_K",
+    "order_in_phi",
+    "SimulationWarning",
+    "REQUIRED_ACCURACY",
 ]
 
 #: ``mode_multiplier`` warns when its run cannot measure ``M`` to better than this
@@ -66,8 +87,12 @@ def _common(scheme, kernel, A, method, safety):
     check_method(method)
     safety = validate.real(safety, "safety", lo=0, lo_open=True)
     if safety > 1:
-        warnings.warn(f"safety = {safety:g} exceeds 1: the step is above the Gershgorin bound of the "
-                      "stability limit and may be unstable", SimulationWarning, stacklevel=3)
+        warnings.warn(
+            f"safety = {safety:g} exceeds 1: the step is above the Gershgorin bound of the "
+            "stability limit and may be unstable",
+            SimulationWarning,
+            stacklevel=3,
+        )
     return kern, A, safety
 
 
@@ -99,7 +124,7 @@ class Laplacian:
         x = np.asarray(x, dtype=float)
         self.nb = nb = neighbours(x, box, h)
         s = kernel_distances(nb, self.kernel, box, h)
-        if volume is None:     # SPH summation density, m_b = box / n, rho_0 = 1
+        if volume is None:  # SPH summation density, m_b = box / n, rho_0 = 1
             m = box / x.size
             rho = np.bincount(nb.a, weights=m * self.kernel.value(s) / h, minlength=nb.n)
             volume = m / rho
@@ -109,14 +134,14 @@ class Laplacian:
         ds = 2 * _EPS * (box / self.h + 1.0)
         kv = self.kernel.value
         if scheme in ("direct", "difference"):
-            self.w = Vb * kv(s, 2) / h ** 3
-            err = np.abs(Vb) * (self.kernel.value_rounding(s, 2) + np.abs(kv(s, 3)) * ds) / h ** 3
+            self.w = Vb * kv(s, 2) / h**3
+            err = np.abs(Vb) * (self.kernel.value_rounding(s, 2) + np.abs(kv(s, 3)) * ds) / h**3
             if scheme == "difference":
                 self.w = np.where(nb.self_pair, 0.0, self.w)
                 err = np.where(nb.self_pair, 0.0, err)
         else:
-            d1 = kv(s, 1) / h ** 2
-            d1_err = (self.kernel.value_rounding(s, 1) + np.abs(kv(s, 2)) * ds) / h ** 2
+            d1 = kv(s, 1) / h**2
+            d1_err = (self.kernel.value_rounding(s, 1) + np.abs(kv(s, 2)) * ds) / h**2
             if scheme == "nested":
                 self.w = np.where(nb.self_pair, 0.0, Vb * d1)
                 err = np.where(nb.self_pair, 0.0, np.abs(Vb) * d1_err)
@@ -150,7 +175,7 @@ class Laplacian:
 
     def stiffness_bound(self):
         """Gershgorin bound of ``max |eigenvalue|`` of the operator (rigorous)."""
-        if self.scheme == "nested":          # G G with ||G||_inf <= 2 max row sum
+        if self.scheme == "nested":  # G G with ||G||_inf <= 2 max row sum
             return self._row_bound(self.w) ** 2
         return self._row_bound(self.w)
 
@@ -171,11 +196,12 @@ def stiffness_bound(scheme, kern, x, box, h, volume=None):
     return Laplacian(scheme, kern, x, box, h, volume).stiffness_bound()
 
 
-
 # ---- Fourier modes on uniform lattices -----------------------------------------------
 @dataclass(frozen=True)
 class ModeResult:
     """One measured Fourier mode: ``M_sim = rate / (A^2 k^2)``."""
+
+    __repr__ = concise_repr
     scheme: str
     kernel: str
     K: float
@@ -187,19 +213,32 @@ class ModeResult:
     method: str
     dt: float
     steps: int
-    rate: float          # measured decay rate lambda (negative: growth)
-    rate_raw: float      # -log(g)/dt without removing the integrator's error
+    rate: float  # measured decay rate lambda (negative: growth)
+    rate_raw: float  # -log(g)/dt without removing the integrator's error
     M_sim: float
     M_sim_raw: float
-    accuracy: float      # relative rounding of the measured rate: operator bound + state estimate
+    accuracy: float  # relative rounding of the measured rate: operator bound + state estimate
     seconds: float
 
     def as_dict(self):
         return asdict(self)
 
 
-def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", safety=SAFETY,
-                    dt=None, steps=None, max_particles=200_000, progress=None):
+def mode_multiplier(
+    scheme,
+    kernel,
+    K,
+    phi,
+    *,
+    A=1.0,
+    eps=1e-3,
+    method="rk4",
+    safety=SAFETY,
+    dt=None,
+    steps=None,
+    max_particles=200_000,
+    progress=None,
+):
     """Run ``u = eps sin(k x)`` on a uniform periodic lattice and measure ``M_sim``.
 
     Particles sit at ``x_a = (a + 1/2) dx`` so that ``sin(k x)`` is nonzero on the
@@ -216,8 +255,12 @@ def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", sa
     n, m, K_real = realise_lattice(K, phi, max_particles)
     K, phi = float(K), float(phi)
     cap = 2000 if steps is None else validate.integer(steps, "steps", lo=1)
-    check_resources(n, _pairs_per_particle(phi), (cap + 4) * STAGES[method] * (2 if scheme == "nested" else 1),
-                    f"a mode run with {n} particles at phi = {phi:g}")
+    check_resources(
+        n,
+        _pairs_per_particle(phi),
+        (cap + 4) * STAGES[method] * (2 if scheme == "nested" else 1),
+        f"a mode run with {n} particles at phi = {phi:g}",
+    )
     h = 1.0
     dx = phi * h
     box = n * dx
@@ -268,31 +311,69 @@ def mode_multiplier(scheme, kernel, K, phi, *, A=1.0, eps=1e-3, method="rk4", sa
     operator_rounding = A2 * lap.rounding_bound() / max(abs(rate), 1e-300)
     accuracy = state_rounding + operator_rounding
     if state_rounding > REQUIRED_ACCURACY:
-        warnings.warn(f"the mode changed by a factor {g_total:.6g} over {steps} steps: the measured rate "
-                      f"is only accurate to about {accuracy:.1e} (use a larger safety or dt)",
-                      SimulationWarning, stacklevel=2)
+        warnings.warn(
+            f"the mode changed by a factor {g_total:.6g} over {steps} steps: the measured rate "
+            f"is only accurate to about {accuracy:.1e} (use a larger safety or dt)",
+            SimulationWarning,
+            stacklevel=2,
+        )
     elif accuracy > REQUIRED_ACCURACY:
-        warnings.warn(f"the mode's rate is {abs(rate) / (A2 * lap.stiffness_bound()):.1e} of the operator's "
-                      f"largest: rounding in the sums limits the measured rate to about {accuracy:.1e}",
-                      SimulationWarning, stacklevel=2)
+        warnings.warn(
+            f"the mode's rate is {abs(rate) / (A2 * lap.stiffness_bound()):.1e} of the operator's "
+            f"largest: rounding in the sums limits the measured rate to about {accuracy:.1e}",
+            SimulationWarning,
+            stacklevel=2,
+        )
     k2 = A2 * k * k
-    return ModeResult(scheme, kern.name, K, phi, K_real, n, m, lap.nb.count / n, method, dt, steps,
-                      rate, rate_raw, rate / k2, rate_raw / k2, accuracy, time.perf_counter() - start)
+    return ModeResult(
+        scheme,
+        kern.name,
+        K,
+        phi,
+        K_real,
+        n,
+        m,
+        lap.nb.count / n,
+        method,
+        dt,
+        steps,
+        rate,
+        rate_raw,
+        rate / k2,
+        rate_raw / k2,
+        accuracy,
+        time.perf_counter() - start,
+    )
 
 
 # ---- growth of unstable modes and of noise -------------------------------------------
 @dataclass(frozen=True)
 class GrowthResult:
+    __repr__ = concise_repr
     times: np.ndarray
-    amplitudes: np.ndarray     # max |u| (noise) or the mode projection
-    rate: float                # growth rate of the operator (integrator's error removed)
-    rate_raw: float            # fitted d log(amplitude)/dt over the second half
+    amplitudes: np.ndarray  # max |u| (noise) or the mode projection
+    rate: float  # growth rate of the operator (integrator's error removed)
+    rate_raw: float  # fitted d log(amplitude)/dt over the second half
     n_particles: int
     dt: float
 
 
-def growth_run(scheme, kernel, phi, *, K=None, n_particles=None, t_end=None, A=1.0, eps=1e-10,
-               method="rk4", safety=SAFETY, dt=None, seed=0, samples=50):
+def growth_run(
+    scheme,
+    kernel,
+    phi,
+    *,
+    K=None,
+    n_particles=None,
+    t_end=None,
+    A=1.0,
+    eps=1e-10,
+    method="rk4",
+    safety=SAFETY,
+    dt=None,
+    seed=0,
+    samples=50,
+):
     """Evolve a seeded mode (``K`` given) or random noise (``K=None``) and record growth.
 
     With ``K`` the amplitude is the projection on the mode; with noise it is ``max |u|``.
@@ -306,8 +387,7 @@ def growth_run(scheme, kernel, phi, *, K=None, n_particles=None, t_end=None, A=1
     if K is not None:
         n, m, _ = realise_lattice(K, phi)
     else:
-        n = max(64, math.ceil(8.0 / dx)) if n_particles is None else \
-            validate.integer(n_particles, "n_particles", lo=2)
+        n = max(64, math.ceil(8.0 / dx)) if n_particles is None else validate.integer(n_particles, "n_particles", lo=2)
         m = 0
     what = f"a growth run with {n} particles at phi = {phi:g}"
     check_resources(n, _pairs_per_particle(phi), 1, what)
@@ -319,8 +399,9 @@ def growth_run(scheme, kernel, phi, *, K=None, n_particles=None, t_end=None, A=1
     dt = validate.real(dt, "dt", lo=0, lo_open=True)
     if t_end is not None:
         t_end = validate.real(t_end, "t_end", lo=0, lo_open=True)
-        check_resources(n, _pairs_per_particle(phi), math.ceil(t_end / dt) * STAGES[method]
-                        * (2 if scheme == "nested" else 1), what)
+        check_resources(
+            n, _pairs_per_particle(phi), math.ceil(t_end / dt) * STAGES[method] * (2 if scheme == "nested" else 1), what
+        )
     if K is not None:
         mode = np.sin(2 * math.pi * m * x / box)
         u = eps * mode
@@ -362,6 +443,7 @@ def cole_hopf(x, t, *, U=1.0, nu=0.05, L=1.0, terms=None):
     True
     """
     import mpmath
+
     if nu <= 0 or L <= 0:
         raise DomainError("nu and L must be positive")
     R = U * L / (4 * math.pi * nu)
@@ -384,6 +466,7 @@ def cole_hopf(x, t, *, U=1.0, nu=0.05, L=1.0, terms=None):
 
 @dataclass(frozen=True)
 class BurgersResult:
+    __repr__ = concise_repr
     scheme: str
     kernel: str
     K: float
@@ -391,16 +474,31 @@ class BurgersResult:
     n_particles: int
     t_end: float
     steps: int
-    x0: np.ndarray            # initial (material) positions
-    x: np.ndarray             # final positions
-    u: np.ndarray             # final velocities
-    error_max: float          # max |u_a - u_exact(x_a, t_end)|
+    x0: np.ndarray  # initial (material) positions
+    x: np.ndarray  # final positions
+    u: np.ndarray  # final velocities
+    error_max: float  # max |u_a - u_exact(x_a, t_end)|
     error_rms: float
     seconds: float
 
 
-def burgers(scheme, kernel, *, K, n_particles, U=1.0, nu=0.05, t_end=0.2, perturb=0.0, seed=0,
-            method="rk4", safety=SAFETY, volume="summation", cfl=0.2, progress=None):
+def burgers(
+    scheme,
+    kernel,
+    *,
+    K,
+    n_particles,
+    U=1.0,
+    nu=0.05,
+    t_end=0.2,
+    perturb=0.0,
+    seed=0,
+    method="rk4",
+    safety=SAFETY,
+    volume="summation",
+    cfl=0.2,
+    progress=None,
+):
     """Viscous Burgers ``du_a/dt = nu L_a(u)``, ``dx_a/dt = u_a`` on a periodic box ``L = 1``.
 
     The initial wave ``U sin(2 pi x)`` has wavelength 1, so ``h = 1/K`` and
@@ -437,12 +535,15 @@ def burgers(scheme, kernel, *, K, n_particles, U=1.0, nu=0.05, t_end=0.2, pertur
         return Laplacian(scheme, kern, xs, box, h, volume=None if volume == "summation" else dx)
 
     lap0 = operator(x0)
-    dt = min(stable_dt(lap0.stiffness_bound(), math.sqrt(nu), method, safety),
-             cfl * dx / max(abs(U), 1e-300))
+    dt = min(stable_dt(lap0.stiffness_bound(), math.sqrt(nu), method, safety), cfl * dx / max(abs(U), 1e-300))
     steps = int(math.ceil(t_end / dt))
     dt = t_end / steps
-    check_resources(n, 3 * _pairs_per_particle(phi), steps * STAGES[method] * (2 if scheme == "nested" else 1) * 4,
-                    f"a Burgers run with {n} particles and {steps} steps")
+    check_resources(
+        n,
+        3 * _pairs_per_particle(phi),
+        steps * STAGES[method] * (2 if scheme == "nested" else 1) * 4,
+        f"a Burgers run with {n} particles and {steps} steps",
+    )
 
     def rhs(y):
         xs, us = y[:n], y[n:]
@@ -456,9 +557,21 @@ def burgers(scheme, kernel, *, K, n_particles, U=1.0, nu=0.05, t_end=0.2, pertur
     x, u = y[:n], y[n:]
     exact = cole_hopf(x, t_end, U=U, nu=nu, L=box)
     err = u - exact
-    return BurgersResult(scheme, kern.name, float(K), phi, n, t_end, steps, x0, x, u,
-                         float(np.max(np.abs(err))), float(np.sqrt(np.mean(err ** 2))),
-                         time.perf_counter() - start)
+    return BurgersResult(
+        scheme,
+        kern.name,
+        float(K),
+        phi,
+        n,
+        t_end,
+        steps,
+        x0,
+        x,
+        u,
+        float(np.max(np.abs(err))),
+        float(np.sqrt(np.mean(err**2))),
+        time.perf_counter() - start,
+    )
 
 
 # ---- practical convergence -------------------------------------------------------------
@@ -480,8 +593,15 @@ def order_in_K(scheme, kernel, *, phi, Ks, **options):
             raise DomainError(f"K / phi = {n!r} is not an integer particle count")
         errors.append(burgers(scheme, kernel, K=K, n_particles=int(round(n)), **options).error_max)
     local = [math.log(errors[i] / errors[i + 1]) / math.log(Ks[i + 1] / Ks[i]) for i in range(len(Ks) - 1)]
-    return {"scheme": scheme, "kernel": as_kernel(kernel).name, "phi": phi, "K": list(Ks),
-            "error_max": errors, "local_orders": local, "order": -_slope(Ks, errors)}
+    return {
+        "scheme": scheme,
+        "kernel": as_kernel(kernel).name,
+        "phi": phi,
+        "K": list(Ks),
+        "error_max": errors,
+        "local_orders": local,
+        "order": -_slope(Ks, errors),
+    }
 
 
 def order_in_phi(scheme, kernel, *, K, n_particles, **options):
@@ -499,9 +619,15 @@ def order_in_phi(scheme, kernel, *, K, n_particles, **options):
     diffs = [float(np.max(np.abs(runs[i].u - runs[i + 1].u[::2]))) for i in range(len(ns) - 1)]
     phis = [r.phi for r in runs[:-1]]
     local = [math.log2(diffs[i] / diffs[i + 1]) for i in range(len(diffs) - 1)]
-    return {"scheme": scheme, "kernel": as_kernel(kernel).name, "K": K, "phi": phis,
-            "difference_max": diffs, "local_orders": local,
-            "error_max": [r.error_max for r in runs]}
+    return {
+        "scheme": scheme,
+        "kernel": as_kernel(kernel).name,
+        "K": K,
+        "phi": phis,
+        "difference_max": diffs,
+        "local_orders": local,
+        "error_max": [r.error_max for r in runs],
+    }
 
 
 #: The flow of the practical-convergence study: moderate nonlinearity, smooth to t_end.

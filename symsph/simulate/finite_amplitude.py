@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..core.values import concise_repr
 from ..core import validate
 from ..core.errors import DomainError
 from .particles import as_kernel, check_resources, increment, realise_lattice
@@ -78,7 +79,7 @@ def spectral_reference(L, n, amplitude, k, nu, T, modes=None):
     run with twice the modes and half the step (relative to ``amplitude``)."""
     M = modes or max(128, 1 << math.ceil(math.log2(2 * n)))
     M = n * math.ceil(M / n)
-    M += M % 2 * M          # even: an odd multiple of n doubles (still a multiple of n)
+    M += M % 2 * M  # even: an odd multiple of n doubles (still a multiple of n)
     v1, r1 = _spectral_run(L, M, amplitude, k, nu, T, 1.0)
     v2, r2 = _spectral_run(L, 2 * M, amplitude, k, nu, T, 0.5)
     step1, step2 = M // n, 2 * M // n
@@ -90,6 +91,8 @@ def spectral_reference(L, n, amplitude, k, nu, T, modes=None):
 @dataclass(frozen=True)
 class FiniteAmplitudeResult:
     """One finite-amplitude run: ``error`` = max |v_SPH - v_reference| / A at time ``T``."""
+
+    __repr__ = concise_repr
 
     kernel: str
     K: float
@@ -107,8 +110,18 @@ class FiniteAmplitudeResult:
         return asdict(self)
 
 
-def finite_amplitude_wave(kernel, K, phi, amplitude=1e-2, periods=1.0, nu=0.05, viscosity="brookshaw",
-                          pressure="difference", density="continuity", dt_factor=0.1):
+def finite_amplitude_wave(
+    kernel,
+    K,
+    phi,
+    amplitude=1e-2,
+    periods=1.0,
+    nu=0.05,
+    viscosity="brookshaw",
+    pressure="difference",
+    density="continuity",
+    dt_factor=0.1,
+):
     """Advance a standing viscous sound wave of amplitude ``A`` (velocity ``A sin(k x)``,
     ``K = lambda/h``) at spacing ``phi`` for ``periods`` periods ``lambda/c``; see the module
     docstring."""
@@ -120,18 +133,34 @@ def finite_amplitude_wave(kernel, K, phi, amplitude=1e-2, periods=1.0, nu=0.05, 
     if density != "continuity":
         raise DomainError("the finite-amplitude check starts at rest density: use density='continuity'")
     if viscosity not in ("direct", "difference", "nested", "brookshaw"):
-        raise DomainError(f"viscosity {viscosity!r}: the reference is viscous acoustics with nu; the particle "
-                          "code must use a Laplacian (direct, difference, nested or brookshaw)")
+        raise DomainError(
+            f"viscosity {viscosity!r}: the reference is viscous acoustics with nu; the particle "
+            "code must use a Laplacian (direct, difference, nested or brookshaw)"
+        )
     n, waves, K_real = realise_lattice(K, phi, 4096)
     if waves != 1:
-        raise DomainError(f"K = {K} and phi = {phi}: the box must hold one wavelength (K/phi an integer "
-                          "and K >= 2, two support radii)")
+        raise DomainError(
+            f"K = {K} and phi = {phi}: the box must hold one wavelength (K/phi an integer "
+            "and K >= 2, two support radii)"
+        )
     phi = float(phi)
     T = periods * K_real
     # reach: the largest displacement, A T (a bound), so that no neighbour enters unseen
-    system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=0.0,
-                            viscosity=viscosity, nu=nu, alpha=0.0, hs=0.5, eps=0.01, diffusion=0.0,
-                            reach=min(2 * amplitude * T + 1e-9, 0.5))
+    system = ParticleSystem(
+        kern,
+        n,
+        phi,
+        density=density,
+        pressure=pressure,
+        background=0.0,
+        viscosity=viscosity,
+        nu=nu,
+        alpha=0.0,
+        hs=0.5,
+        eps=0.01,
+        diffusion=0.0,
+        reach=min(2 * amplitude * T + 1e-9, 0.5),
+    )
     # the sound speed bounds the step (dx/c) and the viscosity (dx^2/nu); dt_factor below both
     dt0 = dt_factor * min(phi, phi * phi / max(nu * 4, 1e-300))
     steps = max(1, math.ceil(T / dt0))
@@ -143,6 +172,7 @@ def finite_amplitude_wave(kernel, K, phi, amplitude=1e-2, periods=1.0, nu=0.05, 
     for _ in range(steps):
         y = y + increment(system, y, dt, "rk4")
     v_ref, _, ref_err = spectral_reference(K_real, n, amplitude, k, nu, T)
-    error = float(np.max(np.abs(y[n:2 * n] - v_ref)) / amplitude)
-    return FiniteAmplitudeResult(kern.name, K_real, phi, n, amplitude, periods, T, dt, error, ref_err,
-                                 time.perf_counter() - start)
+    error = float(np.max(np.abs(y[n : 2 * n] - v_ref)) / amplitude)
+    return FiniteAmplitudeResult(
+        kern.name, K_real, phi, n, amplitude, periods, T, dt, error, ref_err, time.perf_counter() - start
+    )

@@ -20,8 +20,19 @@ from ..core.geometry import snap_to_points
 from ..core.integrators import AMPLIFICATION, REAL_AXIS_LIMIT, method as check_method
 from ..definitions.kernels import Kernel, kernel as _kernel
 
-__all__ = ["SAFETY", "Neighbours", "neighbours", "realise_lattice", "stable_dt", "step", "increment", "as_kernel",
-           "check_resources", "kernel_distances", "MAX_PARTICLES"]
+__all__ = [
+    "SAFETY",
+    "Neighbours",
+    "neighbours",
+    "realise_lattice",
+    "stable_dt",
+    "step",
+    "increment",
+    "as_kernel",
+    "check_resources",
+    "kernel_distances",
+    "MAX_PARTICLES",
+]
 
 #: Default safety factor on the time step: dt = SAFETY * limit / (A^2 * bound), where
 #: ``bound`` is a Gershgorin bound of the operator's spectrum (so this is conservative).
@@ -45,6 +56,7 @@ class Neighbours:
     particle may appear several times as neighbour when the box is shorter than
     ``2h``).  ``self_pair`` marks ``b = a`` at zero distance.
     """
+
     a: np.ndarray
     b: np.ndarray
     xab: np.ndarray
@@ -100,10 +112,12 @@ def kernel_distances(nb, kern, box, h):
 def check_resources(n_particles, pairs_per_particle, rhs_evaluations, what):
     """Refuse a run whose memory or time estimate exceeds the budgets, before it starts."""
     pairs = n_particles * pairs_per_particle
-    validate.check_memory(pairs * BYTES_PER_PAIR, what,
-                          "use a larger phi (fewer neighbours) or a shorter wave (fewer particles)")
-    validate.check_time(pairs * rhs_evaluations * SECONDS_PER_PAIR_EVALUATION, what,
-                        "use a larger phi, a shorter wave or fewer steps")
+    validate.check_memory(
+        pairs * BYTES_PER_PAIR, what, "use a larger phi (fewer neighbours) or a shorter wave (fewer particles)"
+    )
+    validate.check_time(
+        pairs * rhs_evaluations * SECONDS_PER_PAIR_EVALUATION, what, "use a larger phi, a shorter wave or fewer steps"
+    )
 
 
 def realise_lattice(K, phi, max_particles=MAX_PARTICLES, rtol=1e-12):
@@ -134,8 +148,10 @@ def realise_lattice(K, phi, max_particles=MAX_PARTICLES, rtol=1e-12):
         best = (n, m, K_real)
         if abs(K_real - K) <= rtol * K:
             return best
-    raise DomainError(f"K = {K!r}, phi = {phi!r}: no periodic lattice with <= {max_particles} particles "
-                      f"realises K/phi to {rtol:g}" + (f" (closest K = {best[2]!r})" if best else ""))
+    raise DomainError(
+        f"K = {K!r}, phi = {phi!r}: no periodic lattice with <= {max_particles} particles "
+        f"realises K/phi to {rtol:g}" + (f" (closest K = {best[2]!r})" if best else "")
+    )
 
 
 def stable_dt(bound, A=1.0, method="rk4", safety=SAFETY):
@@ -143,8 +159,9 @@ def stable_dt(bound, A=1.0, method="rk4", safety=SAFETY):
     check_method(method)
     safety = validate.real(safety, "safety", lo=0, lo_open=True)
     if not bound > 0:
-        raise DomainError("the operator is zero on this lattice (no neighbour inside the support): "
-                          "there is nothing to integrate")
+        raise DomainError(
+            "the operator is zero on this lattice (no neighbour inside the support): there is nothing to integrate"
+        )
     return safety * REAL_AXIS_LIMIT[method] / (A * A * bound)
 
 

@@ -45,8 +45,16 @@ from ..core.integrators import invert_increment, method as check_method
 from ..core.geometry import lattice_of
 from .particles import as_kernel, check_resources, increment, neighbours, realise_lattice
 
-__all__ = ["SoundModeResult", "sound_mode", "SoundDecayResult", "sound_decay", "ParticleSystem", "DENSITIES",
-           "PRESSURES", "VISCOSITIES"]
+__all__ = [
+    "SoundModeResult",
+    "sound_mode",
+    "SoundDecayResult",
+    "sound_decay",
+    "ParticleSystem",
+    "DENSITIES",
+    "PRESSURES",
+    "VISCOSITIES",
+]
 
 DENSITIES = ("summation", "continuity")
 PRESSURES = ("symmetric", "difference")
@@ -75,8 +83,26 @@ class ParticleSystem:
     ``n``; positions are ``a dx + xi_a`` and pair separations ``j dx + xi_a - xi_b`` with
     the lattice part ``j dx`` exact (so pairs ``j`` and ``-j`` cancel at rest)."""
 
-    def __init__(self, kern, n, phi, *, density, pressure, background, viscosity, nu, alpha, hs, eps,
-                 diffusion, reach=1e-9, switch=False, delta_sph="molteni", edge="exclude"):
+    def __init__(
+        self,
+        kern,
+        n,
+        phi,
+        *,
+        density,
+        pressure,
+        background,
+        viscosity,
+        nu,
+        alpha,
+        hs,
+        eps,
+        diffusion,
+        reach=1e-9,
+        switch=False,
+        delta_sph="molteni",
+        edge="exclude",
+    ):
         self.kernel = kern
         self.n, self.dx = n, phi
         self.m = phi
@@ -99,8 +125,7 @@ class ParticleSystem:
         self.a, self.b = nb.a[keep], nb.b[keep]
         self.offset = j[keep] * (1.0 / lattice_of(phi).N if lattice_of(phi).on_integer else phi)  # exact j dx
         self.density, self.pressure, self.viscosity = density, pressure, viscosity
-        self.background, self.nu, self.alpha, self.hs, self.eps, self.D = (
-            background, nu, alpha, hs, eps, diffusion)
+        self.background, self.nu, self.alpha, self.hs, self.eps, self.D = (background, nu, alpha, hs, eps, diffusion)
         # Monaghan's switch: Pi_ab acts on approaching pairs only (v_ab x_ab < 0)
         self.switch = bool(switch)
         self.delta_sph = delta_sph
@@ -110,8 +135,9 @@ class ParticleSystem:
         self.w0 = float(kern.value(0.0))
         self.w2_0 = float(kern.value(0.0, 2))
         if density == "summation":
-            self.rho_bg = float(self.m * self.w0 + np.bincount(self.a, weights=self.m * kern.value(self.offset),
-                                                                minlength=n)[0])
+            self.rho_bg = float(
+                self.m * self.w0 + np.bincount(self.a, weights=self.m * kern.value(self.offset), minlength=n)[0]
+            )
         else:
             self.rho_bg = 1.0
 
@@ -132,18 +158,18 @@ class ParticleSystem:
             out = np.abs(self(y))
         finally:
             self.magnitude = False
-        return [float(np.max(out[i * self.n:(i + 1) * self.n])) for i in range(len(self.fields))]
+        return [float(np.max(out[i * self.n : (i + 1) * self.n])) for i in range(len(self.fields))]
 
     def __call__(self, y):
         n, m, a, b = self.n, self.m, self.a, self.b
-        xi, v = y[:n], y[n:2 * n]
+        xi, v = y[:n], y[n : 2 * n]
         r = self.offset + (xi[a] - xi[b])
         kv = self.kernel.value
         W1 = kv(r, 1)
         if self.density == "summation":
             rho = m * self.w0 + self._sum(m * kv(r))
         else:
-            rho = self.rho_bg + y[2 * n:]
+            rho = self.rho_bg + y[2 * n :]
         R = self.rho_bg
         P = self.background * R + (rho - R)
         if self.magnitude:
@@ -160,7 +186,7 @@ class ParticleSystem:
             approach = (v[a] - v[b]) * r
             if self.switch:
                 approach = np.minimum(approach, 0.0)
-            mu = self.hs * approach / (r * r + self.eps * self.hs ** 2)
+            mu = self.hs * approach / (r * r + self.eps * self.hs**2)
             Pi = -self.alpha * mu / (0.5 * (rho[a] + rho[b]))
             acc = acc - self._sum(m * Pi * W1)
         elif self.viscosity is not None:
@@ -185,7 +211,7 @@ class ParticleSystem:
         """``rho - rho_bg`` per particle at state ``y``."""
         n = self.n
         if self.density == "continuity":
-            return y[2 * n:]
+            return y[2 * n :]
         r = self.offset + (y[:n][self.a] - y[:n][self.b])
         return self.m * self.w0 + np.bincount(self.a, weights=self.m * self.kernel.value(r), minlength=n) - self.rho_bg
 
@@ -217,8 +243,8 @@ class SoundModeResult:
     dt: float
     amplitude: float
     omega: complex
-    modes: np.ndarray          # every measured root, sorted by real part, descending
-    accuracy: float            # estimated relative error of the forward root (rounding + nonlinear remainder)
+    modes: np.ndarray  # every measured root, sorted by real part, descending
+    accuracy: float  # estimated relative error of the forward root (rounding + nonlinear remainder)
     seconds: float
 
     def as_dict(self):
@@ -240,17 +266,37 @@ def _forward(modes):
     return complex(pool[np.argmax(pool.imag)])
 
 
-def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", background=0.0, viscosity=None,
-               nu=0.0, alpha=1.0, hs=0.5, eps=0.01, diffusion=0.0, switch="averaged", delta_sph="molteni",
-               edge="exclude", amplitude=1e-4, method="rk4", max_particles=200_000):
+def sound_mode(
+    kernel,
+    K,
+    phi,
+    *,
+    density="summation",
+    pressure="symmetric",
+    background=0.0,
+    viscosity=None,
+    nu=0.0,
+    alpha=1.0,
+    hs=0.5,
+    eps=0.01,
+    diffusion=0.0,
+    switch="averaged",
+    delta_sph="molteni",
+    edge="exclude",
+    amplitude=1e-4,
+    method="rk4",
+    max_particles=200_000,
+):
     """Measure the lattice sound wave of length ``K`` (support radii) at spacing ``phi``
     by direct simulation (keywords as :func:`symsph.sound.wave`); see the module docstring.
     Monaghan's viscosity is measured with ``switch="off"`` (acting on every pair): its
     switch is not linear and cannot be linearised by one step (:func:`sound_decay` runs it)."""
     start = time.perf_counter()
     if viscosity == "monaghan" and switch != "off":
-        raise DomainError("the switched artificial viscosity (approaching pairs only) is not linear: sound_mode "
-                          "measures it with switch='off'; sound_decay runs the switched term in time")
+        raise DomainError(
+            "the switched artificial viscosity (approaching pairs only) is not linear: sound_mode "
+            "measures it with switch='off'; sound_decay runs the switched term in time"
+        )
     kern = as_kernel(kernel)
     density = validate.choice(density, "density", DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", PRESSURES)
@@ -270,15 +316,30 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
         raise DomainError("nu is the coefficient of a physical viscosity nu L(v): give viscosity= a Laplacian")
     n, waves, K_real = realise_lattice(K, phi, max_particles)
     K, phi = float(K), float(phi)
-    system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=background,
-                            viscosity=viscosity, nu=nu, alpha=alpha if viscosity == "monaghan" else 0.0, hs=hs,
-                            eps=eps, diffusion=diffusion,
-                            delta_sph=validate.choice(delta_sph, "delta_sph", ("molteni", "antuono")),
-                            edge=validate.edge(edge))
+    system = ParticleSystem(
+        kern,
+        n,
+        phi,
+        density=density,
+        pressure=pressure,
+        background=background,
+        viscosity=viscosity,
+        nu=nu,
+        alpha=alpha if viscosity == "monaghan" else 0.0,
+        hs=hs,
+        eps=eps,
+        diffusion=diffusion,
+        delta_sph=validate.choice(delta_sph, "delta_sph", ("molteni", "antuono")),
+        edge=validate.edge(edge),
+    )
     nfield = len(system.fields)
     stages = {"euler": 1, "rk2": 2, "rk4": 4}[method]
-    check_resources(n, system.pairs_per_particle, 4 * nfield * stages * (2 if viscosity == "nested" else 1),
-                    f"a sound-mode run with {n} particles at phi = {phi:g}")
+    check_resources(
+        n,
+        system.pairs_per_particle,
+        4 * nfield * stages * (2 if viscosity == "nested" else 1),
+        f"a sound-mode run with {n} particles at phi = {phi:g}",
+    )
     k = 2.0 * math.pi * waves / system.box
     x0 = np.arange(n) * phi
     phase = np.exp(-1j * k * x0) / n
@@ -291,17 +352,18 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
 
     def column(j, level):
         y = np.zeros(nfield * n)
-        y[j * n:(j + 1) * n] = level * scales[j] * mode
+        y[j * n : (j + 1) * n] = level * scales[j] * mode
         change = increment(system, y, dt, method) - increment(system, -y, dt, method)
-        return np.array([complex(change[i * n:(i + 1) * n] @ phase) / scales[i] for i in range(nfield)]) / (
-            2 * level * p0)
+        return np.array([complex(change[i * n : (i + 1) * n] @ phase) / scales[i] for i in range(nfield)]) / (
+            2 * level * p0
+        )
 
     # central differences in the amplitude leave the odd orders: a^2 (smooth terms) and a
     # (a neighbour on a breakpoint where the kernel's derivatives jump, homogeneous of
     # degree 2); Richardson over a, 2a, 4a removes both, leaving O(a^3)
     a = amplitude
     levels = [np.stack([column(j, t * a) for j in range(nfield)], axis=1) for t in (1, 2, 4)]
-    G = (8 * levels[0] - 6 * levels[1] + levels[2]) / 3          # the step's matrix minus the identity
+    G = (8 * levels[0] - 6 * levels[1] + levels[2]) / 3  # the step's matrix minus the identity
     mu = np.linalg.eigvals(G)
     z = np.array([invert_increment(x, method) for x in mu])
     modes = 1j * (z / dt) / k
@@ -318,10 +380,35 @@ def sound_mode(kernel, K, phi, *, density="summation", pressure="symmetric", bac
     spread = float(np.max(np.abs(levels[0] - levels[1])))
     nonlinear = spread * a / max(float(np.max(np.abs(G))), 1e-300)
     accuracy = rounding + nonlinear
-    formulation = dict(density=density, pressure=pressure, background=background, viscosity=viscosity, nu=nu,
-                       alpha=alpha, hs=hs, eps=eps, diffusion=diffusion, delta_sph=delta_sph, edge=edge)
-    return SoundModeResult(kern.name, formulation, K, phi, K_real, n, waves, method, dt, a, forward,
-                           modes, accuracy, time.perf_counter() - start)
+    formulation = dict(
+        density=density,
+        pressure=pressure,
+        background=background,
+        viscosity=viscosity,
+        nu=nu,
+        alpha=alpha,
+        hs=hs,
+        eps=eps,
+        diffusion=diffusion,
+        delta_sph=delta_sph,
+        edge=edge,
+    )
+    return SoundModeResult(
+        kern.name,
+        formulation,
+        K,
+        phi,
+        K_real,
+        n,
+        waves,
+        method,
+        dt,
+        a,
+        forward,
+        modes,
+        accuracy,
+        time.perf_counter() - start,
+    )
 
 
 @dataclass(frozen=True)
@@ -342,7 +429,7 @@ class SoundDecayResult:
     periods: float
     steps: int
     omega: complex
-    residual: float            # relative rms of the fit
+    residual: float  # relative rms of the fit
     seconds: float
 
 
@@ -364,9 +451,24 @@ def _log_fit(z, dt, samples_per_period):
     return coef[1], residual
 
 
-def sound_decay(kernel, K, phi, *, density="continuity", pressure="difference", background=0.0,
-                viscosity="monaghan", alpha=1.0, hs=0.5, eps=0.01, switch=True, amplitude=1e-6, periods=3.0,
-                steps_per_period=200, max_particles=20_000):
+def sound_decay(
+    kernel,
+    K,
+    phi,
+    *,
+    density="continuity",
+    pressure="difference",
+    background=0.0,
+    viscosity="monaghan",
+    alpha=1.0,
+    hs=0.5,
+    eps=0.01,
+    switch=True,
+    amplitude=1e-6,
+    periods=3.0,
+    steps_per_period=200,
+    max_particles=20_000,
+):
     """Run a small travelling sound wave of length ``K`` (support radii) at spacing ``phi``
     with the nonlinear particle equations (Monaghan's viscosity with or without its
     switch ``v_ab x_ab < 0``) by RK4 for ``periods`` periods, and measure its complex
@@ -378,8 +480,10 @@ def sound_decay(kernel, K, phi, *, density="continuity", pressure="difference", 
     density = validate.choice(density, "density", DENSITIES)
     pressure = validate.choice(pressure, "pressure gradient", PRESSURES)
     if viscosity != "monaghan":
-        raise DomainError("sound_decay runs Monaghan's artificial viscosity (viscosity='monaghan'); "
-                          "the linear terms are measured by sound_mode")
+        raise DomainError(
+            "sound_decay runs Monaghan's artificial viscosity (viscosity='monaghan'); "
+            "the linear terms are measured by sound_mode"
+        )
     background = validate.real(background, "background", lo=0, hi=100)
     alpha = validate.real(alpha, "alpha", lo=0, hi=1e6)
     hs = validate.real(hs, "hs", lo=0, lo_open=True, hi=1)
@@ -389,9 +493,21 @@ def sound_decay(kernel, K, phi, *, density="continuity", pressure="difference", 
     steps_per_period = validate.integer(steps_per_period, "steps_per_period", lo=20, hi=100_000)
     n, waves, K_real = realise_lattice(K, phi, max_particles)
     phi = float(phi)
-    system = ParticleSystem(kern, n, phi, density=density, pressure=pressure, background=background,
-                            viscosity="monaghan", nu=0.0, alpha=alpha, hs=hs, eps=eps, diffusion=0.0,
-                            switch=switch)
+    system = ParticleSystem(
+        kern,
+        n,
+        phi,
+        density=density,
+        pressure=pressure,
+        background=background,
+        viscosity="monaghan",
+        nu=0.0,
+        alpha=alpha,
+        hs=hs,
+        eps=eps,
+        diffusion=0.0,
+        switch=switch,
+    )
     steps = int(math.ceil(periods * steps_per_period))
     check_resources(n, system.pairs_per_particle, 4 * steps, f"a {steps}-step travelling-wave run with {n} particles")
     k = 2.0 * math.pi * waves / system.box
@@ -399,19 +515,32 @@ def sound_decay(kernel, K, phi, *, density="continuity", pressure="difference", 
     # the continuum's forward wave xi = a sin(k x - c k t): v = rho'/rho = -a c k cos(k x)
     xi = amplitude * np.sin(k * x0)
     v = -amplitude * k * np.cos(k * x0)
-    y = np.concatenate([xi, v] + ([-amplitude * k * np.cos(k * x0) * system.rho_bg]
-                                  if density == "continuity" else []))
+    y = np.concatenate([xi, v] + ([-amplitude * k * np.cos(k * x0) * system.rho_bg] if density == "continuity" else []))
     dt = 2 * math.pi / k / steps_per_period
     phase = np.exp(-1j * k * x0)
 
     def project(state):
         drho = system.density_perturbation(state)
-        return complex((state[n:2 * n] + drho / system.rho_bg) @ phase)
+        return complex((state[n : 2 * n] + drho / system.rho_bg) @ phase)
+
     z = [project(y)]
     for _ in range(steps):
         y = y + increment(system, y, dt, "rk4")
         z.append(project(y))
     forward, residual = _log_fit(np.array(z), dt, steps_per_period)
     omega = complex(1j * forward / k)
-    return SoundDecayResult(kern.name, float(K), K_real, phi, n, bool(switch), alpha, amplitude, periods, steps,
-                            omega, residual, time.perf_counter() - start)
+    return SoundDecayResult(
+        kern.name,
+        float(K),
+        K_real,
+        phi,
+        n,
+        bool(switch),
+        alpha,
+        amplitude,
+        periods,
+        steps,
+        omega,
+        residual,
+        time.perf_counter() - start,
+    )

@@ -31,6 +31,7 @@ def claim(name):
     def register(function):
         CLAIMS[name] = function
         return function
+
     return register
 
 
@@ -54,6 +55,7 @@ def summation_limit(kernel_name, phi):
     ``rho_hat = phi sum_j w(j phi)`` and ``mu = -phi sum_j (j phi) w'(j phi)``."""
     import numpy as np
     from ..definitions.kernels import kernel
+
     k = kernel(kernel_name)
     j = np.arange(1, int(1 / phi) + 2)
     x = j * phi
@@ -69,40 +71,56 @@ _K_LIMIT = 1e6
 @claim("summation-phase-limit")
 def _summation_phase_limit():
     from ..analysis import sound
+
     kernel_name, spacings = "wendland_c4", (1 / 4, 1 / 5, 1 / 7.3)
     holds, differs = [], []
     for name, kw in sound.CATALOGUE.items():
         if kw.get("density", "summation") != "summation":
             continue
-        w = sound.wave(kernel_name, **kw)
+        w = sound.wave(kernel=kernel_name, **kw)
         limits = [(ph, float(w.phase_speed_error(_K_LIMIT, ph)), summation_limit(kernel_name, ph)) for ph in spacings]
         # agreement to 1e-6 relative: the O(1/K^2) approach at K = 1e6 is far below it
         if all(abs(a - b) <= 1e-6 * abs(b) for _, a, b in limits):
             holds.append(name)
         else:
             differs.append((name, limits[0]))
-    text = (f"With summation density the phase error tends to `mu/rho_hat - 1` as `K -> oo` at fixed `phi`, "
-            f"where `mu = -phi sum_j (j phi) w'(j phi)`, for {_kernel_list(holds)}; a constant that vanishes "
-            f"only as `phi -> 0`.")
+    text = (
+        f"With summation density the phase error tends to `mu/rho_hat - 1` as `K -> oo` at fixed `phi`, "
+        f"where `mu = -phi sum_j (j phi) w'(j phi)`, for {_kernel_list(holds)}; a constant that vanishes "
+        f"only as `phi -> 0`."
+    )
     for name, (ph, a, b) in differs:
-        text += (f" For `{name}` the limit also carries the `W''` lattice sum of the background pressure: "
-                 f"with `{kernel_name}` at `phi = 1/{_hdx(ph)}` it is `{_g(a)}` against `mu/rho_hat - 1 = {_g(b)}` "
-                 f"({_g(a / b, 2)} times).")
-    return text + f" (Read at `K = {_K_LIMIT:g}` for `{kernel_name}` at `1/phi = " + \
-        ", ".join(_hdx(p) for p in spacings) + "`.)"
+        text += (
+            f" For `{name}` the limit also carries the `W''` lattice sum of the background pressure: "
+            f"with `{kernel_name}` at `phi = 1/{_hdx(ph)}` it is `{_g(a)}` against `mu/rho_hat - 1 = {_g(b)}` "
+            f"({_g(a / b, 2)} times)."
+        )
+    return (
+        text
+        + f" (Read at `K = {_K_LIMIT:g}` for `{kernel_name}` at `1/phi = "
+        + ", ".join(_hdx(p) for p in spacings)
+        + "`.)"
+    )
 
 
 def _background_forms():
     from ..analysis import sound
-    return [n for n, kw in sound.CATALOGUE.items()
-            if kw.get("pressure") == "symmetric" and kw.get("background") and not kw.get("delta_sph")
-            and not kw.get("viscosity")]
+
+    return [
+        n
+        for n, kw in sound.CATALOGUE.items()
+        if kw.get("pressure") == "symmetric"
+        and kw.get("background")
+        and not kw.get("delta_sph")
+        and not kw.get("viscosity")
+    ]
 
 
 @claim("background-pressure-stability")
 def _background_pressure_stability():
     from ..definitions.kernels import KERNELS
     from ..analysis import sound
+
     lines = []
     spacings = sound.STABILITY_SPACINGS
     for name in _background_forms():
@@ -114,20 +132,31 @@ def _background_pressure_stability():
             else:
                 first = min(st.unstable_spacings, key=lambda p: 1 / p) if st.unstable_spacings else None
                 unstable.append((k, first, st))
-        line = (f"- `{name}` on the {len(spacings)} summary lattices (`h/dx = "
-                f"{_hdx(spacings[0])} ... {_hdx(spacings[-1])}`, edge neighbour excluded): "
-                + (f"stable with {_kernel_list(stable)}." if stable else "unstable with every kernel")
-                + ("" if stable or len({st.unstable_spacings for _, _, st in unstable}) > 1 else
-                   f" at every lattice, growing by up to `{_g(max(st.max_growth for *_, st in unstable))} c/h`."))
-        if not stable and len({st.unstable_spacings for _, _, st in unstable}) == 1 \
-                and len(unstable[0][2].unstable_spacings) == len(spacings):
+        line = (
+            f"- `{name}` on the {len(spacings)} summary lattices (`h/dx = "
+            f"{_hdx(spacings[0])} ... {_hdx(spacings[-1])}`, edge neighbour excluded): "
+            + (f"stable with {_kernel_list(stable)}." if stable else "unstable with every kernel")
+            + (
+                ""
+                if stable or len({st.unstable_spacings for _, _, st in unstable}) > 1
+                else f" at every lattice, growing by up to `{_g(max(st.max_growth for *_, st in unstable))} c/h`."
+            )
+        )
+        if (
+            not stable
+            and len({st.unstable_spacings for _, _, st in unstable}) == 1
+            and len(unstable[0][2].unstable_spacings) == len(spacings)
+        ):
             lines.append(line)
             continue
         for k, first, st in unstable:
             grows = [p for p in spacings if p in st.unstable_spacings]
             tail = [p for p in spacings if 1 / p >= 1 / first]
-            where = (f"at every one from `h/dx = {_hdx(first)}`" if grows == tail
-                     else f"at `h/dx = {', '.join(_hdx(p) for p in grows)}`")
+            where = (
+                f"at every one from `h/dx = {_hdx(first)}`"
+                if grows == tail
+                else f"at `h/dx = {', '.join(_hdx(p) for p in grows)}`"
+            )
             line += f" `{k}` grows {where}, by up to `{_g(st.max_growth)} c/h`."
         lines.append(line)
     return "\n".join(lines)
@@ -137,6 +166,7 @@ def _background_pressure_stability():
 def _continuum_verdicts():
     from ..definitions.kernels import KERNELS
     from ..analysis import sound, sound_stability
+
     rows = []
     for name in sound.CATALOGUE:
         for k in KERNELS:
@@ -144,10 +174,13 @@ def _continuum_verdicts():
             if st.continuum != "stable" and st.long_wave != "unstable":
                 rows.append((name, k, st))
     if not rows:
-        return ("Every catalogue formulation's SPH continuum (`dx -> 0` at fixed `h`) is as stable as its "
-                "long-wave limit.")
-    text = ("Where the long-wave verdict (`w.long_wave_stability()`) and the continuum verdict over every `K` "
-            "(`w.continuum_stability()`) differ:\n")
+        return (
+            "Every catalogue formulation's SPH continuum (`dx -> 0` at fixed `h`) is as stable as its long-wave limit."
+        )
+    text = (
+        "Where the long-wave verdict (`w.long_wave_stability()`) and the continuum verdict over every `K` "
+        "(`w.continuum_stability()`) differ:\n"
+    )
     for name, k, st in rows:
         lo, hi = min(b[0] for b in st.continuum_bands), max(b[1] for b in st.continuum_bands)
         if lo <= 1.001 * sound_stability.K_SAMPLED:
@@ -156,8 +189,10 @@ def _continuum_verdicts():
             span = f"{len(st.continuum_bands)} bands in `{_g(lo)} < K < {_g(hi)}`"
         else:
             span = f"`{_g(lo)} < K < {_g(hi)}`"
-        text += (f"\n- `{name}` x `{k}`: long waves {st.long_wave}, the continuum grows on {span}, "
-                 f"fastest `{_g(st.continuum_growth)} c/h` at `K = {_g(st.continuum_K_at_growth)}`.")
+        text += (
+            f"\n- `{name}` x `{k}`: long waves {st.long_wave}, the continuum grows on {span}, "
+            f"fastest `{_g(st.continuum_growth)} c/h` at `K = {_g(st.continuum_K_at_growth)}`."
+        )
     return text
 
 
@@ -178,22 +213,26 @@ def _derive_orders_timing():
     d = _results("derivation.json")
     cpu = d["cpu_orders_s"] + d["cpu_stability_s"]
     slow = d["slowest_blocks"][0]
-    return (f"Measured by `benchmarks/derivation.py` on {_machine(d)} (`benchmarks/results/derivation.json`; "
-            f"timings on a shared machine vary by 10-20 %): cold `derive-orders` (empty cache, {d['jobs']} "
-            f"jobs) takes {_g(d['cold_s'], 2)} s wall and {_g(cpu, 2)} s of CPU ({_g(d['cpu_stability_s'], 2)} s "
-            f"stability scans, {_g(d['cpu_orders_s'], 2)} s orders; slowest block: {slow['block']}, "
-            f"{_g(slow['cpu_s'], 2)} s); warm, {_g(d['warm_s'], 2)} s; the first "
-            f"`dispersion(...).multiplier(...)` in a fresh process with a warm cache "
-            f"{_g(1e3 * d['first_multiplier_warm_cache_s'], 2)} ms after the import; `import symsph` "
-            f"{_g(d['ratio_import_symsph_over_sympy_numpy'], 2)} times `import sympy, numpy`.")
+    return (
+        f"Measured by `benchmarks/derivation.py` on {_machine(d)} (`benchmarks/results/derivation.json`; "
+        f"timings on a shared machine vary by 10-20 %): cold `derive-orders` (empty cache, {d['jobs']} "
+        f"jobs) takes {_g(d['cold_s'], 2)} s wall and {_g(cpu, 2)} s of CPU ({_g(d['cpu_stability_s'], 2)} s "
+        f"stability scans, {_g(d['cpu_orders_s'], 2)} s orders; slowest block: {slow['block']}, "
+        f"{_g(slow['cpu_s'], 2)} s); warm, {_g(d['warm_s'], 2)} s; the first "
+        f"`dispersion(...).multiplier(...)` in a fresh process with a warm cache "
+        f"{_g(1e3 * d['first_multiplier_warm_cache_s'], 2)} ms after the import; `import symsph` "
+        f"{_g(d['ratio_import_symsph_over_sympy_numpy'], 2)} times `import sympy, numpy`."
+    )
 
 
 @claim("report-timing")
 def _report_timing():
     d = _results("scenes.json")
-    return (f"From an empty cache the report's scenes take {_g(d['full_report_cold_s'], 2)} s (without the PDF), "
-            f"a rebuild with everything cached {_g(d['full_report_warm_s'], 2)} s (`benchmarks/scenes.py`, "
-            f"`benchmarks/results/scenes.json`, on {_machine(d) if 'machine' in d else 'the development machine'}).")
+    return (
+        f"From an empty cache the report's scenes take {_g(d['full_report_cold_s'], 2)} s (without the PDF), "
+        f"a rebuild with everything cached {_g(d['full_report_warm_s'], 2)} s (`benchmarks/scenes.py`, "
+        f"`benchmarks/results/scenes.json`, on {_machine(d) if 'machine' in d else 'the development machine'})."
+    )
 
 
 def render(name):
@@ -215,6 +254,7 @@ def refresh(text, names=None):
         if name not in memo:
             memo[name] = render(name)
         return match[1] + memo[name] + "\n" + match[4]
+
     return MARKER.sub(body, text)
 
 

@@ -28,17 +28,26 @@ from .console import Parser, guarded
 from .parallel import run_blocks
 from .records import format_sound_table, format_table, record, sound_record
 
-__all__ = ["derive_orders_main", "orders_table", "sound_orders_table", "simulate_main", "symsph_main", "guarded",
-           "Parser"]
+__all__ = [
+    "derive_orders_main",
+    "orders_table",
+    "sound_orders_table",
+    "simulate_main",
+    "symsph_main",
+    "guarded",
+    "Parser",
+]
 
 
 def _orders_block(scheme_name, kernel_name):
     from ..analysis.dispersion import orders
+
     return orders(scheme_name, kernel_name)
 
 
 def _stability_block(scheme_name, kernel_name):
     from ..analysis.stability import analyse_stability
+
     return analyse_stability(scheme_name, kernel_name)
 
 
@@ -46,6 +55,7 @@ def _cached_block(what, scheme_name, kernel_name):
     """``(found, value)`` of one block from the cache, without computing it."""
     from ..analysis.dispersion import orders_lookup
     from ..analysis.stability import stability_lookup
+
     return (orders_lookup if what == "orders" else stability_lookup)(scheme_name, kernel_name)
 
 
@@ -55,6 +65,7 @@ def _block(what, scheme_name, kernel_name):
 
 def _sound_block(name, kernel_name):
     from ..analysis.sound import catalogue_entry
+
     return catalogue_entry(name, kernel_name)
 
 
@@ -63,6 +74,7 @@ def sound_orders_table(formulations=None, kernels=None, jobs=1, progress=None):
     formulations of :data:`symsph.sound.CATALOGUE` and kernels (worker processes)."""
     from ..analysis.sound import CATALOGUE
     from ..core.errors import UnknownNameError
+
     formulations = list(dict.fromkeys(formulations or CATALOGUE))
     for f in formulations:
         if f not in CATALOGUE:
@@ -71,8 +83,14 @@ def sound_orders_table(formulations=None, kernels=None, jobs=1, progress=None):
     for k in kernels:
         kernel(k)
     blocks = [(f, k) for f in formulations for k in kernels]
-    return run_blocks(_sound_block, blocks, jobs=jobs, progress=progress,
-                      cost=lambda b: 5.0 if "monaghan" in b[0] else 1.0, label=lambda b: f"sound: {b[0]} x {b[1]}")
+    return run_blocks(
+        _sound_block,
+        blocks,
+        jobs=jobs,
+        progress=progress,
+        cost=lambda b: 5.0 if "monaghan" in b[0] else 1.0,
+        label=lambda b: f"sound: {b[0]} x {b[1]}",
+    )
 
 
 def _cost(block):
@@ -104,8 +122,9 @@ def orders_table(schemes=None, kernels=None, jobs=1, progress=None, stability=Fa
     # what the cache already holds is read here; only the rest goes to worker processes
     by = {b: hit for b in blocks for found, hit in [_cached_block(*b)] if found}
     todo = [b for b in blocks if b not in by]
-    results = run_blocks(_block, todo, jobs=jobs, progress=progress, cost=_cost,
-                         label=lambda b: f"{b[0]}: {b[1]} x {b[2]}")
+    results = run_blocks(
+        _block, todo, jobs=jobs, progress=progress, cost=_cost, label=lambda b: f"{b[0]}: {b[1]} x {b[2]}"
+    )
     by.update(zip(todo, results))
     if stability:
         return [(by[("orders", s, k)], by[("stability", s, k)]) for s, k in pairs]
@@ -134,24 +153,46 @@ def _jobs(text):
 
 
 def derive_orders_main(argv=None):
-    parser = Parser(prog="derive-orders",
-                    description="Derive the orders of approximation and the stability of SPH Laplacians "
-                                "from their exact dispersion relations.")
-    parser.add_argument("--scheme", action="append", metavar="NAME",
-                        help=f"scheme to analyse (repeatable; default all: {', '.join(SCHEMES)})")
-    parser.add_argument("--kernel", action="append", metavar="NAME",
-                        help=f"kernel to analyse (repeatable; default all: {', '.join(KERNELS)})")
+    parser = Parser(
+        prog="derive-orders",
+        description="Derive the orders of approximation and the stability of SPH Laplacians "
+        "from their exact dispersion relations.",
+    )
+    parser.add_argument(
+        "--scheme",
+        action="append",
+        metavar="NAME",
+        help=f"scheme to analyse (repeatable; default all: {', '.join(SCHEMES)})",
+    )
+    parser.add_argument(
+        "--kernel",
+        action="append",
+        metavar="NAME",
+        help=f"kernel to analyse (repeatable; default all: {', '.join(KERNELS)})",
+    )
     parser.add_argument("--json", action="store_true", help="print a JSON list, one record per pair")
-    parser.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
-                        help="worker processes for cold derivations (default and maximum: number of cores)")
+    parser.add_argument(
+        "--jobs",
+        type=_jobs,
+        default=os.cpu_count() or 1,
+        help="worker processes for cold derivations (default and maximum: number of cores)",
+    )
     _cache_options(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    parser.add_argument("--no-stability", action="store_true",
-                        help="skip the stability scan and the time-step coefficients")
-    parser.add_argument("--sound", action="store_true",
-                        help="the sound-wave table instead: orders of the phase-speed and damping errors")
-    parser.add_argument("--formulation", action="append", metavar="NAME",
-                        help="with --sound: formulation to analyse (repeatable; default all)")
+    parser.add_argument(
+        "--no-stability", action="store_true", help="skip the stability scan and the time-step coefficients"
+    )
+    parser.add_argument(
+        "--sound",
+        action="store_true",
+        help="the sound-wave table instead: orders of the phase-speed and damping errors",
+    )
+    parser.add_argument(
+        "--formulation",
+        action="append",
+        metavar="NAME",
+        help="with --sound: formulation to analyse (repeatable; default all)",
+    )
     args = parser.parse_args(argv)
     if args.formulation and not args.sound:
         parser.error("--formulation needs --sound")
@@ -167,8 +208,10 @@ def derive_orders_main(argv=None):
         progress = None if args.quiet else (lambda msg: print(f"derive-orders: {msg}", file=sys.stderr, flush=True))
         if args.sound:
             return sound_orders_table(args.formulation, args.kernel, jobs=args.jobs, progress=progress)
-        return orders_table(args.scheme, args.kernel, jobs=args.jobs, progress=progress,
-                            stability=not args.no_stability)
+        return orders_table(
+            args.scheme, args.kernel, jobs=args.jobs, progress=progress, stability=not args.no_stability
+        )
+
     status, rows = guarded("derive-orders", work)
     if status is not None:
         return status
@@ -192,17 +235,24 @@ def _number(text):
 def simulate_main(argv=None):
     """``symsph-simulate``: run one Fourier mode on a particle lattice; predicted vs measured M."""
     from .. import simulate
-    parser = Parser(prog="symsph-simulate",
-                    description="Measure M(K, phi) by direct particle simulation of one Fourier mode "
-                                "and compare with the derived dispersion relation.")
+
+    parser = Parser(
+        prog="symsph-simulate",
+        description="Measure M(K, phi) by direct particle simulation of one Fourier mode "
+        "and compare with the derived dispersion relation.",
+    )
     parser.add_argument("--scheme", required=True, help=f"one of {', '.join(simulate.SCHEMES)}")
     parser.add_argument("--kernel", required=True, help=f"one of {', '.join(KERNELS)}")
     parser.add_argument("--K", type=_number, required=True, help="wavelength / h (h = support radius)")
     parser.add_argument("--phi", type=_number, required=True, help="dx / h")
     parser.add_argument("--method", default="rk4", choices=sorted(METHODS))
     parser.add_argument("--A", type=_number, default=1.0, help="diffusion coefficient is A^2")
-    parser.add_argument("--safety", type=_number, default=simulate.SAFETY,
-                        help="time step as a fraction of the Gershgorin-bound stability limit")
+    parser.add_argument(
+        "--safety",
+        type=_number,
+        default=simulate.SAFETY,
+        help="time step as a fraction of the Gershgorin-bound stability limit",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON record")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     args = parser.parse_args(argv)
@@ -211,10 +261,20 @@ def simulate_main(argv=None):
     def work():
         scheme(args.scheme)
         kernel(args.kernel)
-        res = simulate.mode_multiplier(args.scheme, args.kernel, args.K, args.phi, A=args.A,
-                                       method=args.method, safety=args.safety, progress=progress)
+        res = simulate.mode_multiplier(
+            args.scheme,
+            args.kernel,
+            args.K,
+            args.phi,
+            A=args.A,
+            method=args.method,
+            safety=args.safety,
+            progress=progress,
+        )
         from ..analysis.dispersion import dispersion
+
         return res, float(dispersion(args.scheme, args.kernel).multiplier(res.K_realised, args.phi, precision=40))
+
     status, value = guarded("symsph-simulate", work)
     if status is not None:
         return status
@@ -225,24 +285,32 @@ def simulate_main(argv=None):
         rec.update(M_predicted=predicted, relative_difference=rel)
         print(json.dumps(rec, indent=1))
     else:
-        print(f"{args.scheme} x {args.kernel}: K = {result.K_realised:.12g} (requested {args.K:.12g}), "
-              f"phi = {args.phi:.12g}")
-        print(f"  lattice: {result.n_particles} particles, {result.n_wavelengths} wavelength(s), "
-              f"{result.neighbours_per_particle:.0f} neighbours each; {result.method}, dt = {result.dt:.4g}, "
-              f"{result.steps} steps, {result.seconds:.2f} s")
+        print(
+            f"{args.scheme} x {args.kernel}: K = {result.K_realised:.12g} (requested {args.K:.12g}), "
+            f"phi = {args.phi:.12g}"
+        )
+        print(
+            f"  lattice: {result.n_particles} particles, {result.n_wavelengths} wavelength(s), "
+            f"{result.neighbours_per_particle:.0f} neighbours each; {result.method}, dt = {result.dt:.4g}, "
+            f"{result.steps} steps, {result.seconds:.2f} s"
+        )
         print(f"  M predicted (ADR, 40 digits) = {predicted:.15g}")
-        print(f"  M measured (simulation)      = {result.M_sim:.15g}   (uncorrected for the "
-              f"integrator: {result.M_sim_raw:.15g})")
+        print(
+            f"  M measured (simulation)      = {result.M_sim:.15g}   (uncorrected for the "
+            f"integrator: {result.M_sim_raw:.15g})"
+        )
         print(f"  relative difference          = {rel:.2e}   (rounding allows about {result.accuracy:.1e})")
     return 0
 
 
 def _cache_info_text(data):
-    lines = [f"symsph cache: {data['folder']}" + ("" if data["is_cache"] else " (not created yet)"),
-             f"  {data['entries']} entries, {data['bytes'] / 2 ** 20:.2f} MB "
-             f"(cap {data['max_bytes'] / 2 ** 20:.0f} MB, $SYMSPH_CACHE_MAX_MB)"]
+    lines = [
+        f"symsph cache: {data['folder']}" + ("" if data["is_cache"] else " (not created yet)"),
+        f"  {data['entries']} entries, {data['bytes'] / 2**20:.2f} MB "
+        f"(cap {data['max_bytes'] / 2**20:.0f} MB, $SYMSPH_CACHE_MAX_MB)",
+    ]
     for step, st in data["steps"].items():
-        lines.append(f"  {step:16s} {st['entries']:5d} entries  {st['bytes'] / 2 ** 20:8.2f} MB")
+        lines.append(f"  {step:16s} {st['entries']:5d} entries  {st['bytes'] / 2**20:8.2f} MB")
     return "\n".join(lines)
 
 
@@ -257,36 +325,59 @@ def _param(text):
 
 
 def _bar(prog):
-    """A progress bar on stderr, one line per step (readable in logs as well as terminals)."""
-    def show(i, n, label):
-        width = 24
-        done = width * i // max(n, 1)
-        print(f"{prog}: [{'#' * done}{'.' * (width - done)}] {i}/{n} {label}", file=sys.stderr, flush=True)
+    """Progress lines on stderr (``progress(message)``, the one interface; readable in logs)."""
+
+    def show(message):
+        print(f"{prog}: {message}", file=sys.stderr, flush=True)
+
     return show
 
 
 def _advise(args, progress):
     from ..analysis.advice import advise, advise_sound, format_advice, format_sound_advice
+
     if args.sound:
-        a = advise_sound(args.code, args.sound, args.kernel, args.hdx, args.wavelength, target=args.target,
-                         method=args.method, params=dict(args.param or ()), alternatives=not args.no_alternatives,
-                         count=args.count, progress=progress)
-        return json.dumps(a.as_record(), indent=1) if args.json else format_sound_advice(a)
-    a = advise(args.code, args.equation, args.kernel, args.hdx, args.wavelength, target=args.target,
-               method=args.method, params=dict(args.param or ()), alternatives=not args.no_alternatives,
-               count=args.count, progress=progress, allow_flagged=args.allow_flagged)
-    return json.dumps(a.as_record(), indent=1) if args.json else format_advice(a)
+        a = advise_sound(
+            args.code,
+            args.sound,
+            args.kernel,
+            args.hdx,
+            args.wavelength,
+            target=args.target,
+            method=args.method,
+            params=dict(args.param or ()),
+            alternatives=not args.no_alternatives,
+            count=args.count,
+            progress=progress,
+        )
+        return json.dumps(a.to_dict(), indent=1) if args.json else format_sound_advice(a)
+    a = advise(
+        args.code,
+        args.equation,
+        args.kernel,
+        args.hdx,
+        args.wavelength,
+        target=args.target,
+        method=args.method,
+        params=dict(args.param or ()),
+        alternatives=not args.no_alternatives,
+        count=args.count,
+        progress=progress,
+        allow_flagged=args.allow_flagged,
+    )
+    return json.dumps(a.to_dict(), indent=1) if args.json else format_advice(a)
 
 
 def _codes_text(args, progress):
     from ..analysis import codes
+
     names = [args.code] if args.code else list(codes.CODES)
     for n in names:
         codes.code(n)
     if args.check:
         found = [f for n in names for f in codes.check(n, args.kernel, args.hdx, progress=progress)]
         if args.json:
-            return json.dumps([f.as_record() for f in found], indent=1)
+            return json.dumps([f.to_dict() for f in found], indent=1)
         lines = []
         for f in found:
             lines.append(f"{f.code} {f.equation}: {f.kind}: {f.text}")
@@ -295,18 +386,42 @@ def _codes_text(args, progress):
     for n in names:
         entry = codes.code(n)
         for eq_name, eq in entry.equations.items():
-            rows.append({"code": n, "equation": eq_name, "acts_on": eq.acts_on, "nu": eq.coefficient,
-                         "parameters": sorted(set(eq.defaults) | set(eq.required)), "source": eq.source,
-                         "kernels": list(entry.kernels)})
+            rows.append(
+                {
+                    "code": n,
+                    "equation": eq_name,
+                    "acts_on": eq.acts_on,
+                    "nu": eq.coefficient,
+                    "parameters": sorted(set(eq.defaults) | set(eq.required)),
+                    "source": eq.source,
+                    "kernels": list(entry.kernels),
+                }
+            )
         from ..analysis.codes import SOUND_FORMS
+
         for form_name, form in SOUND_FORMS.get(n, {}).items():
-            rows.append({"code": n, "equation": form_name, "acts_on": "sound wave", "nu": "",
-                         "parameters": sorted(form.parameters), "source": form.source,
-                         "kernels": list(form.kernels or entry.kernels)})
+            rows.append(
+                {
+                    "code": n,
+                    "equation": form_name,
+                    "acts_on": "sound wave",
+                    "nu": "",
+                    "parameters": sorted(form.parameters),
+                    "source": form.source,
+                    "kernels": list(form.kernels or entry.kernels),
+                }
+            )
     if args.json:
         return json.dumps(rows, indent=1)
-    return "\n".join(f"{r['code']:12s} {r['equation']:60s} {r['acts_on']:11s}"
-                     + (f" nu = {r['nu']}" if r["nu"] else f" ({', '.join(r['parameters'])})") for r in rows)
+    header = f"{'code':12s} {'equation':60s} {'acts on':11s} coefficient (or parameters)"
+    return "\n".join(
+        [header, "-" * len(header)]
+        + [
+            f"{r['code']:12s} {r['equation']:60s} {r['acts_on']:11s}"
+            + (f" nu = {r['nu']}" if r["nu"] else f" ({', '.join(r['parameters'])})")
+            for r in rows
+        ]
+    )
 
 
 def symsph_main(argv=None):
@@ -317,8 +432,11 @@ def symsph_main(argv=None):
     run.add_argument("scene")
     run.add_argument("--out", help="output folder (default: scene-output/<scene name>)")
     run.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1)
-    run.add_argument("--scheduler", help="run the blocks on Dask: 'local' (a LocalCluster of --jobs workers) or a "
-                                         "scheduler address such as tcp://host:8786 (pip install 'symsph[distributed]')")
+    run.add_argument(
+        "--scheduler",
+        help="run the blocks on Dask: 'local' (a LocalCluster of --jobs workers) or a "
+        "scheduler address such as tcp://host:8786 (pip install 'symsph[distributed]')",
+    )
     _cache_options(run)
     run.add_argument("--quiet", action="store_true")
     run.add_argument("--steps", action="store_true", help="print the steps that ran and those from the cache")
@@ -332,26 +450,61 @@ def symsph_main(argv=None):
     what.add_argument("--clear", action="store_true", help="remove every entry symsph wrote")
     cache_cmd.add_argument("--max-mb", type=_number, help="cap for --prune (default $SYMSPH_CACHE_MAX_MB or 500)")
     cache_cmd.add_argument("--json", action="store_true")
-    adv = sub.add_parser("advise", help="how wrong, how stable and how costly one code's equation is, and what "
-                                        "is better (in the code's own conventions)")
+    adv = sub.add_parser(
+        "advise",
+        help="how wrong, how stable and how costly one code's equation is, and what "
+        "is better (in the code's own conventions)",
+        description="How wrong, how stable and how costly one code's viscosity, diffusion or "
+        "sound-wave equation is at the code's own h/dx, and which kernel and h/dx of "
+        "the same code would be better.  Units are the code's: --hdx is h_code/dx "
+        "with h_code the code's smoothing length (PySPH, DualSPHysics: support "
+        "radius / 2 for the cubic spline and Wendland kernels, / 3 for the quintic "
+        "spline and Gaussian); --wavelength-over-dx is lambda/dx.  Answers: "
+        "B = M - 1 (the relative error of the decay rate), the explicit dt_max "
+        "in h_code^2/nu (sound: dt c/dx), the cost in neighbours per unit time.",
+    )
     adv.add_argument("--code", required=True, help="pysph, dualsphysics, sphinxsys or textbook")
     adv.add_argument("--kernel", required=True, help="the code's kernel class (e.g. WendlandQuinticC2)")
-    adv.add_argument("--hdx", required=True, type=_number, help="the code's h/dx")
+    adv.add_argument(
+        "--hdx",
+        required=True,
+        type=_number,
+        help="h_code/dx, the code's smoothing length over the particle spacing (e.g. 1.3)",
+    )
     which = adv.add_mutually_exclusive_group(required=True)
     which.add_argument("--equation", help="a viscosity or diffusion equation (full path or unambiguous last parts)")
     which.add_argument("--sound", metavar="FORM", help="the code's sound-wave equations (symsph codes lists them)")
-    adv.add_argument("--wavelength", required=True, type=_number, help="the wave's length in particle spacings (>= 2)")
-    adv.add_argument("--target", type=_number, help="|B| (with --sound: |phase error|) the alternatives must "
-                                                    "reach (default: this configuration's)")
+    adv.add_argument(
+        "--wavelength-over-dx",
+        "--wavelength",
+        dest="wavelength",
+        required=True,
+        type=_number,
+        metavar="L",
+        help="lambda/dx: the wave's length in particle spacings (>= 2)",
+    )
+    adv.add_argument(
+        "--target",
+        type=_number,
+        help="|B| (with --sound: |phase error|) the alternatives must reach (default: this configuration's)",
+    )
     adv.add_argument("--method", default="rk4", help="explicit method for dt_max: euler, rk2, rk4")
-    adv.add_argument("--param", action="append", type=_param, metavar="NAME=VALUE",
-                     help="an equation parameter (e.g. eta=0.01; h=... for length-unit dependent terms)")
+    adv.add_argument(
+        "--param",
+        action="append",
+        type=_param,
+        metavar="NAME=VALUE",
+        help="an equation parameter (e.g. eta=0.01; h=... for length-unit dependent terms)",
+    )
     adv.add_argument("--count", type=_jobs, default=5, help="how many alternatives (default 5)")
     adv.add_argument("--no-alternatives", action="store_true", help="skip the search for alternatives")
-    adv.add_argument("--allow-flagged", action="store_true",
-                     help="also offer alternatives that 'symsph codes --check' flags (undamped 2 dx wave, "
-                          "anti-diffusive, length-unit dependent, unstable), with their flags")
-    adv.add_argument("--json", action="store_true")
+    adv.add_argument(
+        "--allow-flagged",
+        action="store_true",
+        help="also offer alternatives that 'symsph codes --check' flags (undamped 2 dx wave, "
+        "anti-diffusive, length-unit dependent, unstable), with their flags",
+    )
+    adv.add_argument("--json", action="store_true", help="print the answer as JSON")
     adv.add_argument("--quiet", action="store_true", help="no progress bar")
     _cache_options(adv)
     cds = sub.add_parser("codes", help="the catalogue of real codes' operators, and derived findings (--check)")
@@ -369,12 +522,14 @@ def symsph_main(argv=None):
         def answer():
             _apply_cache_options(args)
             return (_advise if args.command == "advise" else _codes_text)(args, progress)
+
         status, text = guarded("symsph", answer)
         if status is not None:
             return status
         print(text)
         return 0
     if args.command in ("clear-cache", "cache"):
+
         def manage():
             if args.cache_dir:
                 cache.set_cache_dir(args.cache_dir)
@@ -382,21 +537,24 @@ def symsph_main(argv=None):
                 n = cache.clear_cache()
                 return f"symsph: removed {n} entries from {cache.cache_dir()}"
             if args.prune:
-                n = cache.prune(None if args.max_mb is None else args.max_mb * 2 ** 20)
+                n = cache.prune(None if args.max_mb is None else args.max_mb * 2**20)
                 return f"symsph: pruned {n} entries from {cache.cache_dir()}"
             data = cache.info()
             return json.dumps(data, indent=1) if args.json else _cache_info_text(data)
+
         status, text = guarded("symsph", manage)
         if status is not None:
             return status
         print(text)
         return 0
     from .scenes import run_scene
+
     progress = None if args.quiet else (lambda m: print(f"symsph: {m}", file=sys.stderr, flush=True))
 
     def work():
         _apply_cache_options(args)
         return run_scene(args.scene, args.out, jobs=args.jobs, progress=progress, scheduler=args.scheduler)
+
     status, result = guarded("symsph", work)
     if status is not None:
         return status

@@ -41,8 +41,10 @@ def legend_problems(fig):
 def pyplot():
     """``matplotlib.pyplot`` on the Agg backend (imported on first use)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -93,7 +95,7 @@ def scene_figure(kind, params, payload):
     return fig
 
 
-DAMPING_FLOOR = -8.0     # log10 M below this is drawn as the floor colour (M = 0 exactly included)
+DAMPING_FLOOR = -8.0  # log10 M below this is drawn as the floor colour (M = 0 exactly included)
 
 
 def damping_range(maps):
@@ -112,15 +114,25 @@ def draw_damping_map(ax, r, lo, hi):
     """One stability map: ``log10 M`` where ``M >= 0`` (how strongly the mode is damped relative to
     the exact operator), red where ``M < 0`` (tensile-unstable), grey where unresolvable."""
     from matplotlib.colors import ListedColormap
+
     sign = np.array(r["sign"])
     L = grid(r["log10_abs_M"])
     ax.set_facecolor("0.8")
     stable = np.where(sign > 0, np.clip(L, lo, hi), np.nan)
-    im = ax.pcolormesh(r["K"], r["phi"], stable, shading="auto", cmap="viridis", vmin=lo, vmax=max(hi, lo + 1),
-                       rasterized=True)
+    im = ax.pcolormesh(
+        r["K"], r["phi"], stable, shading="auto", cmap="viridis", vmin=lo, vmax=max(hi, lo + 1), rasterized=True
+    )
     if (sign < 0).any():
-        ax.pcolormesh(r["K"], r["phi"], np.where(sign < 0, 1.0, np.nan), shading="auto",
-                      cmap=ListedColormap(["tab:red"]), vmin=0, vmax=2, rasterized=True)
+        ax.pcolormesh(
+            r["K"],
+            r["phi"],
+            np.where(sign < 0, 1.0, np.nan),
+            shading="auto",
+            cmap=ListedColormap(["tab:red"]),
+            vmin=0,
+            vmax=2,
+            rasterized=True,
+        )
     return im
 
 
@@ -128,7 +140,7 @@ def _signed_loglog(ax, x, y, style, label):
     """``|y|`` on log axes, filled markers where ``y > 0`` and open ones where ``y < 0``
     (a dip of ``|y|`` is then visibly a sign change)."""
     x, y = np.asarray(x, dtype=float), np.array([np.nan if v is None else v for v in y], dtype=float)
-    line, = ax.loglog(x, np.abs(y), style, lw=0.9, label=label)
+    (line,) = ax.loglog(x, np.abs(y), style, lw=0.9, label=label)
     neg = y < 0
     ax.loglog(x[~neg], np.abs(y[~neg]), "o", ms=2.5, color=line.get_color(), ls="none")
     ax.loglog(x[neg], np.abs(y[neg]), "o", ms=2.5, mfc="none", color=line.get_color(), ls="none")
@@ -146,13 +158,13 @@ def _sound_curve(plt, params, payload):
         if damped and r["damping_error"] is not None:
             _signed_loglog(axes[0][1], r[along], r["damping_error"], "-", label)
     xlabel = "$K = \\lambda/h$" if along == "K" else r"$\phi = \Delta x/h$"
-    fixed = (f"$\\phi = {params['phi']:g}$" if along == "K" else f"$K = {params['K']:g}$")
+    fixed = f"$\\phi = {params['phi']:g}$" if along == "K" else f"$K = {params['K']:g}$"
     for ax, name in zip(axes[0], ("phase-speed error", "damping error")):
         ax.set_xlabel(xlabel)
         ax.set_ylabel(f"|{name}|")
         ax.set_title(f"{name}, {fixed} (open: negative)", fontsize=8)
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].legend(fontsize=6)           # the phase panel has every formulation
+    axes[0][0].legend(fontsize=6)  # the phase panel has every formulation
     fig.tight_layout()
     return fig
 

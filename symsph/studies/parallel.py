@@ -55,11 +55,13 @@ def _dask_client(scheduler, workers):
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        raise ResourceError("a Dask scheduler needs the optional dependency: pip install 'symsph[distributed]'") \
-            from None
+        raise ResourceError(
+            "a Dask scheduler needs the optional dependency: pip install 'symsph[distributed]'"
+        ) from None
     if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
+        )
         return Client(cluster), cluster
     try:
         return Client(scheduler, timeout="5s"), None
@@ -70,18 +72,22 @@ def _dask_client(scheduler, workers):
 def _run_dask(function, blocks, scheduler, workers, progress, order, label):
     folder = cache._settings["dir"] or os.environ.get("SYMSPH_CACHE_DIR")
     # an absolute path: a remote worker resolves a relative one in its own working folder
-    settings = (str(Path(folder).resolve()) if folder else None, cache.enabled(),
-                os.environ.get("SYMSPH_CACHE_MAX_MB"))
+    settings = (str(Path(folder).resolve()) if folder else None, cache.enabled(), os.environ.get("SYMSPH_CACHE_MAX_MB"))
     client, cluster = _dask_client(scheduler, workers)
     from dask.distributed import as_completed
+
     results = [None] * len(blocks)
     futures = []
     try:
         # pure=False: a block is run once per call, never served from Dask's own memo
         run = uuid.uuid4().hex
         # most expensive first, as in the local pool: Dask runs higher priorities first
-        futures = [client.submit(_remote, function, blocks[i], *settings, pure=False, key=f"symsph-{run}-{i}",
-                                 priority=len(order) - rank) for rank, i in enumerate(order)]
+        futures = [
+            client.submit(
+                _remote, function, blocks[i], *settings, pure=False, key=f"symsph-{run}-{i}", priority=len(order) - rank
+            )
+            for rank, i in enumerate(order)
+        ]
         index = {f.key: i for f, i in zip(futures, order)}
         for done_count, fut in enumerate(as_completed(futures), 1):
             i = index[fut.key]

@@ -37,16 +37,34 @@ def practical_orders(kernels=("wendland_c4", "wendland_c4_ho4"), schemes=SCHEMES
             in_K = order_in_K(scheme, kern, phi=1 / 32, Ks=Ks, **flow)
             in_phi = order_in_phi(scheme, kern, K=16, n_particles=ns, **flow)
             regular = burgers(scheme, kern, K=16, n_particles=256, **flow).error_max
-            disorder = {str(p): burgers(scheme, kern, K=16, n_particles=256, perturb=p, seed=1, **flow).error_max
-                        for p in (0.1, 0.3)}
-            rows.append({"scheme": scheme, "kernel": as_kernel(kern).name,
-                         "derived": {"order_phi": derived.order_phi, "order_phi_generic": derived.order_phi_generic,
-                                     "order_K": derived.order_K, "unconditional": derived.unconditional},
-                         "order_in_K": in_K, "order_in_phi": in_phi,
-                         "disorder": {"K": 16, "n_particles": 256, "regular_error_max": regular,
-                                      "perturbed_error_max": disorder}})
+            disorder = {
+                str(p): burgers(scheme, kern, K=16, n_particles=256, perturb=p, seed=1, **flow).error_max
+                for p in (0.1, 0.3)
+            }
+            rows.append(
+                {
+                    "scheme": scheme,
+                    "kernel": as_kernel(kern).name,
+                    "derived": {
+                        "order_phi": derived.order_phi,
+                        "order_phi_generic": derived.order_phi_generic,
+                        "order_K": derived.order_K,
+                        "unconditional": derived.unconditional,
+                    },
+                    "order_in_K": in_K,
+                    "order_in_phi": in_phi,
+                    "disorder": {
+                        "K": 16,
+                        "n_particles": 256,
+                        "regular_error_max": regular,
+                        "perturbed_error_max": disorder,
+                    },
+                }
+            )
             if progress:
-                progress(f"[{time.perf_counter() - start:6.1f} s] {scheme} x {kern}: order in 1/K "
-                         f"{in_K['local_orders'][-1]:.2f} (derived {derived.order_K}), in phi "
-                         f"{in_phi['local_orders'][-1]:.2f} (derived {derived.order_phi}/{derived.order_phi_generic})")
+                progress(
+                    f"[{time.perf_counter() - start:6.1f} s] {scheme} x {kern}: order in 1/K "
+                    f"{in_K['local_orders'][-1]:.2f} (derived {derived.order_K}), in phi "
+                    f"{in_phi['local_orders'][-1]:.2f} (derived {derived.order_phi}/{derived.order_phi_generic})"
+                )
     return {"flow": flow, "quick": quick, "rows": rows}

@@ -18,9 +18,9 @@ TABLE_WIDTH = 120
 
 def record(orders, stability=None):
     """One JSON-ready record: the orders, and the stability verdict when it was computed."""
-    rec = orders.as_record()
+    rec = orders.to_dict()
     if stability is not None:
-        rec.update({k: v for k, v in stability.as_record().items() if k not in ("scheme", "kernel")})
+        rec.update({k: v for k, v in stability.to_dict().items() if k not in ("scheme", "kernel")})
     return rec
 
 
@@ -29,11 +29,13 @@ def readable_floats(expr, digits=10):
     ``10^6`` (to 1e-40 relative) replaced by it, the rest rounded to ``digits``: the sound
     orders' leading terms come from 60-digit series, and ``-2 pi^2/(15 K^2)`` reads better
     than ``-0.1333... pi^2/K^2``."""
+
     def tidy(f):
-        r = sp.Rational(str(f)).limit_denominator(10 ** 6)
+        r = sp.Rational(str(f)).limit_denominator(10**6)
         if abs(float(f)) == 0 or abs(sp.N(r - f, 60)) <= 1e-40 * abs(f):
             return r
         return sp.Float(f, digits)
+
     return expr.xreplace({f: tidy(f) for f in expr.atoms(sp.Float)})
 
 
@@ -41,6 +43,7 @@ def short_expression(expr):
     """A short text form of an exact expression (transcendental constants to 4 digits,
     high-precision floats as rationals where they are, else to 10 digits); a
     ``Piecewise`` in ``N mod L`` becomes ``N%L=r: ...`` cases."""
+
     def short(e):
         e = readable_floats(e)
         if e.has(sp.erf) or any(isinstance(a, sp.exp) and not a.free_symbols for a in e.atoms(sp.exp)):
@@ -82,6 +85,15 @@ def _convergence_cell(o):
     return "no: bias as K -> oo" if o.continuum_bias is not None else "no"
 
 
+def _distinct(a, b):
+    """``"a,b"`` with as few significant digits (at least 3) as tell the two ends apart."""
+    for digits in range(3, 17):
+        left, right = f"{a:.{digits}g}", f"{b:.{digits}g}"
+        if left != right:
+            break
+    return f"{left},{right}"
+
+
 def _stable_cell(st):
     if st is None:
         return "-"
@@ -91,7 +103,7 @@ def _stable_cell(st):
     parts = []
     if wide:
         a, b = wide[0]
-        parts.append(f"phi in [{a:.3g},{b:.3g}]" + (f" +{len(wide) - 1}" if len(wide) > 1 else ""))
+        parts.append(f"phi in [{_distinct(a, b)}]" + (f" +{len(wide) - 1}" if len(wide) > 1 else ""))
     if st.unstable_N and not wide:
         parts.append(f"{len(st.unstable_N)} of N<={st.N_scanned}")
     return "no: " + (", ".join(parts) if parts else "continuum")
@@ -105,8 +117,18 @@ def format_table(rows, width=TABLE_WIDTH):
     for row in rows:
         o, st = row if isinstance(row, tuple) else (row, None)
         smooth = "inf" if o.smoothness == math.inf else str(o.smoothness)
-        body.append([o.scheme, o.kernel, smooth, _order_cell(o), str(o.order_phi_generic), str(o.order_K),
-                     _convergence_cell(o), _stable_cell(st)])
+        body.append(
+            [
+                o.scheme,
+                o.kernel,
+                smooth,
+                _order_cell(o),
+                str(o.order_phi_generic),
+                str(o.order_K),
+                _convergence_cell(o),
+                _stable_cell(st),
+            ]
+        )
         lead = f"{o.scheme} x {o.kernel}: {short_expression(o.leading_term_large_K)}"
         notes.append(lead)
     widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
@@ -121,8 +143,11 @@ def format_table(rows, width=TABLE_WIDTH):
         lines.append("")
         lines.append(f"Unstable integer 1/phi = N <= {unstable[0].N_scanned} (certified):")
         for st in unstable:
-            lines.extend(textwrap.wrap(f"{st.scheme} x {st.kernel}: {st.unstable_pattern}", width=width,
-                                       subsequent_indent="    "))
+            lines.extend(
+                textwrap.wrap(
+                    f"{st.scheme} x {st.kernel}: {st.unstable_pattern}", width=width, subsequent_indent="    "
+                )
+            )
     return "\n".join(lines)
 
 
@@ -151,37 +176,68 @@ def format_sound_table(rows, width=TABLE_WIDTH):
         conv = "-" if o.unconditional is None else ("unconditional" if o.unconditional else "conditional")
         if 0 in (o.order_K_phase, o.order_K_damping):
             conv = "no: continuum differs"
-        body.append([name, kern, _order_text(o.order_K_phase), _order_text(o.order_K_damping),
-                     _order_text(o.order_phi_phase, o.order_phi_phase_by_residue),
-                     _order_text(o.order_phi_damping, o.order_phi_damping_by_residue),
-                     _order_text(o.order_phi_generic), conv])
+        body.append(
+            [
+                name,
+                kern,
+                _order_text(o.order_K_phase),
+                _order_text(o.order_K_damping),
+                _order_text(o.order_phi_phase, o.order_phi_phase_by_residue),
+                _order_text(o.order_phi_damping, o.order_phi_damping_by_residue),
+                _order_text(o.order_phi_generic),
+                conv,
+            ]
+        )
         lead = f"phase {short_expression(o.leading_K_phase)}"
         if o.leading_K_damping is not None:
             lead += f"; damping {short_expression(o.leading_K_damping)}"
         notes.append(f"{name} x {kern}: {lead}" + "".join(f"; {n}" for n in o.notes))
     lines = _columns(header, body)
     lines.append("")
-    lines.extend(textwrap.wrap(
-        "Sound: Omega = omega/(c k) of the forward wave; errors Re(Omega)/Re(Omega_exact) - 1 (phase) and "
-        "Im/Im - 1 (damping); K:* = p for a continuum error c (2 pi/K)^p, phi:* per residue of N where it "
-        "differs. Leading continuum terms:", width=width))
+    lines.extend(
+        textwrap.wrap(
+            "Sound: Omega = omega/(c k) of the forward wave; errors Re(Omega)/Re(Omega_exact) - 1 (phase) and "
+            "Im/Im - 1 (damping); K:* = p for a continuum error c (2 pi/K)^p, phi:* per residue of N where it "
+            "differs. Leading continuum terms:",
+            width=width,
+        )
+    )
     for text in notes:
         lines.extend(textwrap.wrap(text, width=width, subsequent_indent="    ", break_on_hyphens=False))
     if stability:
         lines.append("")
-        lines.extend(_columns(["formulation", "kernel", "long waves", "continuum", "grows at K", "lattice",
-                               "grows at 1/phi", "max growth", "dt_rk4"], stability))
+        lines.extend(
+            _columns(
+                [
+                    "formulation",
+                    "kernel",
+                    "long waves",
+                    "continuum",
+                    "grows at K",
+                    "lattice",
+                    "grows at 1/phi",
+                    "max growth",
+                    "dt_rk4",
+                ],
+                stability,
+            )
+        )
         lines.append("")
-        lines.extend(textwrap.wrap(
-            "Stability: long waves = Routh-Hurwitz on the K -> oo limit, exact in k (damped, neutral or "
-            "unstable); continuum = the SPH continuum (dx -> 0 at fixed h) over every K, scanned down to "
-            "K = 0.01 at a step resolving the kernel's oscillation and sampled to K = 2e-5 (growing bands "
-            "in K: refining the particles at fixed h does not remove them); lattice = certified "
-            "Routh-Hurwitz conditions (cosine polynomials in k dx) at 1/phi = "
-            + ", ".join(f"{1 / p:g}" for p in _spacings(rows)) + ", with a neighbour exactly at q = 1 "
-            "excluded (* : a kernel that does not vanish there, whose verdicts differ with it included: see "
-            "--json edge_include); max growth = largest Im(omega) h/c there; dt_rk4 = largest stable RK4 "
-            "step dt c/h at phi = 0.1 (- when a mode grows there).", width=width))
+        lines.extend(
+            textwrap.wrap(
+                "Stability: long waves = Routh-Hurwitz on the K -> oo limit, exact in k (damped, neutral or "
+                "unstable); continuum = the SPH continuum (dx -> 0 at fixed h) over every K, scanned down to "
+                "K = 0.01 at a step resolving the kernel's oscillation and sampled to K = 2e-5 (growing bands "
+                "in K: refining the particles at fixed h does not remove them); lattice = certified "
+                "Routh-Hurwitz conditions (cosine polynomials in k dx) at 1/phi = "
+                + ", ".join(f"{1 / p:g}" for p in _spacings(rows))
+                + ", with a neighbour exactly at q = 1 "
+                "excluded (* : a kernel that does not vanish there, whose verdicts differ with it included: see "
+                "--json edge_include); max growth = largest Im(omega) h/c there; dt_rk4 = largest stable RK4 "
+                "step dt c/h at phi = 0.1 (- when a mode grows there).",
+                width=width,
+            )
+        )
     return "\n".join(lines)
 
 
@@ -203,12 +259,23 @@ def _stability_cells(st):
     if isinstance(st, str):
         return ["-", "-", "-", "refused", "-", "-", "-"]
     where = _ranges([round(1 / p, 6) for p in st.unstable_spacings], [round(1 / p, 6) for p in st.spacings])
-    cont = "-" if st.continuum == "stable" else (
-        ", ".join(f"{lo:.3g}-{hi:.3g}" for lo, hi in st.continuum_bands[:2])
-        + (f" +{len(st.continuum_bands) - 2}" if len(st.continuum_bands) > 2 else ""))
-    return [st.long_wave, st.continuum, cont, st.lattice_summary + ("*" if st.edge_include else ""), where or "-",
-            f"{st.max_growth:.3g}" if st.unstable_spacings else "-",
-            "-" if st.dt_rk4 is None else f"{st.dt_rk4:.4g}"]
+    cont = (
+        "-"
+        if st.continuum == "stable"
+        else (
+            ", ".join(f"{lo:.3g}-{hi:.3g}" for lo, hi in st.continuum_bands[:2])
+            + (f" +{len(st.continuum_bands) - 2}" if len(st.continuum_bands) > 2 else "")
+        )
+    )
+    return [
+        st.long_wave,
+        st.continuum,
+        cont,
+        st.lattice_summary + ("*" if st.edge_include else ""),
+        where or "-",
+        f"{st.max_growth:.3g}" if st.unstable_spacings else "-",
+        "-" if st.dt_rk4 is None else f"{st.dt_rk4:.4g}",
+    ]
 
 
 def _ranges(bad, every):
@@ -229,12 +296,15 @@ def sound_record(row):
     """One JSON record of ``derive-orders --sound --json`` (``stability``: the
     :class:`~symsph.analysis.sound.SoundStability` record, or ``stability_refused``)."""
     name, kern, o = row[:3]
-    out = {"formulation": name, "kernel": kern, "refused": o} if isinstance(o, str) else {
-        "formulation": name, **o.as_record()}
+    out = (
+        {"formulation": name, "kernel": kern, "refused": o}
+        if isinstance(o, str)
+        else {"formulation": name, **o.to_dict()}
+    )
     if len(row) > 3:
         st = row[3]
         if isinstance(st, str):
             out["stability_refused"] = st
         else:
-            out["stability"] = st.as_record()
+            out["stability"] = st.to_dict()
     return out

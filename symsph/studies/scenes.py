@@ -80,36 +80,78 @@ from ..core import cache, validate
 from ..core.errors import SchemeError, SymsphError
 from .parallel import run_blocks
 
-__all__ = ["SceneError", "Scene", "SceneResult", "load_scene", "run_scene", "output_folder", "OUTPUT_KINDS",
-           "STEPS", "LIMITS", "SCENE_DEPEND", "SOUND_SCENE_DEPEND", "SOUND_KINDS", "KERNEL_KINDS"]
+__all__ = [
+    "SceneError",
+    "Scene",
+    "SceneResult",
+    "load_scene",
+    "run_scene",
+    "output_folder",
+    "OUTPUT_KINDS",
+    "STEPS",
+    "LIMITS",
+    "SCENE_DEPEND",
+    "SOUND_SCENE_DEPEND",
+    "SOUND_KINDS",
+    "KERNEL_KINDS",
+]
 
 STEPS = ("lattice", "evaluator", "expansion", "stability", "simulation")
 
 #: what one output may ask for before it is refused at validation
 LIMITS = {
-    "map_points": 1_000_000,         # K points x phi points of one map
+    "map_points": 1_000_000,  # K points x phi points of one map
     "curve_points": 1_000_000,
-    "stability_points": 20_000,      # spacings of one stability output (each a certified scan)
-    "cheapest_N_max": 100_000,       # 1/phi_min of the validated range
-    "json_bytes": 100 * 2 ** 20,     # estimated size of one output file
+    "stability_points": 20_000,  # spacings of one stability output (each a certified scan)
+    "cheapest_N_max": 100_000,  # 1/phi_min of the validated range
+    "json_bytes": 100 * 2**20,  # estimated size of one output file
 }
 
 #: modules whose code a scene block's data depends on (its cache key)
 #: modules whose code a sound block's data depends on
-SOUND_SCENE_DEPEND = ("symsph.studies.scenes", "symsph.analysis.sound", "symsph.analysis.sound_stability",
-                      "symsph.simulate.sound", "symsph.simulate.particles",
-                      "symsph.analysis.sound_dissipation", "symsph.derivation.linearise",
-                      "symsph.definitions.systems", "symsph.analysis.dispersion", "symsph.derivation.asymptotics",
-                      "symsph.derivation.lattice", "symsph.definitions.kernels", "symsph.definitions.schemes",
-                      "symsph.definitions._integrals", "symsph.numeric.evaluator", "symsph.numeric.native",
-                      "numeric/_kernels.c", "symsph.numeric.reference", "symsph.numeric.trigpoly",
-                      "symsph.core.integrators", "symsph.core.validate")
-SCENE_DEPEND = ("symsph.studies.scenes", "symsph.studies.records", "symsph.analysis.dispersion",
-                "symsph.analysis.stability", "symsph.derivation.asymptotics", "symsph.derivation.lattice",
-                "symsph.definitions.kernels", "symsph.definitions.schemes", "symsph.definitions._integrals",
-                "symsph.numeric.evaluator", "symsph.numeric.native", "numeric/_kernels.c", "symsph.numeric.reference",
-                "symsph.numeric.trigpoly", "symsph.core.geometry", "symsph.core.validate",
-                "symsph.simulate.diffusion", "symsph.simulate.particles")
+SOUND_SCENE_DEPEND = (
+    "symsph.studies.scenes",
+    "symsph.analysis.sound",
+    "symsph.analysis.sound_stability",
+    "symsph.simulate.sound",
+    "symsph.simulate.particles",
+    "symsph.analysis.sound_dissipation",
+    "symsph.derivation.linearise",
+    "symsph.definitions.systems",
+    "symsph.analysis.dispersion",
+    "symsph.derivation.asymptotics",
+    "symsph.derivation.lattice",
+    "symsph.definitions.kernels",
+    "symsph.definitions.schemes",
+    "symsph.definitions._integrals",
+    "symsph.numeric.evaluator",
+    "symsph.numeric.native",
+    "numeric/_kernels.c",
+    "symsph.numeric.reference",
+    "symsph.numeric.trigpoly",
+    "symsph.core.integrators",
+    "symsph.core.validate",
+)
+SCENE_DEPEND = (
+    "symsph.studies.scenes",
+    "symsph.studies.records",
+    "symsph.analysis.dispersion",
+    "symsph.analysis.stability",
+    "symsph.derivation.asymptotics",
+    "symsph.derivation.lattice",
+    "symsph.definitions.kernels",
+    "symsph.definitions.schemes",
+    "symsph.definitions._integrals",
+    "symsph.numeric.evaluator",
+    "symsph.numeric.native",
+    "numeric/_kernels.c",
+    "symsph.numeric.reference",
+    "symsph.numeric.trigpoly",
+    "symsph.core.geometry",
+    "symsph.core.validate",
+    "symsph.simulate.diffusion",
+    "symsph.simulate.particles",
+)
 
 
 class SceneError(SymsphError):
@@ -130,8 +172,14 @@ _KIND_KEYS = {
     "sound_curve": {"file": str, "K": (int, float, dict), "phi": (int, float, dict)},
     "sound_orders": {"file": str},
     "sound_stability": {"file": str, "phi": (list, dict)},
-    "sound_cheapest": {"file": str, "K": (int, float, list), "target": _NUMBER, "nu": _NUMBER, "models": list,
-                       "N_max": int},
+    "sound_cheapest": {
+        "file": str,
+        "K": (int, float, list),
+        "target": _NUMBER,
+        "nu": _NUMBER,
+        "models": list,
+        "N_max": int,
+    },
     "sound_spurious": {"file": str, "K": dict, "phi": list, "alpha": _NUMBER, "delta": _NUMBER},
     "sound_simulation": {"file": str, "points": list},
     "sound_finite_amplitude": {"file": str, "K": list, "phi": _NUMBER, "amplitude": _NUMBER, "periods": _NUMBER},
@@ -139,25 +187,46 @@ _KIND_KEYS = {
 #: kinds computed per formulation x kernel, and per kernel
 SOUND_KINDS = ("sound_curve", "sound_orders", "sound_stability", "sound_simulation", "sound_finite_amplitude")
 KERNEL_KINDS = ("sound_cheapest", "sound_spurious")
-_REQUIRED = {"orders": {"file"}, "adr_curve": {"file", "K", "phi"}, "error_map": {"file", "K", "phi"},
-             "cheapest": {"file", "K", "target"}, "stability": {"file", "phi"},
-             "simulation": {"file"}, "stability_map": {"file", "K", "phi"},
-             "sound_curve": {"file", "K", "phi"}, "sound_orders": {"file"}, "sound_stability": {"file", "phi"},
-             "sound_cheapest": {"file", "K", "target", "nu"}, "sound_spurious": {"file", "K", "phi"},
-             "sound_simulation": {"file", "points"}, "sound_finite_amplitude": {"file", "K", "phi"}}
-_EXTENSIONS = {"orders": (".json", ".txt"), "adr_curve": (".json", ".pdf", ".png"),
-               "error_map": (".json", ".pdf", ".png"), "cheapest": (".json",), "stability": (".json",),
-               "simulation": (".json",), "stability_map": (".json", ".pdf", ".png"),
-               "sound_curve": (".json", ".pdf", ".png"), "sound_orders": (".json",), "sound_stability": (".json",),
-               "sound_cheapest": (".json",), "sound_spurious": (".json", ".pdf", ".png"),
-               "sound_simulation": (".json",), "sound_finite_amplitude": (".json",)}
+_REQUIRED = {
+    "orders": {"file"},
+    "adr_curve": {"file", "K", "phi"},
+    "error_map": {"file", "K", "phi"},
+    "cheapest": {"file", "K", "target"},
+    "stability": {"file", "phi"},
+    "simulation": {"file"},
+    "stability_map": {"file", "K", "phi"},
+    "sound_curve": {"file", "K", "phi"},
+    "sound_orders": {"file"},
+    "sound_stability": {"file", "phi"},
+    "sound_cheapest": {"file", "K", "target", "nu"},
+    "sound_spurious": {"file", "K", "phi"},
+    "sound_simulation": {"file", "points"},
+    "sound_finite_amplitude": {"file", "K", "phi"},
+}
+_EXTENSIONS = {
+    "orders": (".json", ".txt"),
+    "adr_curve": (".json", ".pdf", ".png"),
+    "error_map": (".json", ".pdf", ".png"),
+    "cheapest": (".json",),
+    "stability": (".json",),
+    "simulation": (".json",),
+    "stability_map": (".json", ".pdf", ".png"),
+    "sound_curve": (".json", ".pdf", ".png"),
+    "sound_orders": (".json",),
+    "sound_stability": (".json",),
+    "sound_cheapest": (".json",),
+    "sound_spurious": (".json", ".pdf", ".png"),
+    "sound_simulation": (".json",),
+    "sound_finite_amplitude": (".json",),
+}
 OUTPUT_KINDS = tuple(_KIND_KEYS)
 
 
 def _type_name(t):
     ts = t if isinstance(t, tuple) else (t,)
-    return " or ".join({int: "integer", float: "number", str: "string", list: "array", dict: "table",
-                        bool: "boolean"}[x] for x in ts)
+    return " or ".join(
+        {int: "integer", float: "number", str: "string", list: "array", dict: "table", bool: "boolean"}[x] for x in ts
+    )
 
 
 def _is(value, types):
@@ -274,22 +343,32 @@ def _check_simulation_points(path, where, pts, rhs_evaluations, what, single=Fal
     """``[[K, phi], ...]``: resolvable, realisable lattices within the simulation budgets
     (``single``: one point given as the keys ``K`` and ``phi`` of the output)."""
     from ..simulate.particles import MAX_PARTICLES, check_resources, realise_lattice
+
     for j, (Kv, ph) in enumerate(pts):
         key = where if single else f"{where}.points[{j}]"
         _check_phi(path, key, ph)
         _check_K(path, key, Kv)
         if Kv < 2 * ph:
-            raise _err(path, f"{where}.K" if single else key, f"K = {Kv} is below the resolvable limit 2 phi = {2 * ph}")
+            raise _err(
+                path, f"{where}.K" if single else key, f"K = {Kv} is below the resolvable limit 2 phi = {2 * ph}"
+            )
         n, _, _ = _checked(path, key, lambda: realise_lattice(float(Kv), float(ph), MAX_PARTICLES))
-        _checked(path, key, lambda: check_resources(n, 2 * math.floor(1 / ph) + 1, rhs_evaluations,
-                                                    f"{what} at K = {Kv}, phi = {ph}"))
+        _checked(
+            path,
+            key,
+            lambda: check_resources(n, 2 * math.floor(1 / ph) + 1, rhs_evaluations, f"{what} at K = {Kv}, phi = {ph}"),
+        )
 
 
 def _check_output_size(path, key, n_values, pairs):
-    estimate = n_values * pairs * 24          # bytes of JSON per number, measured
+    estimate = n_values * pairs * 24  # bytes of JSON per number, measured
     if estimate > LIMITS["json_bytes"]:
-        raise _err(path, key, f"the output would be about {estimate / 2 ** 20:.0f} MB of JSON "
-                              f"({n_values:,} values x {pairs} pairs), above {LIMITS['json_bytes'] / 2 ** 20:.0f} MB")
+        raise _err(
+            path,
+            key,
+            f"the output would be about {estimate / 2**20:.0f} MB of JSON "
+            f"({n_values:,} values x {pairs} pairs), above {LIMITS['json_bytes'] / 2**20:.0f} MB",
+        )
 
 
 def _read_toml(path):
@@ -317,6 +396,7 @@ def load_scene(path):
     """Parse and validate a scene file; nothing is computed.  Raises :class:`SceneError`."""
     from ..definitions.kernels import KERNELS
     from ..definitions.schemes import SCHEMES
+
     path = str(path)
     data = _read_toml(path)
     for key in data:
@@ -334,6 +414,7 @@ def load_scene(path):
     if not isinstance(sel, dict):
         raise _err(path, "select", "missing table [select] with schemes and kernels")
     from ..analysis.sound import CATALOGUE
+
     for key in sel:
         if key not in ("schemes", "kernels", "formulations"):
             raise _err(path, f"select.{key}", "unknown key (allowed: schemes, kernels, formulations)")
@@ -342,8 +423,11 @@ def load_scene(path):
         raise _err(path, "output", "need at least one [[output]] block")
     kinds = {b.get("kind") for b in outs if isinstance(b, dict)}
     # schemes are needed by the Laplacian kinds, formulations by the per-formulation sound kinds
-    needed = {"kernels"} | ({"schemes"} if kinds - set(SOUND_KINDS) - set(KERNEL_KINDS) else set()) | (
-        {"formulations"} if kinds & set(SOUND_KINDS) else set())
+    needed = (
+        {"kernels"}
+        | ({"schemes"} if kinds - set(SOUND_KINDS) - set(KERNEL_KINDS) else set())
+        | ({"formulations"} if kinds & set(SOUND_KINDS) else set())
+    )
     names = {"schemes": (), "formulations": ()}
     for key, valid in (("schemes", SCHEMES), ("kernels", KERNELS), ("formulations", tuple(CATALOGUE))):
         value = sel.get(key)
@@ -385,8 +469,14 @@ def load_scene(path):
         files.add(fname)
         _validate_values(path, where, kind, block, pairs)
         outputs.append(Output(kind, fname, {k: v for k, v in block.items() if k not in ("kind", "file")}))
-    return Scene(path, meta.get("title", Path(path).stem), names["schemes"], names["kernels"], tuple(outputs),
-                 names["formulations"])
+    return Scene(
+        path,
+        meta.get("title", Path(path).stem),
+        names["schemes"],
+        names["kernels"],
+        tuple(outputs),
+        names["formulations"],
+    )
 
 
 def _validate_values(path, where, kind, block, pairs):
@@ -397,8 +487,11 @@ def _validate_values(path, where, kind, block, pairs):
         _check_K(path, f"{where}.K", block["K"])
         _check_points(path, f"{where}.phi.points", block["phi"]["points"], "curve_points", "the curve")
         if block["K"] < 2 * block["phi"]["max"]:
-            raise _err(path, f"{where}.K", f"K = {block['K']} is below the resolvable limit 2 phi = "
-                                           f"{2 * block['phi']['max']} at the largest phi")
+            raise _err(
+                path,
+                f"{where}.K",
+                f"K = {block['K']} is below the resolvable limit 2 phi = {2 * block['phi']['max']} at the largest phi",
+            )
         _check_output_size(path, where, 2 * block["phi"]["points"], pairs)
     elif kind in ("error_map", "stability_map"):
         _check_phi_range(path, f"{where}.phi", block["phi"])
@@ -414,8 +507,12 @@ def _validate_values(path, where, kind, block, pairs):
             raise _err(path, f"{where}.target", "must lie in (0, 1)")
         N_max = block.get("N_max", 400)
         if not 1 <= N_max <= LIMITS["cheapest_N_max"]:
-            raise _err(path, f"{where}.N_max", f"must lie in [1, {LIMITS['cheapest_N_max']:,}] "
-                                               f"(1/phi within the validated range phi >= {validate.PHI_MIN:g})")
+            raise _err(
+                path,
+                f"{where}.N_max",
+                f"must lie in [1, {LIMITS['cheapest_N_max']:,}] "
+                f"(1/phi within the validated range phi >= {validate.PHI_MIN:g})",
+            )
     elif kind == "stability":
         _check_spacings(path, where, block["phi"])
     elif kind == "simulation":
@@ -423,13 +520,20 @@ def _validate_values(path, where, kind, block, pairs):
             raise _err(path, where, "give either K and phi, or points = [[K, phi], ...]")
         if "points" in block:
             pts = block["points"]
-            if not pts or not all(isinstance(pt, list) and len(pt) == 2 and all(_is(v, _NUMBER) for v in pt)
-                                  for pt in pts):
+            if not pts or not all(
+                isinstance(pt, list) and len(pt) == 2 and all(_is(v, _NUMBER) for v in pt) for pt in pts
+            ):
                 raise _err(path, f"{where}.points", "must be a non-empty array of [K, phi] pairs")
         elif not ("K" in block and "phi" in block):
             raise _err(path, where, "kind 'simulation' needs K and phi")
-        _check_simulation_points(path, where, block.get("points", [[block.get("K"), block.get("phi")]]),
-                                 2004 * 4 * 2, "the simulation", single="points" not in block)
+        _check_simulation_points(
+            path,
+            where,
+            block.get("points", [[block.get("K"), block.get("phi")]]),
+            2004 * 4 * 2,
+            "the simulation",
+            single="points" not in block,
+        )
 
 
 def _validate_sound(path, where, kind, block, pairs):
@@ -447,8 +551,12 @@ def _validate_sound(path, where, kind, block, pairs):
             _check_phi_range(path, f"{where}.phi", block["phi"])
             _check_K(path, f"{where}.K", block["K"])
             if block["K"] < 2 * block["phi"]["max"]:
-                raise _err(path, f"{where}.K", f"K = {block['K']} is below the resolvable limit 2 phi = "
-                                               f"{2 * block['phi']['max']} at the largest phi")
+                raise _err(
+                    path,
+                    f"{where}.K",
+                    f"K = {block['K']} is below the resolvable limit 2 phi = "
+                    f"{2 * block['phi']['max']} at the largest phi",
+                )
         n = block[along]["points"]
         _check_points(path, f"{where}.{along}.points", n, "curve_points", "the curve")
         _check_output_size(path, where, 3 * n, pairs)
@@ -456,6 +564,7 @@ def _validate_sound(path, where, kind, block, pairs):
         _check_spacings(path, where, block["phi"])
     elif kind == "sound_cheapest":
         from ..analysis.sound_dissipation import MODELS
+
         _check_wavelengths(path, where, block["K"])
         if not 0 < block["target"] < 1:
             raise _err(path, f"{where}.target", "must lie in (0, 1)")
@@ -472,8 +581,7 @@ def _validate_sound(path, where, kind, block, pairs):
             raise _err(path, f"{where}.N_max", f"must lie in [1, {LIMITS['cheapest_N_max']:,}]")
     elif kind == "sound_simulation":
         pts = block["points"]
-        if not pts or not all(isinstance(pt, list) and len(pt) == 2 and all(_is(v, _NUMBER) for v in pt)
-                              for pt in pts):
+        if not pts or not all(isinstance(pt, list) and len(pt) == 2 and all(_is(v, _NUMBER) for v in pt) for pt in pts):
             raise _err(path, f"{where}.points", "must be a non-empty array of [K, phi] pairs")
         # sound_mode's own estimate at its largest: 3 fields x 4 stages x 4 offsets x nested
         _check_simulation_points(path, where, pts, 4 * 3 * 4 * 2, "the sound simulation")
@@ -486,12 +594,16 @@ def _validate_sound(path, where, kind, block, pairs):
             _check_K(path, f"{where}.K", v)
             ratio = v / block["phi"]
             if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) > 4096:
-                raise _err(path, f"{where}.K", f"K/phi = {ratio:g} must be an integer up to 4096 (one wavelength "
-                                               "in the box)")
+                raise _err(
+                    path, f"{where}.K", f"K/phi = {ratio:g} must be an integer up to 4096 (one wavelength in the box)"
+                )
             if v < 2:
                 # a box shorter than two support radii holds a second wavelength (realise_lattice)
-                raise _err(path, f"{where}.K", f"K = {v:g}: the box of one wavelength must be at least 2 support "
-                                               "radii long (K >= 2)")
+                raise _err(
+                    path,
+                    f"{where}.K",
+                    f"K = {v:g}: the box of one wavelength must be at least 2 support radii long (K >= 2)",
+                )
         if not 1e-8 <= block.get("amplitude", 1e-3) <= 0.2:
             raise _err(path, f"{where}.amplitude", "must lie in [1e-8, 0.2]")
         if not 0 < block.get("periods", 1.25) <= 100:
@@ -533,43 +645,72 @@ def _compute(out, scheme, kobj, d):
         B = np.full(KK.shape, np.nan)
         ok = KK >= 2 * PP
         B[ok] = d.error(KK[ok], PP[ok])
-        return {"K": Ks.tolist(), "phi": phis.tolist(),
-                "B": [[None if not math.isfinite(v) else v for v in row] for row in B.tolist()]}
+        return {
+            "K": Ks.tolist(),
+            "phi": phis.tolist(),
+            "B": [[None if not math.isfinite(v) else v for v in row] for row in B.tolist()],
+        }
     if out.kind == "cheapest":
         from ..analysis.resolution import smallest_resolution
+
         Ks = p["K"] if isinstance(p["K"], list) else [p["K"]]
         rows = []
         for Kv in Ks:
             Kv = float(Kv)
-            found = smallest_resolution(lambda N: np.abs(d.error(np.full(N.shape, Kv), 1.0 / N)), p["target"],
-                                        modulus=d.concrete.residue_modulus, floor=abs(d.continuum_error(Kv)),
-                                        N_min=math.ceil(2.0 / Kv), start=int(p.get("N_max", 400)))
+            found = smallest_resolution(
+                lambda N: np.abs(d.error(np.full(N.shape, Kv), 1.0 / N)),
+                p["target"],
+                modulus=d.concrete.residue_modulus,
+                floor=abs(d.continuum_error(Kv)),
+                N_min=math.ceil(2.0 / Kv),
+                start=int(p.get("N_max", 400)),
+            )
             N = found.N
-            rows.append({"K": Kv, "N": N, "phi": None if N is None else 1.0 / N,
-                         "neighbours_per_support": None if N is None else 2 * N - 1, **found.to_dict()})
+            rows.append(
+                {
+                    "K": Kv,
+                    "N": N,
+                    "phi": None if N is None else 1.0 / N,
+                    "neighbours_per_support": None if N is None else 2 * N - 1,
+                    **found.to_dict(),
+                }
+            )
         return rows
     if out.kind == "stability":
         from ..analysis.stability import TOLERANCE, analyse_stability, stability_margin
+
         phis = _grid(p["phi"]) if isinstance(p["phi"], dict) else np.asarray(p["phi"], dtype=float)
         m = stability_margin(scheme, kobj, phis)
-        verdict = analyse_stability(scheme, kobj).as_record()
-        return {"phi": phis.tolist(), "M_min": np.atleast_1d(m.M_min).tolist(),
-                "K_at_min": [None if math.isinf(v) else v for v in np.atleast_1d(m.K_at_min).tolist()],
-                "stable_at_these_phi": bool(np.all(np.atleast_1d(m.M_min) >= -TOLERANCE)),
-                "verdict": verdict}
+        verdict = analyse_stability(scheme, kobj).to_dict()
+        return {
+            "phi": phis.tolist(),
+            "M_min": np.atleast_1d(m.M_min).tolist(),
+            "K_at_min": [None if math.isinf(v) else v for v in np.atleast_1d(m.K_at_min).tolist()],
+            "stable_at_these_phi": bool(np.all(np.atleast_1d(m.M_min) >= -TOLERANCE)),
+            "verdict": verdict,
+        }
     if out.kind == "simulation":
         from ..simulate import mode_multiplier
+
         runs = []
         for Kv, ph in p.get("points", [[p.get("K"), p.get("phi")]]):
             r = mode_multiplier(scheme, kobj, float(Kv), float(ph))
             pred = float(d.multiplier(r.K_realised, float(ph), precision=40))
-            runs.append({"K": r.K_realised, "phi": r.phi, "n_particles": r.n_particles, "M_sim": r.M_sim,
-                         "M_adr": pred,
-                         "relative_difference": abs(r.M_sim - pred) / abs(pred) if pred else abs(r.M_sim)})
+            runs.append(
+                {
+                    "K": r.K_realised,
+                    "phi": r.phi,
+                    "n_particles": r.n_particles,
+                    "M_sim": r.M_sim,
+                    "M_adr": pred,
+                    "relative_difference": abs(r.M_sim - pred) / abs(pred) if pred else abs(r.M_sim),
+                }
+            )
         cache.note(f"simulation:{scheme}/{kobj.name}", True)
         return runs if "points" in p else runs[0]
     if out.kind == "stability_map":
         from ..analysis.stability import TOLERANCE
+
         Ks, phis = _grid(p["K"]), _grid(p["phi"])
         KK, PP = np.meshgrid(Ks, phis)
         sign = np.zeros(KK.shape, dtype=int)
@@ -580,8 +721,12 @@ def _compute(out, scheme, kobj, d):
         # to the exact operator, so a stable map still says where short waves are barely damped
         log_m = np.full(KK.shape, np.nan)
         log_m[ok] = np.round(np.log10(np.maximum(np.abs(M), 1e-300)), 3)
-        return {"K": Ks.tolist(), "phi": phis.tolist(), "sign": sign.tolist(),
-                "log10_abs_M": [[None if np.isnan(v) else float(v) for v in row] for row in log_m]}
+        return {
+            "K": Ks.tolist(),
+            "phi": phis.tolist(),
+            "sign": sign.tolist(),
+            "log10_abs_M": [[None if np.isnan(v) else float(v) for v in row] for row in log_m],
+        }
     raise AssertionError(out.kind)
 
 
@@ -589,11 +734,12 @@ def _compute_sound(out, name, kern):
     """The data of one sound output for one (formulation, kernel) or, for the per-kernel
     kinds, one kernel (``name`` is then ``None``)."""
     from ..analysis import sound as snd
+
     p = out.params
     if out.kind == "sound_orders":
         return snd.catalogue_entry(name, kern)
     if out.kind == "sound_curve":
-        w = snd.wave(kern, **snd.CATALOGUE[name])
+        w = snd.wave(kernel=kern, **snd.CATALOGUE[name])
         along = "K" if isinstance(p["K"], dict) else "phi"
         xs = _grid(p[along])
         Kv = xs if along == "K" else np.full_like(xs, float(p["K"]))
@@ -605,27 +751,44 @@ def _compute_sound(out, name, kern):
         if w.dissipative:
             damping = np.full(xs.shape, np.nan)
             damping[ok] = w.damping_error(Kv[ok], ph[ok])
-        clean = lambda a: [None if not math.isfinite(v) else v for v in a.tolist()]    # noqa: E731
-        return {"along": along, along: xs.tolist(), "K" if along == "phi" else "phi": float(p[
-            "K" if along == "phi" else "phi"]), "phase_error": clean(phase),
-            "damping_error": None if damping is None else clean(damping), "dissipative": w.dissipative}
+        clean = lambda a: [None if not math.isfinite(v) else v for v in a.tolist()]  # noqa: E731
+        return {
+            "along": along,
+            along: xs.tolist(),
+            "K" if along == "phi" else "phi": float(p["K" if along == "phi" else "phi"]),
+            "phase_error": clean(phase),
+            "damping_error": None if damping is None else clean(damping),
+            "dissipative": w.dissipative,
+        }
     if out.kind == "sound_stability":
-        w = snd.wave(kern, **snd.CATALOGUE[name])
+        w = snd.wave(kernel=kern, **snd.CATALOGUE[name])
         phis = _grid(p["phi"]) if isinstance(p["phi"], dict) else np.asarray(p["phi"], dtype=float)
         rows = []
         for ph in phis.tolist():
             v = w.lattice_stability(ph)
-            rows.append({"phi": ph, "verdict": v.verdict, "growth": v.growth,
-                         "K_growth": None if math.isinf(v.K_growth) else v.K_growth,
-                         "dt_rk4": float(w.dt_max(ph, "rk4")) if v.verdict == "stable" else None,
-                         "conditions": [list(c) for c in v.conditions]})
+            rows.append(
+                {
+                    "phi": ph,
+                    "verdict": v.verdict,
+                    "growth": v.growth,
+                    "K_growth": None if math.isinf(v.K_growth) else v.K_growth,
+                    "dt_rk4": float(w.dt_max(ph, "rk4")) if v.verdict == "stable" else None,
+                    "conditions": [list(c) for c in v.conditions],
+                }
+            )
         cont = w.continuum_stability()
-        return {"continuum": cont.verdict, "long_wave": cont.long_wave, "continuum_bands": [list(b) for b in cont.bands],
-                "continuum_growth": cont.max_growth, "spacings": rows}
+        return {
+            "continuum": cont.verdict,
+            "long_wave": cont.long_wave,
+            "continuum_bands": [list(b) for b in cont.bands],
+            "continuum_growth": cont.max_growth,
+            "spacings": rows,
+        }
     if out.kind == "sound_simulation":
         from ..simulate.sound import sound_decay, sound_mode
+
         f = snd.CATALOGUE[name]
-        w = snd.wave(kern, **f)
+        w = snd.wave(kernel=kern, **f)
         # a switched artificial viscosity is not linear: a travelling wave run in time, against
         # the averaged model (its first-harmonic gain); everything else: one linearised step
         switched = f.get("viscosity") == "monaghan" and f.get("switch", "averaged") == "averaged"
@@ -639,29 +802,43 @@ def _compute_sound(out, name, kern):
                 r = sound_mode(kern, float(Kv), float(ph), **f)
                 accuracy, method = r.accuracy, "linearised step"
             derived = complex(w.omega(r.K_realised, float(ph), precision=40))
-            runs.append({"K": r.K_realised, "phi": float(ph), "n_particles": r.n_particles,
-                         "omega_sim": [r.omega.real, r.omega.imag], "omega": [derived.real, derived.imag],
-                         "relative_difference": abs(r.omega - derived) / abs(derived), "accuracy": accuracy,
-                         "method": method})
+            runs.append(
+                {
+                    "K": r.K_realised,
+                    "phi": float(ph),
+                    "n_particles": r.n_particles,
+                    "omega_sim": [r.omega.real, r.omega.imag],
+                    "omega": [derived.real, derived.imag],
+                    "relative_difference": abs(r.omega - derived) / abs(derived),
+                    "accuracy": accuracy,
+                    "method": method,
+                }
+            )
         cache.note(f"simulation:{name}/{kern}", True)
         return runs
     if out.kind == "sound_finite_amplitude":
         return _finite_amplitude(p, name, kern)
     if out.kind == "sound_cheapest":
         from ..analysis.sound_dissipation import MODELS, cheapest_dissipation
+
         Ks = p["K"] if isinstance(p["K"], list) else [p["K"]]
-        return [r.as_record() for Kv in Ks for r in cheapest_dissipation(
-            float(Kv), p["target"], p["nu"], [kern], p.get("models", MODELS), p.get("N_max", 200))]
+        return [
+            r.to_dict()
+            for Kv in Ks
+            for r in cheapest_dissipation(
+                float(Kv), p["target"], p["nu"], [kern], p.get("models", MODELS), p.get("N_max", 200)
+            )
+        ]
     if out.kind == "sound_spurious":
         from ..analysis.sound_dissipation import spurious_damping
+
         Ks = _grid(p["K"])
         out_rows = []
         for model, key, default in (("monaghan", "alpha", 1.0), ("delta-sph", "delta", 0.1)):
             try:
-                out_rows.append(spurious_damping(model, kern, p.get(key, default), Ks, p["phi"]).as_record())
-            except SchemeError as err:        # no closed form for this kernel: recorded, not fatal
-                out_rows.append({"model": model, "kernel": kern, "strength": p.get(key, default),
-                                 "refused": str(err)})
+                out_rows.append(spurious_damping(model, kern, p.get(key, default), Ks, p["phi"]).to_dict())
+            except SchemeError as err:  # no closed form for this kernel: recorded, not fatal
+                out_rows.append({"model": model, "kernel": kern, "strength": p.get(key, default), "refused": str(err)})
         return out_rows
     raise AssertionError(out.kind)
 
@@ -673,22 +850,36 @@ def _finite_amplitude(p, name, kern):
     from ..derivation.linearise import Omega, k
     from ..simulate.finite_amplitude import finite_amplitude_wave
     import sympy as sp
+
     f = snd.CATALOGUE[name]
-    if f.get("density") != "continuity" or f.get("background", 0.0) or f.get("viscosity") in (None, "monaghan") \
-            or f.get("diffusion"):
-        raise SchemeError(f"the finite-amplitude check needs continuity density, no background pressure and a "
-                          f"Laplacian viscosity; {name} is not one")
-    w = snd.wave(kern, **f)
+    if (
+        f.get("density") != "continuity"
+        or f.get("background", 0.0)
+        or f.get("viscosity") in (None, "monaghan")
+        or f.get("diffusion")
+    ):
+        raise SchemeError(
+            f"the finite-amplitude check needs continuity density, no background pressure and a "
+            f"Laplacian viscosity; {name} is not one"
+        )
+    w = snd.wave(kernel=kern, **f)
     coeffs = sp.Poly(w.exact_polynomial.as_expr(), Omega).all_coeffs()
     runs = []
     for Kv in p["K"]:
-        r = finite_amplitude_wave(kern, K=float(Kv), phi=float(p["phi"]), amplitude=p.get("amplitude", 1e-3),
-                                  periods=p.get("periods", 1.25), nu=f["nu"], viscosity=f["viscosity"],
-                                  pressure=f["pressure"])
+        r = finite_amplitude_wave(
+            kern,
+            K=float(Kv),
+            phi=float(p["phi"]),
+            amplitude=p.get("amplitude", 1e-3),
+            periods=p.get("periods", 1.25),
+            nu=f["nu"],
+            viscosity=f["viscosity"],
+            pressure=f["pressure"],
+        )
         kk = 2 * math.pi / r.K
         roots = []
         for om in (w.modes(r.K, r.phi), np.roots([complex(sp.N(c.subs(k, kk))) for c in coeffs])):
-            s1, s2 = -1j * kk * om[np.argsort(-np.abs(om))][:2]       # the displacement mode dropped
+            s1, s2 = -1j * kk * om[np.argsort(-np.abs(om))][:2]  # the displacement mode dropped
             # v(t)/A of the standing wave released at rest density: exp(B t)_vv, B_vv = s1 + s2
             roots.append((s1 * np.exp(s1 * r.T) - s2 * np.exp(s2 * r.T)) / (s1 - s2))
         predicted = float(abs(roots[0] - roots[1]))
@@ -722,11 +913,22 @@ def _run_sound_block(path, name, kern, outputs):
 def _cached_sound_block(path, name, kern, outputs):
     from ..analysis.sound import CATALOGUE
     from ..definitions.kernels import kernel as get_kernel
+
     kobj = get_kernel(kern)
-    key = (name, repr(sorted(CATALOGUE[name].items())) if name else None, kobj.name, kobj.content_key,
-           repr([(o.kind, sorted(o.params.items())) for o in outputs]))
-    return _through_block_cache("scene-sound-block", key, SOUND_SCENE_DEPEND, f"block:{name or 'models'}/{kern}",
-                                lambda: _run_sound_block(path, name, kern, outputs))
+    key = (
+        name,
+        repr(sorted(CATALOGUE[name].items())) if name else None,
+        kobj.name,
+        kobj.content_key,
+        repr([(o.kind, sorted(o.params.items())) for o in outputs]),
+    )
+    return _through_block_cache(
+        "scene-sound-block",
+        key,
+        SOUND_SCENE_DEPEND,
+        f"block:{name or 'models'}/{kern}",
+        lambda: _run_sound_block(path, name, kern, outputs),
+    )
 
 
 def _through_block_cache(step, key, depend, label, run):
@@ -744,6 +946,7 @@ def _run_block(path, scheme, kern, outputs):
     from ..analysis.dispersion import dispersion, orders
     from ..definitions.kernels import kernel as get_kernel
     from .records import record
+
     with cache.ledger() as log:
         kobj = get_kernel(kern)
         d = dispersion(scheme, kobj)
@@ -756,6 +959,7 @@ def _run_block(path, scheme, kern, outputs):
                     o = orders(scheme, kobj)
                     if out.params.get("stability"):
                         from ..analysis.stability import analyse_stability
+
                         data[i] = record(o, analyse_stability(scheme, kobj))
                     else:
                         data[i] = record(o)
@@ -773,15 +977,26 @@ def _run_block(path, scheme, kern, outputs):
 def _block_key(pair, outputs):
     from ..definitions.kernels import kernel as get_kernel
     from ..definitions.schemes import scheme as get_scheme
+
     sch, kern = get_scheme(pair[0]), get_kernel(pair[1])
-    return (sch.name, sch.content_key, kern.name, kern.content_key,
-            repr([(o.kind, sorted(o.params.items())) for o in outputs]))
+    return (
+        sch.name,
+        sch.content_key,
+        kern.name,
+        kern.content_key,
+        repr([(o.kind, sorted(o.params.items())) for o in outputs]),
+    )
 
 
 def _cached_block(path, scheme, kern, outputs):
     """A block from the block cache, or computed (and stored) when missing."""
-    return _through_block_cache("scene-block", _block_key((scheme, kern), outputs), SCENE_DEPEND,
-                                f"block:{scheme}/{kern}", lambda: _run_block(path, scheme, kern, outputs))
+    return _through_block_cache(
+        "scene-block",
+        _block_key((scheme, kern), outputs),
+        SCENE_DEPEND,
+        f"block:{scheme}/{kern}",
+        lambda: _run_block(path, scheme, kern, outputs),
+    )
 
 
 # ---- writing outputs --------------------------------------------------------------------------
@@ -789,8 +1004,12 @@ def _write_atomic(path, text=None, fig=None):
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         if fig is not None:
-            fig.savefig(tmp, format=path.suffix[1:], bbox_inches="tight",
-                        metadata={"CreationDate": None} if path.suffix == ".pdf" else None)
+            fig.savefig(
+                tmp,
+                format=path.suffix[1:],
+                bbox_inches="tight",
+                metadata={"CreationDate": None} if path.suffix == ".pdf" else None,
+            )
         else:
             tmp.write_text(text)
         os.replace(tmp, path)
@@ -801,12 +1020,21 @@ def _write_atomic(path, text=None, fig=None):
 
 def _write_sound_output(scene, i, out, sound_blocks, path):
     from .records import sound_record
+
     if out.kind in KERNEL_KINDS:
         payload = {k: sound_blocks[(None, k)][i] for k in scene.kernels}
         if out.kind == "sound_cheapest":
             rows = [r for k in scene.kernels for r in payload[k]]
-            rows.sort(key=lambda r: (r["K"], r["refused"] is not None, r["neighbours"] is None, r["neighbours"] or 0,
-                                     r["model"], r["kernel"]))
+            rows.sort(
+                key=lambda r: (
+                    r["K"],
+                    r["refused"] is not None,
+                    r["neighbours"] is None,
+                    r["neighbours"] or 0,
+                    r["model"],
+                    r["kernel"],
+                )
+            )
             payload = rows
     else:
         payload = {f"{f}/{k}": sound_blocks[(f, k)][i] for f in scene.formulations for k in scene.kernels}
@@ -814,10 +1042,14 @@ def _write_sound_output(scene, i, out, sound_blocks, path):
             _write_atomic(path, json.dumps([sound_record(row) for row in payload.values()], indent=1) + "\n")
             return
     if path.suffix == ".json":
-        _write_atomic(path, json.dumps({"scene": scene.title, "kind": out.kind, "params": out.params,
-                                        "results": payload}, indent=1) + "\n")
+        _write_atomic(
+            path,
+            json.dumps({"scene": scene.title, "kind": out.kind, "params": out.params, "results": payload}, indent=1)
+            + "\n",
+        )
     else:
         from .figures import scene_figure
+
         _write_atomic(path, fig=scene_figure(out.kind, out.params, payload))
 
 
@@ -834,17 +1066,25 @@ def _write_outputs(scene, blocks, out_dir, sound_blocks=None):
                 _write_atomic(path, json.dumps(records, indent=1) + "\n")
             else:
                 lines = [f"{'scheme':10s} {'kernel':16s} order_phi generic order_K unconditional"]
-                lines += [f"{r['scheme']:10s} {r['kernel']:16s} {str(r['order_phi']):9s} "
-                          f"{str(r['order_phi_generic']):7s} {str(r['order_K']):7s} {r['unconditional']}"
-                          for r in records]
+                lines += [
+                    f"{r['scheme']:10s} {r['kernel']:16s} {str(r['order_phi']):9s} "
+                    f"{str(r['order_phi_generic']):7s} {str(r['order_K']):7s} {r['unconditional']}"
+                    for r in records
+                ]
                 _write_atomic(path, "\n".join(lines) + "\n")
         else:
             payload = {f"{s}/{k}": blocks[(s, k)][i] for s, k in pairs}
             if path.suffix == ".json":
-                _write_atomic(path, json.dumps({"scene": scene.title, "kind": out.kind, "params": out.params,
-                                                "results": payload}, indent=1) + "\n")
+                _write_atomic(
+                    path,
+                    json.dumps(
+                        {"scene": scene.title, "kind": out.kind, "params": out.params, "results": payload}, indent=1
+                    )
+                    + "\n",
+                )
             else:
                 from .figures import scene_figure
+
                 _write_atomic(path, fig=scene_figure(out.kind, out.params, payload))
         written.append(path)
     return written
@@ -879,8 +1119,8 @@ def _dispatch(function, args):
 class SceneResult:
     scene: Scene
     files: list
-    steps: list = field(default_factory=list)     # steps that ran
-    cached: list = field(default_factory=list)    # steps whose results came from a cache
+    steps: list = field(default_factory=list)  # steps that ran
+    cached: list = field(default_factory=list)  # steps whose results came from a cache
     seconds: float = 0.0
 
 
@@ -900,15 +1140,24 @@ def run_scene(scene, out=None, jobs=1, progress=None, scheduler=None):
     pairs = [(s, k) for s in scene.schemes for k in scene.kernels] if laplacian else []
     kinds = {o.kind for o in scene.outputs}
     sound_pairs = ([(f, k) for f in scene.formulations for k in scene.kernels] if kinds & set(SOUND_KINDS) else []) + (
-        [(None, k) for k in scene.kernels] if kinds & set(KERNEL_KINDS) else [])
+        [(None, k) for k in scene.kernels] if kinds & set(KERNEL_KINDS) else []
+    )
     # the Laplacian blocks see only the Laplacian outputs, so adding a sound output to a
     # scene keeps their cache; indices stay those of scene.outputs
     lap_outputs = tuple(o if not o.kind.startswith("sound_") else None for o in scene.outputs)
-    work = [(_cached_block, (scene.path, s, k, tuple(o for o in lap_outputs if o is not None)), ("lap", s, k))
-            for s, k in pairs]
+    work = [
+        (_cached_block, (scene.path, s, k, tuple(o for o in lap_outputs if o is not None)), ("lap", s, k))
+        for s, k in pairs
+    ]
     work += [(_cached_sound_block, (scene.path, f, k, scene.outputs), ("sound", f, k)) for f, k in sound_pairs]
-    results = run_blocks(_dispatch, [(fn, args) for fn, args, _ in work], jobs=jobs, progress=progress,
-                         scheduler=scheduler, label=lambda b: (f"{b[1][1]} x {b[1][2]}" if b[1][1] is not None else f"models x {b[1][2]}"))
+    results = run_blocks(
+        _dispatch,
+        [(fn, args) for fn, args, _ in work],
+        jobs=jobs,
+        progress=progress,
+        scheduler=scheduler,
+        label=lambda b: f"{b[1][1]} x {b[1][2]}" if b[1][1] is not None else f"models x {b[1][2]}",
+    )
     blocks, sound_blocks, steps, hits = {}, {}, [], []
     lap_index = [i for i, o in enumerate(lap_outputs) if o is not None]
     for (_, _, (family, a, b)), (data, ran, cached) in zip(work, results):
