@@ -176,7 +176,7 @@ def symbol_matrix(kern, formulation, K, phi, n_particles):
         A = mpmath.matrix(len(fields), len(fields))
         for col, name in enumerate(fields):
             for part, wave in ((1, mpmath.cos), (1j, mpmath.sin)):
-                mode = [wave(kernel=k * a * lat.dx) for a in range(n)]
+                mode = [wave(k * a * lat.dx) for a in range(n)]
                 plus = [list(s) for s in base]
                 minus = [list(s) for s in base]
                 for a in range(n):

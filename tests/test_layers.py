@@ -12,14 +12,24 @@ ROOT = Path(symsph.__file__).resolve().parent
 #: in its own layer
 LAYERS = [
     ("core", ["errors", "values", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache", "settings"]),
-    ("definitions", ["_integrals", "kernels", "lattices", "schemes", "systems"]),
-    ("derivation", ["lattice", "asymptotics", "linearise"]),
+    ("definitions", ["_integrals", "kernels", "radial", "lattices", "schemes", "vector_schemes", "systems"]),
+    ("derivation", ["lattice", "asymptotics", "linearise", "fourier_nd"]),
     ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
     (
         "analysis",
-        ["dispersion", "stability", "sound_stability", "sound", "resolution", "sound_dissipation", "codes", "advice"],
+        [
+            "lattice_dispersion",
+            "dispersion",
+            "stability",
+            "sound_stability",
+            "sound",
+            "resolution",
+            "sound_dissipation",
+            "codes",
+            "advice",
+        ],
     ),
-    ("simulate", ["particles", "diffusion", "sound", "finite_amplitude"]),
+    ("simulate", ["particles", "diffusion", "diffusion_nd", "sound", "finite_amplitude"]),
     (
         "studies",
         [
@@ -38,7 +48,14 @@ LAYERS = [
     ),
 ]
 #: the particle code may use only these (kernel values, the geometry rule, integrators, validator)
-SIMULATE_MAY_USE = {"core", "definitions.kernels", "definitions._integrals"}
+# kernel values and lattice geometry only (the d-dimensional members and the lattices are definitions)
+SIMULATE_MAY_USE = {
+    "core",
+    "definitions.kernels",
+    "definitions._integrals",
+    "definitions.radial",
+    "definitions.lattices",
+}
 
 
 def _order():

@@ -100,7 +100,7 @@ def test_other_kernels_match_the_nonlinear_equations(name):
         dict(density="continuity", pressure="difference", viscosity="monaghan", alpha=1.0, switch="off"),
         dict(density="continuity", pressure="symmetric", background=1.0, diffusion=0.1),
     ):
-        w = sound.wave(name, **f)
+        w = sound.wave(kernel=name, **f)
         # a kernel that jumps at q = 1 has no linearisation with a neighbour exactly there
         lattices = LATTICES[:2] if kern.edge_smoothness >= 0 else LATTICES[1:3]
         for phi, n, waves in lattices:

@@ -471,7 +471,7 @@ class SoundAdvice:
     stable: bool
     verdict: str  # the certified lattice verdict at this spacing
     max_growth: float  # max Im(omega) h/c over resolvable waves (0 when stable)
-    growth_wavelength: float  # in dx
+    growth_wavelength: float | None  # in dx (None: nothing grows)
     method: str
     dt_coefficient: float | None  # C_code in dt_max = C_code h_code / c (None: unstable)
     neighbours: int
@@ -578,7 +578,7 @@ def advise_sound(
         stable,
         verdict,
         growth,
-        (K_g / ph) if math.isfinite(K_g) else math.inf,
+        None if K_g is None else K_g / ph,
         method,
         C_code,
         n,

@@ -199,11 +199,26 @@ class Dispersion:
 _memo = Memo()
 
 
-def dispersion(scheme, kernel):
+def dispersion(scheme, kernel, lattice=None):
     """The (memoised) :class:`Dispersion` of ``scheme`` with ``kernel``.
+
+    ``lattice``: ``None`` or ``"line"`` for the 1D analysis (this class); a 2D or 3D
+    lattice name (:data:`symsph.LATTICES`) or :class:`~symsph.definitions.lattices.Lattice`
+    gives the :class:`~symsph.analysis.lattice_dispersion.LatticeDispersion` there
+    (``multiplier(K, phi, direction=..., precision=...)``, ``anisotropy``).
 
     Memoised by name and content: a user kernel with a built-in's expression but its own
     name gets its own object (and keeps its name)."""
+    if lattice is not None and not (isinstance(lattice, str) and lattice == "line"):
+        from ..definitions.lattices import lattice as get_lattice
+        from ..definitions.vector_schemes import vector_scheme
+        from .lattice_dispersion import LatticeDispersion
+
+        lat = get_lattice(lattice)
+        if lat.dimension > 1:
+            vs, kern = vector_scheme(scheme), get_kernel(kernel)
+            key = ("lattice", lat.name, lat.vectors, vs.name, vs.content_key, kern.name, kern.content_key)
+            return _memo.get(key, lambda: LatticeDispersion(vs, kern, lat))
     sch, kern = get_scheme(scheme), get_kernel(kernel)
     key = (sch.name, sch.content_key, kern.name, kern.content_key)
     value = _memo.get(key, lambda: Dispersion(sch, kern))

@@ -1,4 +1,5 @@
-"""Independent 1D periodic particle codes: the check of the dispersion and sound analyses.
+"""Independent periodic particle codes: the check of the dispersion and sound analyses
+(1D, and the Laplacians on the 2D and 3D lattices: :func:`mode_decay`).
 
 They share no derivation code with the rest of symsph (no schemes, lattice sums,
 expansions or evaluators): the operators are written out as pairwise sums in physical
@@ -27,12 +28,15 @@ from .diffusion import (
     order_in_phi,
     stiffness_bound,
 )
+from .diffusion_nd import NdModeResult, mode_decay
 from .particles import SAFETY, Neighbours, neighbours, realise_lattice, stable_dt, step
 from .finite_amplitude import FiniteAmplitudeResult, finite_amplitude_wave, spectral_reference
 from .sound import SoundDecayResult, SoundModeResult, sound_decay, sound_mode
 
 __all__ = [
     "SCHEMES",
+    "mode_decay",
+    "NdModeResult",
     "SAFETY",
     "Neighbours",
     "neighbours",

@@ -1,0 +1,225 @@
+"""The multiplier of an SPH Laplacian on a 2D or 3D lattice: ``M(K, phi, direction)``.
+
+``M = lambda(k) / (-|k|^2)`` with ``lambda`` the lattice symbol of the scheme
+(:mod:`symsph.derivation.fourier_nd`, from the vector-form declaration), evaluated as the
+exact finite lattice sum over the neighbours inside the support, with the kernel's
+``d``-dimensional member (:mod:`symsph.definitions.radial`).  ``K = lambda/h`` and ``phi =
+dx/h`` with ``h`` the support radius and ``dx`` the nearest-neighbour distance, as in 1D;
+the wave is ``exp(i k . x)`` with ``|k| = 2 pi/lambda`` along ``direction`` (normalised
+here; default the first axis).
+
+>>> d = LatticeDispersion("brookshaw", "wendland_c2", "square")
+>>> round(d.multiplier(20.0, 0.1), 6)
+0.998292
+>>> abs(d.multiplier(20.0, 0.1, precision=30) - d.multiplier(20.0, 0.1)) < 1e-13
+True
+
+What this module does not do yet (issue 25): the orders in ``phi`` and ``1/K`` from the
+Poisson-summation asymptotics, the zone-wide stability certificate, the symmetry-folded
+fast tables and the cancellation-free ``B = M - 1``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from ..core import validate
+from ..core.errors import DomainError
+from ..core.values import python_value
+from ..definitions.lattices import lattice as get_lattice
+from ..definitions.radial import member
+from ..definitions.vector_schemes import vector_scheme
+from ..derivation.fourier_nd import derive
+
+__all__ = ["LatticeDispersion", "unit_direction"]
+
+
+def unit_direction(direction, dimension):
+    """``direction`` as unit vectors, shape ``(..., d)`` (default: the first axis)."""
+    if direction is None:
+        out = np.zeros(dimension)
+        out[0] = 1.0
+        return out
+    v = np.asarray(direction, dtype=float)
+    if v.ndim == 0 or v.shape[-1] != dimension:
+        raise DomainError(
+            f"direction must have {dimension} components (a vector or a stack of them), got shape {v.shape}"
+        )
+    if not np.all(np.isfinite(v)):
+        raise DomainError("direction must be finite")
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    if np.any(norm == 0):
+        raise DomainError("direction must not be the zero vector")
+    return v / norm
+
+
+class LatticeDispersion:
+    """One (scheme, kernel, lattice): the exact lattice multiplier, float64 and mpmath."""
+
+    def __init__(self, scheme, kernel, lattice="square"):
+        self.lattice = get_lattice(lattice)
+        self.scheme = vector_scheme(scheme)
+        self.dimension = self.lattice.dimension
+        self.kernel = member(kernel, self.dimension)
+        self.stages = derive(self.scheme)
+        self._constants = {}
+
+    def __repr__(self):
+        return f"<LatticeDispersion {self.scheme.name} x {self.kernel.name} on {self.lattice.name}>"
+
+    @functools.lru_cache(maxsize=32)
+    def _points(self, phi):
+        """``(n, x, r, w0, w1, w2)`` of the neighbours inside the support at this spacing."""
+        n = np.rint(self.lattice.points(1.0 / phi) @ np.linalg.inv(self.lattice.matrix)).astype(np.int64)
+        x = phi * (n @ self.lattice.matrix)
+        r = np.linalg.norm(x, axis=1)
+        keep = r < 1.0
+        n, x, r = n[keep], x[keep], r[keep]
+        return n, x, r, tuple(self.kernel.radial(r, j) for j in range(3))
+
+    def _check(self, K_value, phi_value, direction):
+        Kv, ph = validate.resolution(K_value, phi_value)
+        e = unit_direction(direction, self.dimension)
+        shape = np.broadcast_shapes(Kv.shape, ph.shape, e.shape[:-1])
+        points = float(np.sum(self.lattice.neighbour_number(float(np.min(ph))))) * float(np.prod(shape) or 1)
+        validate.check_memory(points * 8 * (self.dimension + 4), "the lattice sums", "use fewer points or a larger phi")
+        return (np.broadcast_to(Kv, shape), np.broadcast_to(ph, shape), np.broadcast_to(e, shape + (self.dimension,)))
+
+    def multiplier(self, K_value, phi_value, direction=None, precision=None):
+        """``M(K, phi)`` along ``direction``: float64 (broadcasting over ``K``, ``phi`` and a
+        stack of directions), or mpmath at ``precision`` digits."""
+        Kv, ph, e = self._check(K_value, phi_value, direction)
+        if precision is not None:
+            dps = validate.precision(precision)
+            out = np.empty(Kv.shape, dtype=object)
+            for idx in np.ndindex(Kv.shape):
+                out[idx] = self._multiplier_mp(float(Kv[idx]), float(ph[idx]), e[idx], dps)
+            return out if out.ndim else out[()]
+        out = np.empty(Kv.shape)
+        for phi in np.unique(ph):
+            sel = ph == phi
+            out[sel] = self._multiplier_float(Kv[sel], float(phi), e[sel])
+        return python_value(out)
+
+    def _multiplier_float(self, Kv, phi, e):
+        n, x, r, (w0, w1, w2) = self._points(phi)
+        V = float(self.lattice.volume) * phi**self.dimension
+        k = (2 * np.pi / Kv)[:, None] * e  # (m, d)
+        symbols = []
+        for stage in self.stages:
+            f = stage.functions
+            out = np.empty(len(Kv)) if stage.rank == 0 else np.empty((len(Kv), self.dimension))
+            for lo in range(0, len(Kv), 256):  # bounded memory: 256 waves at a time
+                th = k[lo : lo + 256] @ x.T  # (m, P)
+                vals = np.broadcast_to(f["numpy"](r, th, V, self.dimension, w0, w1, w2), th.shape)
+                if stage.rank == 0:
+                    out[lo : lo + 256] = vals.sum(axis=1) + self._constant(stage, phi)
+                else:
+                    out[lo : lo + 256] = vals @ (x / r[:, None])  # sum of odd(r, theta) e_ab
+            symbols.append(out)
+        lam = self._compose(symbols)
+        return lam / (-((2 * np.pi / Kv) ** 2))
+
+    def _constant(self, stage, phi):
+        """The stage applied to ``u = 1`` (its theta-free part summed, plus the self term) at
+        30 digits, once per spacing: in float64 this sum of large terms cancelling to a small
+        one would cost the direct form all but a few digits of ``M`` at long waves."""
+        if stage.constant == 0 and stage.self_value == 0:
+            return 0.0
+        key = (id(stage), phi)
+        if key not in self._constants:
+            with mpmath.workdps(30):
+                n, _, _, _ = self._points(phi)
+                rows, V = self._rows_mp(n, phi, 30)
+                f = stage.functions["constant_mpmath"]
+                total = mpmath.mpf(0)
+                for xv in rows:
+                    rr = mpmath.sqrt(sum(c * c for c in xv))
+                    if rr < 1:
+                        total += f(rr, 0, V, self.dimension, *(self.kernel.radial_mp(rr, j) for j in range(3)))
+                total += stage.functions["self_mpmath"](V, self.dimension, self.kernel.radial_mp(mpmath.mpf(0), 2))
+                self._constants[key] = float(total)
+        return self._constants[key]
+
+    def _rows_mp(self, n, phi, dps):
+        A = [[mpmath.mpf(sp.N(c, dps + 20)) for c in v] for v in self.lattice.vectors]
+        ph = mpmath.mpf(phi)
+        V = mpmath.mpf(sp.N(self.lattice.volume, dps + 20)) * ph**self.dimension
+        rows = [[ph * sum(int(ni) * A[i][j] for i, ni in enumerate(m)) for j in range(self.dimension)] for m in n]
+        return rows, V
+
+    def _compose(self, symbols):
+        if len(symbols) == 1:
+            return symbols[0]
+        a, b = symbols
+        if a.ndim == 1:
+            return a * b
+        # div grad: (-i g_out) . (-i g_in) = -g_out . g_in
+        return -np.sum(a * b, axis=-1)
+
+    def _multiplier_mp(self, Kv, phi, e, dps):
+        n, _, _, _ = self._points(phi)
+        with mpmath.workdps(dps + 15):
+            kvec = [2 * mpmath.pi / mpmath.mpf(Kv) * mpmath.mpf(float(c)) for c in e]
+            dim = self.dimension
+            rows, V = self._rows_mp(n, phi, dps)
+            symbols = []
+            for stage in self.stages:
+                f = stage.functions["mpmath"]
+                total = mpmath.mpf(0) if stage.rank == 0 else [mpmath.mpf(0)] * dim
+                for xv in rows:
+                    rr = mpmath.sqrt(sum(c * c for c in xv))
+                    if rr >= 1:
+                        continue
+                    th = sum(kc * xc for kc, xc in zip(kvec, xv))
+                    val = f(rr, th, V, dim, *(self.kernel.radial_mp(rr, j) for j in range(3)))
+                    if stage.rank == 0:
+                        total += val
+                    else:
+                        total = [t + val * xc / rr for t, xc in zip(total, xv)]
+                if stage.rank == 0:
+                    total += stage.functions["self_mpmath"](V, dim, self.kernel.radial_mp(mpmath.mpf(0), 2))
+                symbols.append(total)
+            if len(symbols) == 1:
+                lam = symbols[0]
+            elif self.stages[0].rank == 0:
+                lam = symbols[0] * symbols[1]
+            else:
+                lam = -sum(a * b for a, b in zip(*symbols))
+            k2 = sum(c * c for c in kvec)
+            out = lam / (-k2)
+        return +out
+
+    def anisotropy(self, K_value, phi_value, samples=None):
+        """``(M_min, M_max, direction_min, direction_max)`` over directions at one ``(K, phi)``:
+        a scan of the unit circle (2D, ``samples`` angles, default 720) or sphere (3D, a
+        Fibonacci set of ``samples`` points, default 2000), plus the lattice's axes and
+        diagonals."""
+        K0 = validate.real(K_value, "K", lo=0, lo_open=True)
+        phi0 = float(validate.spacing(phi_value))
+        dirs = self._directions(samples)
+        M = np.asarray(self.multiplier(np.full(len(dirs), K0), np.full(len(dirs), phi0), dirs))
+        lo, hi = int(np.argmin(M)), int(np.argmax(M))
+        return float(M[lo]), float(M[hi]), dirs[lo], dirs[hi]
+
+    def _directions(self, samples):
+        d = self.dimension
+        special = [row / np.linalg.norm(row) for row in self.lattice.matrix]
+        if d == 1:
+            return np.array([[1.0]])
+        if d == 2:
+            t = np.linspace(0, np.pi, samples or 720, endpoint=False)  # M(k) = M(-k): half the circle
+            base = np.stack([np.cos(t), np.sin(t)], axis=1)
+        else:
+            m = samples or 2000
+            i = np.arange(m) + 0.5
+            z = 1 - i / m  # the upper hemisphere
+            phi_g = np.pi * (1 + 5**0.5) * i
+            s = np.sqrt(1 - z**2)
+            base = np.stack([s * np.cos(phi_g), s * np.sin(phi_g), z], axis=1)
+        diag = np.ones(d) / np.sqrt(d)
+        return np.vstack([base, special, [diag]])
