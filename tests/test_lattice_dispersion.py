@@ -172,3 +172,24 @@ def test_the_guide_snippet_runs_as_pasted():
     text = (Path(__file__).resolve().parent.parent / "docs" / "guide" / "lattices.md").read_text()
     start = text.index("import symsph")
     exec(compile(text[start : text.index("```", start)], "lattices.md", "exec"), {})
+
+
+@pytest.mark.parametrize("scheme", symsph.SCHEMES)
+def test_the_continuum_on_the_line_is_the_1d_continuum(scheme):
+    for kernel in ("wendland_c4", "cubic_spline"):
+        one_d = 1 + symsph.dispersion(scheme, kernel).continuum_error(10.0)
+        # 30-digit quadrature against the 1D closed form: both exact to double rounding
+        assert LatticeDispersion(scheme, kernel, "line").continuum(10.0) == pytest.approx(one_d, rel=1e-14)
+
+
+@pytest.mark.parametrize("lattice", ("square", "hexagonal", "cubic"))
+def test_every_scheme_tends_to_its_continuum(lattice):
+    d3 = lattice == "cubic"
+    for scheme in ("difference", "nested", "brookshaw"):
+        d = symsph.dispersion(scheme, "wendland_c4", lattice=lattice)
+        M0 = d.continuum(10.0)
+        coarse, fine = (abs(d.multiplier(10.0, phi) - M0) for phi in ((0.2, 0.05) if d3 else (0.2, 0.04)))
+        # measured: 3e-4 .. 1e-3 at phi = 0.2 and below 3e-7 at the finer spacing
+        assert fine < 1e-6 and fine < coarse / 100, (scheme, coarse, fine)
+    # the float value is the 30-digit quadrature rounded: the 40-digit one agrees to rounding
+    assert abs(d.continuum(10.0, precision=40) - d.continuum(10.0)) <= 2e-16 * abs(d.continuum(10.0))

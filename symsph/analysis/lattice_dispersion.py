@@ -14,6 +14,9 @@ here; default the first axis).
 >>> abs(d.multiplier(20.0, 0.1, precision=30) - d.multiplier(20.0, 0.1)) < 1e-13
 True
 
+:meth:`LatticeDispersion.continuum` is the ``phi -> 0`` limit (the kernel's ``d``-dimensional
+transform for the difference form).
+
 What this module does not do yet (issue 25): the orders in ``phi`` and ``1/K`` from the
 Poisson-summation asymptotics, the zone-wide stability certificate, the symmetry-folded
 fast tables and the cancellation-free ``B = M - 1``.
@@ -127,23 +130,38 @@ class LatticeDispersion:
     def _constant(self, stage, phi):
         """The stage applied to ``u = 1`` (its theta-free part summed, plus the self term) at
         30 digits, once per spacing: in float64 this sum of large terms cancelling to a small
-        one would cost the direct form all but a few digits of ``M`` at long waves."""
+        one would cost the direct form all but a few digits of ``M`` at long waves.  The
+        theta-free part depends on ``|x|`` only, so it is summed once per shell of equal
+        ``|x|^2 = n^T G n`` (``G`` the lattice's Gram matrix, rational on the built-in lattices)."""
         if stage.constant == 0 and stage.self_value == 0:
             return 0.0
         key = (id(stage), phi)
         if key not in self._constants:
+            n, _, _, _ = self._points(phi)
             with mpmath.workdps(30):
-                n, _, _, _ = self._points(phi)
-                rows, V = self._rows_mp(n, phi, 30)
                 f = stage.functions["constant_mpmath"]
+                ph = mpmath.mpf(phi)
+                V = mpmath.mpf(sp.N(self.lattice.volume, 40)) * ph**self.dimension
                 total = mpmath.mpf(0)
-                for xv in rows:
-                    rr = mpmath.sqrt(sum(c * c for c in xv))
+                for rr, count in self._shells(n, ph):
                     if rr < 1:
-                        total += f(rr, 0, V, self.dimension, *(self.kernel.radial_mp(rr, j) for j in range(3)))
+                        total += count * f(rr, 0, V, self.dimension, *(self.kernel.radial_mp(rr, j) for j in range(3)))
                 total += stage.functions["self_mpmath"](V, self.dimension, self.kernel.radial_mp(mpmath.mpf(0), 2))
                 self._constants[key] = float(total)
         return self._constants[key]
+
+    def _shells(self, n, ph):
+        """``[(|x|, count)]`` of the points ``n`` (integer coordinates), at the working precision."""
+        A = sp.Matrix(self.lattice.vectors)
+        G = A * A.T
+        if all(g.is_rational for g in G):
+            den = sp.ilcm(1, 1, *[sp.Rational(g).q for g in G])
+            Gint = np.array((G * den).tolist(), dtype=np.int64)
+            m = np.einsum("ij,jk,ik->i", n, Gint, n)
+            values, counts = np.unique(m, return_counts=True)
+            return [(ph * mpmath.sqrt(mpmath.mpf(int(v)) / int(den)), int(c)) for v, c in zip(values, counts)]
+        rows, _ = self._rows_mp(n, float(ph), mpmath.mp.dps)
+        return [(mpmath.sqrt(sum(c * c for c in xv)), 1) for xv in rows]
 
     def _rows_mp(self, n, phi, dps):
         A = [[mpmath.mpf(sp.N(c, dps + 20)) for c in v] for v in self.lattice.vectors]
@@ -192,6 +210,79 @@ class LatticeDispersion:
                 lam = -sum(a * b for a, b in zip(*symbols))
             k2 = sum(c * c for c in kvec)
             out = lam / (-k2)
+        return +out
+
+    def continuum(self, K_value, precision=None):
+        """``M_0(K) = lim_{phi -> 0} M``: the lattice sums replaced by integrals over the
+        support ball, the directional averages in closed form (``<cos(z e.n)> =
+        Gamma(d/2) (2/z)^nu J_nu(z)``, ``nu = d/2 - 1``; the odd part with ``J_{nu+1}``),
+        the radial integral by mpmath quadrature split at the kernel's knots.  Isotropic:
+        no direction.  A float (computed at 30 digits), or mpmath at ``precision`` digits."""
+        Kv = validate.wavelength(K_value)
+        dps = 30 if precision is None else validate.precision(precision)
+        out = np.empty(Kv.shape, dtype=object)
+        for idx in np.ndindex(Kv.shape):
+            out[idx] = self._continuum_mp(float(Kv[idx]), dps)
+        if precision is None:
+            return python_value(np.array(out, dtype=float)) if out.ndim else float(out[()])
+        return out if out.ndim else out[()]
+
+    @functools.cached_property
+    def _continuum_parts(self):
+        """Per stage, the radial factors of the Fourier-substituted summand (``V = 1``):
+        ``(constant, c)`` with ``even = constant + c sin^2(theta/2)``, or ``B`` with
+        ``odd = B sin(theta)``, compiled for mpmath in ``(r, d, w0, w1, w2)``."""
+        from ..derivation.fourier_nd import W0, W1, W2, V, theta
+        from ..definitions.vector_schemes import d as d_sym
+        from ..definitions.vector_schemes import r as r_sym
+
+        args = (r_sym, d_sym, W0, W1, W2)
+        parts = []
+        for stage in self.stages:
+            if stage.rank == 0:
+                c = sp.simplify(stage.varying.subs(V, 1) / sp.sin(theta / 2) ** 2)
+                const = stage.constant.subs(V, 1)
+            else:
+                c = sp.simplify(stage.odd.subs(V, 1) / sp.sin(theta))
+                const = sp.Integer(0)
+            if c.has(theta):
+                raise DomainError(f"scheme {self.scheme.name!r}: a stage is not of the form A + B exp(-i k.x)")
+            parts.append((stage.rank, sp.lambdify(args, const, "mpmath"), sp.lambdify(args, c, "mpmath")))
+        return parts
+
+    def _continuum_mp(self, Kv, dps):
+        dim = self.dimension
+        # 1 - <cos> ~ (k r)^2: extra digits for long waves
+        extra = 10 + 2 * max(0, int(np.log10(max(Kv, 1.0))))
+        with mpmath.workdps(dps + extra):
+            k = 2 * mpmath.pi / mpmath.mpf(Kv)
+            nu = mpmath.mpf(dim) / 2 - 1
+            area = 2 * mpmath.pi ** (mpmath.mpf(dim) / 2) / mpmath.gamma(mpmath.mpf(dim) / 2)
+            knots = sorted({mpmath.mpf(sp.Rational(a)) for a, _, _ in self.kernel.pieces} | {mpmath.mpf(1)})
+
+            def mean_cos(z):
+                return mpmath.gamma(nu + 1) * (2 / z) ** nu * mpmath.besselj(nu, z) if z else mpmath.mpf(1)
+
+            def mean_odd(z):
+                return mpmath.gamma(nu + 1) * (2 / z) ** nu * mpmath.besselj(nu + 1, z) if z else mpmath.mpf(0)
+
+            symbols = []
+            for rank, const, c in self._continuum_parts:
+
+                def integrand(rr, rank=rank, const=const, c=c):
+                    w = [self.kernel.radial_mp(rr, j) for j in range(3)]
+                    if rank == 0:
+                        return rr ** (dim - 1) * (const(rr, dim, *w) + c(rr, dim, *w) * (1 - mean_cos(k * rr)) / 2)
+                    return rr ** (dim - 1) * c(rr, dim, *w) * mean_odd(k * rr)
+
+                symbols.append(area * mpmath.quad(integrand, knots))
+            if len(symbols) == 1:
+                lam = symbols[0]
+            elif self.stages[0].rank == 0:
+                lam = symbols[0] * symbols[1]
+            else:
+                lam = -symbols[0] * symbols[1]  # both along k: (-i g_out) (-i g_in)
+            out = lam / (-(k**2))
         return +out
 
     def anisotropy(self, K_value, phi_value, samples=None):

@@ -303,6 +303,7 @@ def _rational(value, what, lo=None, lo_open=False, hi=None):
     return sp.nsimplify(value, rational=True) if not isinstance(value, sp.Rational) else value
 
 
+@functools.lru_cache(maxsize=256)  # a System is immutable; building one costs ~3 ms of SymPy
 def formulation(
     density="summation",
     pressure="symmetric",
