@@ -39,7 +39,8 @@ from ..core import validate
 from ..core.errors import DomainError, SchemeError, UnknownNameError
 from ..definitions import systems as sy
 from ..core.symbols import q
-from ..definitions.kernels import KERNELS, Kernel, PySPHResolution, Resolution, kernel as get_kernel
+from ..definitions.kernels import KERNELS, Kernel, from_code_units, to_code_units
+from ..definitions.kernels import kernel as get_kernel
 from ..definitions.schemes import SCHEMES, NeighbourSum, Scheme, dW, dx, h, u_a, u_b, x_ab
 from ..definitions.schemes import scheme as get_scheme
 from ..derivation.linearise import describing_gain
@@ -1353,16 +1354,7 @@ def pysph_to_symsph(kernel, h_over_dx, wavelength_over_h):
     >>> pysph_to_symsph("QuinticSpline", 1.0, 30.0)
     Resolution(K=10.0, phi=0.3333333333333333)
     """
-    _, s = _pysph_kernel(kernel)
-    h_over_dx = validate.real(h_over_dx, "h_over_dx", lo=0, lo_open=True)
-    wavelength_over_h = validate.real(wavelength_over_h, "wavelength_over_h", lo=0, lo_open=True)
-    phi = 1.0 / (s * h_over_dx)
-    if phi > 1:
-        raise DomainError(
-            f"h/dx = {h_over_dx:g} gives phi = dx/h_support = {phi:.4g} > 1: fewer than one "
-            f"neighbour per support radius ({s:g} h) on each side"
-        )
-    return Resolution(K=wavelength_over_h / s, phi=phi)
+    return from_code_units(_pysph_kernel(kernel)[1], h_over_dx, wavelength_over_h)
 
 
 def symsph_to_pysph(kernel, K, phi):
@@ -1371,7 +1363,4 @@ def symsph_to_pysph(kernel, K, phi):
     >>> symsph_to_pysph("CubicSpline", 10.0, 0.25)
     PySPHResolution(h_over_dx=2.0, wavelength_over_h=20.0)
     """
-    _, s = _pysph_kernel(kernel)
-    K = validate.real(K, "K", lo=0, lo_open=True)
-    phi = validate.real(phi, "phi", lo=0, lo_open=True, hi=1)
-    return PySPHResolution(h_over_dx=1.0 / (s * phi), wavelength_over_h=K * s)
+    return to_code_units(_pysph_kernel(kernel)[1], K, phi)

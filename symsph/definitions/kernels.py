@@ -52,6 +52,8 @@ __all__ = [
     "PySPHResolution",
     "pysph_to_symsph",
     "symsph_to_pysph",
+    "from_code_units",
+    "to_code_units",
 ]
 
 #: derivative orders checked when looking for the smoothness of a
@@ -584,13 +586,14 @@ def _radius_scale(kern):
     return float(kern.pysph_radius_scale)
 
 
-def pysph_to_symsph(kern, h_over_dx, wavelength_over_h):
-    """Convert PySPH's ``h/dx`` and ``lambda/h`` (``h`` = support / radius_scale) to ``(K, phi)``.
+def from_code_units(radius_scale, h_over_dx, wavelength_over_h):
+    """``(K, phi)`` of a code's ``h/dx`` and ``lambda/h`` for a kernel whose support is
+    ``radius_scale`` code smoothing lengths (the one conversion both namings use).
 
-    >>> pysph_to_symsph("cubic_spline", 1.3, 20.0)
+    >>> from_code_units(2, 1.3, 20.0)
     Resolution(K=10.0, phi=0.3846153846153846)
     """
-    s = _radius_scale(kern)
+    s = validate.real(radius_scale, "radius_scale", lo=0, lo_open=True)
     h_over_dx = validate.real(h_over_dx, "h_over_dx", lo=0, lo_open=True)
     wavelength_over_h = validate.real(wavelength_over_h, "wavelength_over_h", lo=0, lo_open=True)
     phi = 1.0 / (s * h_over_dx)
@@ -602,13 +605,31 @@ def pysph_to_symsph(kern, h_over_dx, wavelength_over_h):
     return Resolution(K=wavelength_over_h / s, phi=phi)
 
 
+def to_code_units(radius_scale, K, phi):
+    """Inverse of :func:`from_code_units`.
+
+    >>> to_code_units(2, 10.0, 0.25)
+    PySPHResolution(h_over_dx=2.0, wavelength_over_h=20.0)
+    """
+    s = validate.real(radius_scale, "radius_scale", lo=0, lo_open=True)
+    K = validate.real(K, "K", lo=0, lo_open=True)
+    phi = validate.real(phi, "phi", lo=0, lo_open=True, hi=1)
+    return PySPHResolution(h_over_dx=1.0 / (s * phi), wavelength_over_h=K * s)
+
+
+def pysph_to_symsph(kern, h_over_dx, wavelength_over_h):
+    """Convert PySPH's ``h/dx`` and ``lambda/h`` (``h`` = support / radius_scale) to ``(K, phi)``.
+
+    >>> pysph_to_symsph("cubic_spline", 1.3, 20.0)
+    Resolution(K=10.0, phi=0.3846153846153846)
+    """
+    return from_code_units(_radius_scale(kern), h_over_dx, wavelength_over_h)
+
+
 def symsph_to_pysph(kern, K, phi):
     """Inverse of :func:`pysph_to_symsph`.
 
     >>> symsph_to_pysph("cubic_spline", 10.0, 0.25)
     PySPHResolution(h_over_dx=2.0, wavelength_over_h=20.0)
     """
-    s = _radius_scale(kern)
-    K = validate.real(K, "K", lo=0, lo_open=True)
-    phi = validate.real(phi, "phi", lo=0, lo_open=True, hi=1)
-    return PySPHResolution(h_over_dx=1.0 / (s * phi), wavelength_over_h=K * s)
+    return to_code_units(_radius_scale(kern), K, phi)
