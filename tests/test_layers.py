@@ -13,7 +13,7 @@ ROOT = Path(symsph.__file__).resolve().parent
 LAYERS = [
     ("core", ["errors", "values", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache", "settings"]),
     ("definitions", ["_integrals", "kernels", "radial", "lattices", "schemes", "vector_schemes", "systems"]),
-    ("derivation", ["lattice", "asymptotics", "linearise", "fourier_nd"]),
+    ("derivation", ["lattice", "asymptotics", "linearise", "fourier_nd", "poisson"]),
     ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
     (
         "analysis",

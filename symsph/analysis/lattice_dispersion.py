@@ -17,9 +17,17 @@ True
 :meth:`LatticeDispersion.continuum` is the ``phi -> 0`` limit (the kernel's ``d``-dimensional
 transform for the difference form).
 
-What this module does not do yet (issue 25): the orders in ``phi`` and ``1/K`` from the
-Poisson-summation asymptotics, the zone-wide stability certificate, the symmetry-folded
-fast tables and the cancellation-free ``B = M - 1``.
+The orders in ``phi`` and ``1/K`` come from the Poisson summation formula
+(:mod:`symsph.derivation.poisson`): in 2D and 3D the support's sphere never sits on the
+lattice, so the order is the envelope of an almost-periodic function of ``1/phi``, often a
+half-integer in 2D:
+
+>>> d.order_phi, d.order_K, d.unconditional
+(9/2, 2, True)
+
+What this module does not do yet (issue 25): the zone-wide stability certificate, the
+symmetry-folded fast tables, the cancellation-free ``B = M - 1`` and a closed leading
+term in ``phi`` (in 2D and 3D it is an almost-periodic series over the reciprocal shells).
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ from ..definitions.lattices import lattice as get_lattice
 from ..definitions.radial import member
 from ..definitions.vector_schemes import vector_scheme
 from ..derivation.fourier_nd import derive
+from ..derivation.poisson import lattice_orders
 
 __all__ = ["LatticeDispersion", "unit_direction"]
 
@@ -70,6 +79,20 @@ class LatticeDispersion:
         self.kernel = member(kernel, self.dimension)
         self.stages = derive(self.scheme)
         self._constants = {}
+
+    @property
+    def orders(self):
+        """:class:`~symsph.derivation.poisson.LatticeOrders` (memoised; the same on every
+        lattice of this dimension)."""
+        return lattice_orders(self.scheme, self.kernel)
+
+    order_phi = property(lambda self: self.orders.order_phi)
+    order_phi_generic = property(lambda self: self.orders.order_phi_generic)
+    order_K = property(lambda self: self.orders.order_K)
+    unconditional = property(lambda self: self.orders.unconditional)
+    converges = property(lambda self: self.orders.converges)
+    condition = property(lambda self: self.orders.condition)
+    continuum_leading = property(lambda self: self.orders.continuum_leading)
 
     def __repr__(self):
         return f"<LatticeDispersion {self.scheme.name} x {self.kernel.name} on {self.lattice.name}>"
@@ -232,21 +255,14 @@ class LatticeDispersion:
         """Per stage, the radial factors of the Fourier-substituted summand (``V = 1``):
         ``(constant, c)`` with ``even = constant + c sin^2(theta/2)``, or ``B`` with
         ``odd = B sin(theta)``, compiled for mpmath in ``(r, d, w0, w1, w2)``."""
-        from ..derivation.fourier_nd import W0, W1, W2, V, theta
+        from ..derivation.fourier_nd import W0, W1, W2
         from ..definitions.vector_schemes import d as d_sym
         from ..definitions.vector_schemes import r as r_sym
 
         args = (r_sym, d_sym, W0, W1, W2)
         parts = []
         for stage in self.stages:
-            if stage.rank == 0:
-                c = sp.simplify(stage.varying.subs(V, 1) / sp.sin(theta / 2) ** 2)
-                const = stage.constant.subs(V, 1)
-            else:
-                c = sp.simplify(stage.odd.subs(V, 1) / sp.sin(theta))
-                const = sp.Integer(0)
-            if c.has(theta):
-                raise DomainError(f"scheme {self.scheme.name!r}: a stage is not of the form A + B exp(-i k.x)")
+            c, const = stage.radial_factor, stage.constant_factor
             parts.append((stage.rank, sp.lambdify(args, const, "mpmath"), sp.lambdify(args, c, "mpmath")))
         return parts
 

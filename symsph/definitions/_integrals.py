@@ -13,7 +13,7 @@ import sympy as sp
 
 from ..core.symbols import q
 
-__all__ = ["integrate_q", "derivatives_at"]
+__all__ = ["integrate_q", "derivatives_at", "taylor_at_zero"]
 
 
 def _gaussian_moment(n, c, a, b):
@@ -134,6 +134,20 @@ def _exp_polynomial_form(expr):
             return None
         parts[g] = parts.get(g, 0) + rest
     return {g: (sp.Poly(P, q), constants) for g, P in parts.items()}
+
+
+def taylor_at_zero(expr, order):
+    """``[c_0, ..., c_(order-1)]``: the Taylor coefficients in ``q`` at 0 of a sum of
+    ``P(q) exp(g(q))`` (``P``, ``g`` polynomial), exactly.  The exponentials become their
+    Taylor polynomials with the ``q``-free constants masked: ``sympy.series`` of the
+    Gaussian kernels' ``erf``-laden constants takes minutes."""
+    masked, constants = _mask_constants(sp.sympify(expr))
+    masked = masked.replace(
+        lambda e: isinstance(e, sp.exp) and e.has(q),
+        lambda e: sum(e.args[0] ** m / sp.factorial(m) for m in range(order)),
+    )
+    poly = sp.Poly(sp.expand(masked), q)
+    return [poly.coeff_monomial(q**n).xreplace(constants) for n in range(order)]
 
 
 def derivatives_at(expr, point, m_max):

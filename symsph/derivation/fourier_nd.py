@@ -58,6 +58,22 @@ class StageSymbol:
         return sp.expand(self.even - self.constant) if self.rank == 0 else self.odd
 
     @functools.cached_property
+    def radial_factor(self):
+        """``c`` with ``varying = c sin^2(theta/2)`` (scalar stage) or ``odd = c sin(theta)``
+        (vector stage), per unit volume: a function of ``r``, ``d`` and ``w0, w1, w2`` only
+        (a declaration of another form is refused)."""
+        c = self.varying.subs(V, 1) / (sp.sin(theta / 2) ** 2 if self.rank == 0 else sp.sin(theta))
+        c = sp.simplify(c)
+        if c.has(theta):
+            raise SchemeError(f"stage {self}: not of the form A + B exp(-i k.x)")
+        return c
+
+    @property
+    def constant_factor(self):
+        """``constant`` per unit volume (0 for a vector stage)."""
+        return self.constant.subs(V, 1)
+
+    @functools.cached_property
     def functions(self):
         """The summands compiled for numpy and mpmath, ``f(r, theta, V, d, w0, w1, w2)``:
         ``varying`` (numpy), the whole even or odd part (mpmath), ``constant`` (mpmath)

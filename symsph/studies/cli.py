@@ -26,7 +26,8 @@ from ..definitions.kernels import KERNELS, kernel
 from ..definitions.schemes import SCHEMES, scheme
 from .console import Parser, guarded
 from .parallel import run_blocks
-from .records import format_sound_table, format_table, record, sound_record
+from ..definitions.lattices import lattice
+from .records import format_lattice_table, format_sound_table, format_table, lattice_record, record, sound_record
 
 __all__ = [
     "derive_orders_main",
@@ -193,7 +194,14 @@ def derive_orders_main(argv=None):
         metavar="NAME",
         help="with --sound: formulation to analyse (repeatable; default all)",
     )
+    parser.add_argument(
+        "--lattice",
+        metavar="NAME",
+        help="the orders on a 2D or 3D lattice instead (square, hexagonal, cubic, bcc, fcc; no stability scan yet)",
+    )
     args = parser.parse_args(argv)
+    if args.lattice and args.sound:
+        parser.error("--lattice is for the Laplacian table (the sound waves are 1D for now)")
     if args.formulation and not args.sound:
         parser.error("--formulation needs --sound")
     if args.sound and args.scheme:
@@ -208,6 +216,8 @@ def derive_orders_main(argv=None):
         progress = None if args.quiet else (lambda msg: print(f"derive-orders: {msg}", file=sys.stderr, flush=True))
         if args.sound:
             return sound_orders_table(args.formulation, args.kernel, jobs=args.jobs, progress=progress)
+        if args.lattice:
+            return _lattice_rows(args.lattice, args.scheme, args.kernel, progress)
         return orders_table(
             args.scheme, args.kernel, jobs=args.jobs, progress=progress, stability=not args.no_stability
         )
@@ -218,11 +228,50 @@ def derive_orders_main(argv=None):
     if args.sound:
         print(json.dumps([sound_record(r) for r in rows], indent=1) if args.json else format_sound_table(rows))
         return 0
+    if args.lattice:
+        name = lattice(args.lattice).name
+        if args.json:
+            print(
+                json.dumps(
+                    [
+                        lattice_record(s, k, name, o)
+                        if not isinstance(o, str)
+                        else {"scheme": s, "kernel": k, "lattice": name, "refused": o}
+                        for s, k, o in rows
+                    ],
+                    indent=1,
+                )
+            )
+        else:
+            print(format_lattice_table(rows, name))
+        return 0
     if args.json:
         print(json.dumps([record(*(row if isinstance(row, tuple) else (row,))) for row in rows], indent=1))
     else:
         print(format_table(rows))
     return 0
+
+
+def _lattice_rows(lattice_name, schemes, kernels, progress):
+    """``[(scheme, kernel, LatticeOrders or the refusal)]`` on one lattice."""
+    from ..core.errors import KernelError
+    from ..definitions.radial import member
+    from ..definitions.vector_schemes import VECTOR_SCHEMES, vector_scheme
+    from ..derivation.poisson import lattice_orders
+
+    lat = lattice(lattice_name)
+    rows = []
+    for s in schemes or VECTOR_SCHEMES:
+        for k in kernels or KERNELS:
+            if progress:
+                progress(f"{s} x {k} on {lat.name}")
+            try:
+                rows.append((s, k, lattice_orders(vector_scheme(s), member(k, lat.dimension))))
+            except KernelError:
+                if kernels:  # asked for by name: a one-line error
+                    raise
+                rows.append((s, k, f"1D constructions, no {lat.dimension}D member"))
+    return rows
 
 
 def _number(text):

@@ -308,3 +308,44 @@ def sound_record(row):
         else:
             out["stability"] = st.to_dict()
     return out
+
+
+def lattice_record(scheme_name, kernel_name, lattice_name, orders):
+    """One JSON record of the ``derive-orders --lattice`` table."""
+    return {"scheme": scheme_name, "kernel": kernel_name, "lattice": lattice_name, **orders.to_dict()}
+
+
+def format_lattice_table(rows, lattice_name, width=TABLE_WIDTH):
+    """The ``derive-orders --lattice`` table: ``rows`` of ``(scheme, kernel, LatticeOrders)``
+    (or a refusal string in place of the orders)."""
+    header = ["scheme", "kernel", "order_phi", "from", "order_K", "convergence", "M_0 - 1 (leading)"]
+    body, refused = [], []
+    for s, k, o in rows:
+        if isinstance(o, str):
+            refused.append((k, o))
+            continue
+        src = o.singularities[0] if o.singularities else None
+        where = "-" if src is None else ("origin" if src.location == 0 else f"r={src.location}")
+        if src is not None and src.part == "constant":
+            where += " (u=1)"
+        order = "-" if o.order_phi is None else str(o.order_phi) + ("" if o.absolutely_convergent else "*")
+        if o.unconditional:
+            conv = "unconditional"
+        elif o.converges:
+            conv = f"{sp.sstr(o.condition)} -> 0"
+        else:
+            conv = "no" if o.order_K is None or o.order_K >= 0 else f"no: M_0 ~ K^{-o.order_K}"
+        body.append([s, k, order, where, str(o.order_K), conv, short_expression(o.continuum_leading)])
+    lines = [
+        f"Orders on the {lattice_name} lattice (Poisson summation; envelope in phi, the sphere |x| = h off the lattice):",
+        "",
+    ]
+    lines += _columns(header, body)
+    if any(r[2].endswith("*") for r in body):
+        lines.append("")
+        lines.append("* order <= d: the alias sum is not absolutely convergent; the exponent holds to within a log.")
+    if refused:
+        lines.append("")
+        names = sorted({k for k, _ in refused})
+        lines.extend(textwrap.wrap(f"Not on this lattice: {', '.join(names)} ({refused[0][1]}).", width=width))
+    return "\n".join(lines)
