@@ -170,8 +170,14 @@ def test_the_guide_snippet_runs_as_pasted():
     from pathlib import Path
 
     text = (Path(__file__).resolve().parent.parent / "docs" / "guide" / "lattices.md").read_text()
-    start = text.index("import symsph")
-    exec(compile(text[start : text.index("```", start)], "lattices.md", "exec"), {})
+    blocks = [b.split("```")[0] for b in text.split("```python\n")[1:]]
+    assert len(blocks) == 3
+    space = {}
+    for block in blocks:  # in order, one namespace, as a reader pastes them
+        exec(compile(block, "lattices.md", "exec"), space)
+    # what the comments say
+    assert (space["d"].order_phi, space["d"].order_K, space["d"].unconditional) == (sp.Rational(9, 2), 2, True)
+    assert space["z"].verdict == "unstable" and all(abs(c) > 1e-3 for c in space["z"].worst_wave_vector)
 
 
 @pytest.mark.parametrize("scheme", symsph.SCHEMES)

@@ -81,6 +81,18 @@ def test_derive_orders_lattice_table_and_json(capsys):
     assert row["singularities"][0]["location"] == "1/2"
     assert derive_orders_main(["--lattice", "cubic", "--kernel", "wendland_c2_ho4", "--quiet"]) == 2
     assert "no 3-dimensional member" in capsys.readouterr().err
+    args = ["--lattice", "all", "--scheme", "difference", "--kernel", "wendland_c2", "--json", "--quiet"]
+    assert derive_orders_main(args) == 0
+    rows = json.loads(capsys.readouterr().out)
+    # the envelope orders per dimension: 2 (line, generic spacing), 7/2 (2D), 4 (3D)
+    assert [(r["lattice"], r["order_phi"]) for r in rows] == [
+        ("line", "2"),
+        ("square", "7/2"),
+        ("hexagonal", "7/2"),
+        ("cubic", "4"),
+        ("bcc", "4"),
+        ("fcc", "4"),
+    ]
     with pytest.raises(SystemExit) as stop:  # argparse's own one-line error
         derive_orders_main(["--lattice", "square", "--sound"])
     assert stop.value.code == 2 and "--lattice is for the Laplacian table" in capsys.readouterr().err

@@ -19,6 +19,7 @@ LAYERS = [
         "analysis",
         [
             "lattice_dispersion",
+            "lattice_stability",
             "dispersion",
             "stability",
             "sound_stability",

@@ -279,7 +279,7 @@ GENERIC_N = (240, 480, 960, 1920, 3840)
 def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
     """Every record of ``derive-orders --sound --json``: the lattice part
     e = omega(K, phi) - omega(K, phi -> 0), both from 50-digit lattice sums (not from the
-    expansion), at 1/phi = n + f for two irrational f and two K.  With
+    expansion), at 1/phi = n + f for an irrational f (two, alternating over the kernels) and two K.  With
     e = a phi^p (1 + c phi + ...), the ratios r1 = e(n)/e(2n), r2 = e(2n)/e(4n) give the
     Richardson-extrapolated order log2(2 r2 - r1) = p + O((c/n)^2).  At n = 240, 480, 960 the
     residual was measured below 0.025 for every record but one: Monaghan's viscosity with the
@@ -293,7 +293,7 @@ def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
     from symsph import KERNELS
 
     checked = 0
-    for kernel in KERNELS:
+    for index, kernel in enumerate(KERNELS):
         _, _, o = sound.catalogue_orders(name, kernel)
         assert not isinstance(o, str), o
         w = sound.wave(kernel=kernel, **sound.CATALOGUE[name])
@@ -304,7 +304,10 @@ def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
         for K in GENERIC_K:
             exact = complex(w.exact(K))
             continuum = w.continuum_omega(K, precision=50)
-            for f in GENERIC_FRACTIONS:
+            # one fraction per kernel, alternating (CI time: the 50-digit sums at 1/phi up to
+            # 3840 are most of the full tier), so that both are exercised in every record and
+            # the quintic spline keeps the hard one (0.207, described above)
+            for f in (GENERIC_FRACTIONS[(index + 1) % 2],):
                 lattice = {}
 
                 def error(n, part):
@@ -323,7 +326,7 @@ def test_every_generic_phi_order_is_the_slope_of_the_lattice_part(name):
                             break
                     assert abs(order - p) < 0.1, (kernel, part, K, f, p, order, e)
                     checked += 1
-    assert checked >= 4 * len(KERNELS)
+    assert checked >= 2 * len(KERNELS)
 
 
 @pytest.mark.slow

@@ -33,6 +33,7 @@ term in ``phi`` (in 2D and 3D it is an almost-periodic series over the reciproca
 from __future__ import annotations
 
 import functools
+import itertools
 
 import mpmath
 import numpy as np
@@ -94,6 +95,14 @@ class LatticeDispersion:
     condition = property(lambda self: self.orders.condition)
     continuum_leading = property(lambda self: self.orders.continuum_leading)
 
+    @property
+    def leading_term(self):
+        """The leading term of ``M - 1`` that has a closed form: the continuum's, in ``1/K``
+        (``continuum_leading``).  The lattice's own leading term is ``phi^order_phi`` times an
+        almost periodic function of ``1/phi`` (a sum over the reciprocal lattice), which
+        has none; its exponent is :attr:`order_phi`."""
+        return self.continuum_leading
+
     def __repr__(self):
         return f"<LatticeDispersion {self.scheme.name} x {self.kernel.name} on {self.lattice.name}>"
 
@@ -107,9 +116,38 @@ class LatticeDispersion:
         n, x, r = n[keep], x[keep], r[keep]
         return n, x, r, tuple(self.kernel.radial(r, j) for j in range(3))
 
-    def _check(self, K_value, phi_value, direction):
-        Kv, ph = validate.resolution(K_value, phi_value)
+    def nyquist(self, direction=None):
+        """``K_min/phi`` along ``direction``: the wave that reaches the Brillouin zone's edge,
+        ``|k| dx = min |G|^2 / (2 e . G)`` over the reciprocal vectors with ``e . G > 0``
+        (2 on the line and along a square or cubic axis, ``sqrt 2`` on the square's diagonal)."""
         e = unit_direction(direction, self.dimension)
+        return self._nyquist(e)
+
+    def _nyquist(self, e):
+        B = self.lattice.reciprocal
+        G = np.array([m @ B for m in itertools.product((-2, -1, 0, 1, 2), repeat=self.dimension) if any(m)])
+        eg = e @ G.T  # (..., nG)
+        with np.errstate(divide="ignore"):
+            edge = np.where(eg > 1e-12, np.sum(G**2, axis=1) / (2 * np.where(eg > 1e-12, eg, 1.0)), np.inf)
+        return 2 * np.pi / np.min(edge, axis=-1)
+
+    def neighbours(self, phi):
+        """``(n, x, r, (w, w', w''))``: the neighbours inside the support at spacing ``phi``
+        (integer coordinates, positions and distances in units of ``h``, the kernel's radial
+        derivatives there), as the lattice sums use them."""
+        return self._points(float(phi))
+
+    def stage_constant(self, stage, phi):
+        """A scalar stage applied to ``u = 1`` at spacing ``phi`` (30 digits, as float)."""
+        return self._constant(stage, float(phi))
+
+    def compose(self, symbols):
+        """The operator's symbol from its stages' symbols (product, or ``-g_out . g_in``)."""
+        return self._compose(symbols)
+
+    def _check(self, K_value, phi_value, direction):
+        e = unit_direction(direction, self.dimension)
+        Kv, ph = validate.resolution(K_value, phi_value, nyquist=self._nyquist(e))
         shape = np.broadcast_shapes(Kv.shape, ph.shape, e.shape[:-1])
         points = float(np.sum(self.lattice.neighbour_number(float(np.min(ph))))) * float(np.prod(shape) or 1)
         validate.check_memory(points * 8 * (self.dimension + 4), "the lattice sums", "use fewer points or a larger phi")

@@ -158,17 +158,32 @@ def wavelength(K, name="K"):
     return Kv
 
 
-def resolution(K, phi):
+def resolution(K, phi, nyquist=None):
     """Broadcast ``(K, phi)`` to float64 arrays inside the validated, resolvable domain:
-    ``PHI_MIN <= phi <= 1`` and ``2 phi <= K <= K_MAX`` (``K = 2 phi`` is the Nyquist wave)."""
+    ``PHI_MIN <= phi <= 1`` and ``2 phi <= K <= K_MAX`` (``K = 2 phi`` is the Nyquist wave).
+
+    On a 2D or 3D lattice the shortest wave depends on the direction: ``nyquist`` (an
+    array broadcasting with ``K``) replaces the factor 2 by ``K_min/phi`` of each wave."""
     Kv = real_array(K, "K")
     ph = real_array(phi, "phi")
     try:
         Kv, ph = np.broadcast_arrays(Kv, ph)
+        if nyquist is not None:
+            Kv, ph, factor = np.broadcast_arrays(Kv, ph, np.asarray(nyquist, dtype=float))
     except ValueError:
         raise DomainError(f"K and phi cannot be broadcast together (shapes {Kv.shape} and {ph.shape})") from None
     ph = spacing(ph)
     Kv = wavelength(Kv)
+    if nyquist is not None:
+        bad = Kv < factor * ph * (1 - 4 * _EPS)
+        if bad.any():
+            i = np.flatnonzero(bad.ravel())[0]
+            raise DomainError(
+                f"K = {float(Kv.flat[i])!r} is below the resolvable limit {float(factor.flat[i]):.6g}*phi = "
+                f"{float(factor.flat[i] * ph.flat[i])!r} in this direction ({int(bad.sum())} value(s)); the "
+                "shortest lattice wave reaches the Brillouin zone's edge (K = 2 phi along a square or cubic axis)"
+            )
+        return Kv, ph
     bad = Kv < 2 * ph * (1 - 4 * _EPS)
     if bad.any():
         i = np.flatnonzero(bad.ravel())[0]

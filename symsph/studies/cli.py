@@ -26,7 +26,7 @@ from ..definitions.kernels import KERNELS, kernel
 from ..definitions.schemes import SCHEMES, scheme
 from .console import Parser, guarded
 from .parallel import run_blocks
-from ..definitions.lattices import lattice
+from ..definitions.lattices import LATTICES, lattice
 from .records import format_lattice_table, format_sound_table, format_table, lattice_record, record, sound_record
 
 __all__ = [
@@ -197,7 +197,8 @@ def derive_orders_main(argv=None):
     parser.add_argument(
         "--lattice",
         metavar="NAME",
-        help="the orders on a 2D or 3D lattice instead (square, hexagonal, cubic, bcc, fcc; no stability scan yet)",
+        help="the orders on a lattice instead (line, square, hexagonal, cubic, bcc, fcc, or all; "
+        "stability per spacing: symsph.zone_stability)",
     )
     args = parser.parse_args(argv)
     if args.lattice and args.sound:
@@ -217,7 +218,8 @@ def derive_orders_main(argv=None):
         if args.sound:
             return sound_orders_table(args.formulation, args.kernel, jobs=args.jobs, progress=progress)
         if args.lattice:
-            return _lattice_rows(args.lattice, args.scheme, args.kernel, progress)
+            names = LATTICES if args.lattice == "all" else (lattice(args.lattice).name,)
+            return [(name, _lattice_rows(name, args.scheme, args.kernel, progress)) for name in names]
         return orders_table(
             args.scheme, args.kernel, jobs=args.jobs, progress=progress, stability=not args.no_stability
         )
@@ -229,7 +231,6 @@ def derive_orders_main(argv=None):
         print(json.dumps([sound_record(r) for r in rows], indent=1) if args.json else format_sound_table(rows))
         return 0
     if args.lattice:
-        name = lattice(args.lattice).name
         if args.json:
             print(
                 json.dumps(
@@ -237,13 +238,14 @@ def derive_orders_main(argv=None):
                         lattice_record(s, k, name, o)
                         if not isinstance(o, str)
                         else {"scheme": s, "kernel": k, "lattice": name, "refused": o}
-                        for s, k, o in rows
+                        for name, table in rows
+                        for s, k, o in table
                     ],
                     indent=1,
                 )
             )
         else:
-            print(format_lattice_table(rows, name))
+            print("\n\n".join(format_lattice_table(table, name) for name, table in rows))
         return 0
     if args.json:
         print(json.dumps([record(*(row if isinstance(row, tuple) else (row,))) for row in rows], indent=1))
