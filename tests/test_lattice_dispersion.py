@@ -178,6 +178,9 @@ def test_the_guide_snippet_runs_as_pasted():
     # what the comments say
     assert (space["d"].order_phi, space["d"].order_K, space["d"].unconditional) == (sp.Rational(9, 2), 2, True)
     assert space["z"].verdict == "unstable" and all(abs(c) > 1e-3 for c in space["z"].worst_wave_vector)
+    hexagonal = symsph.dispersion("brookshaw", "wendland_c4", lattice="hexagonal")
+    b, naive = hexagonal.error(1e6, 0.02), hexagonal.multiplier(1e6, 0.02) - 1
+    assert 1e-5 < abs(naive - b) / abs(b) < 1e-4  # "multiplier - 1 keeps 4 digits here"
 
 
 @pytest.mark.parametrize("scheme", symsph.SCHEMES)

@@ -14,7 +14,7 @@ LAYERS = [
     ("core", ["errors", "values", "symbols", "bernoulli", "validate", "geometry", "integrators", "cache", "settings"]),
     ("definitions", ["_integrals", "kernels", "radial", "lattices", "schemes", "vector_schemes", "systems"]),
     ("derivation", ["lattice", "asymptotics", "linearise", "fourier_nd", "poisson"]),
-    ("numeric", ["native", "trigpoly", "small", "evaluator", "reference"]),
+    ("numeric", ["native", "folded", "trigpoly", "small", "evaluator", "reference"]),
     (
         "analysis",
         [
@@ -44,6 +44,7 @@ LAYERS = [
             "scenes",
             "cli",
             "report_sound",
+            "report_lattices",
             "report",
         ],
     ),

@@ -25,15 +25,16 @@ half-integer in 2D:
 >>> d.order_phi, d.order_K, d.unconditional
 (9/2, 2, True)
 
-What this module does not do yet (issue 25): the zone-wide stability certificate, the
-symmetry-folded fast tables, the cancellation-free ``B = M - 1`` and a closed leading
-term in ``phi`` (in 2D and 3D it is an almost-periodic series over the reciprocal shells).
+The float sums run on tables folded over the mirrors of the lattice's Cartesian grid
+(:mod:`symsph.numeric.folded`, built once per spacing); the zone-wide stability
+certificate is :mod:`symsph.analysis.lattice_stability`; :meth:`LatticeDispersion.error`
+is ``B = M - 1`` without cancellation.  Not here yet (issue 25): a closed leading term in
+``phi`` (in 2D and 3D it is an almost-periodic series over the reciprocal shells).
 """
 
 from __future__ import annotations
 
 import functools
-import itertools
 
 import mpmath
 import numpy as np
@@ -47,6 +48,7 @@ from ..definitions.radial import member
 from ..definitions.vector_schemes import vector_scheme
 from ..derivation.fourier_nd import derive
 from ..derivation.poisson import lattice_orders
+from ..numeric import folded
 
 __all__ = ["LatticeDispersion", "unit_direction"]
 
@@ -58,6 +60,10 @@ def unit_direction(direction, dimension):
         out[0] = 1.0
         return out
     v = np.asarray(direction, dtype=float)
+    if v.ndim == 2 and v.shape[1] == dimension:  # the common stack: one pass, no norm() call
+        norm2 = np.einsum("ij,ij->i", v, v)
+        if np.all(norm2 > 0) and np.all(norm2 < np.inf):  # NaN fails the first test
+            return v / np.sqrt(norm2)[:, None]
     if v.ndim == 0 or v.shape[-1] != dimension:
         raise DomainError(
             f"direction must have {dimension} components (a vector or a stack of them), got shape {v.shape}"
@@ -80,6 +86,10 @@ class LatticeDispersion:
         self.kernel = member(kernel, self.dimension)
         self.stages = derive(self.scheme)
         self._constants = {}
+        self._volume = float(self.lattice.volume)
+        walls = self.lattice.zone_walls
+        half = walls[[i for i, G in enumerate(walls) if tuple(G) > tuple(-G)]]  # one of each pair +-G
+        self._walls = (2 * half / np.sum(half**2, axis=1)[:, None]).T  # columns 2 G/|G|^2
 
     @property
     def orders(self):
@@ -109,9 +119,19 @@ class LatticeDispersion:
     @functools.lru_cache(maxsize=32)
     def _points(self, phi):
         """``(n, x, r, w0, w1, w2)`` of the neighbours inside the support at this spacing."""
-        n = np.rint(self.lattice.points(1.0 / phi) @ np.linalg.inv(self.lattice.matrix)).astype(np.int64)
-        x = phi * (n @ self.lattice.matrix)
-        r = np.linalg.norm(x, axis=1)
+        # a little beyond the support, then cut by |x| < 1 computed symmetrically below
+        grid = self.lattice.grid
+        if grid is None:
+            candidates = self.lattice.points((1.0 + 1e-9) / phi)
+            n = np.rint(candidates @ np.linalg.inv(self.lattice.matrix)).astype(np.int64)
+            x = phi * (n @ self.lattice.matrix)
+        else:
+            # enumerated on the grid, x from the grid coordinates: a mirror image is then
+            # exactly the mirrored x, so a point on the support's edge is kept or dropped
+            # together with its images
+            g, n = self.lattice.grid_points((1.0 + 1e-9) / phi)
+            x = g * (phi * np.array([float(s) for s in grid[0]]))
+        r = np.sqrt(np.einsum("ij,ij->i", x, x))
         keep = r < 1.0
         n, x, r = n[keep], x[keep], r[keep]
         return n, x, r, tuple(self.kernel.radial(r, j) for j in range(3))
@@ -124,12 +144,13 @@ class LatticeDispersion:
         return self._nyquist(e)
 
     def _nyquist(self, e):
-        B = self.lattice.reciprocal
-        G = np.array([m @ B for m in itertools.product((-2, -1, 0, 1, 2), repeat=self.dimension) if any(m)])
-        eg = e @ G.T  # (..., nG)
-        with np.errstate(divide="ignore"):
-            edge = np.where(eg > 1e-12, np.sum(G**2, axis=1) / (2 * np.where(eg > 1e-12, eg, 1.0)), np.inf)
-        return 2 * np.pi / np.min(edge, axis=-1)
+        # the wave along e leaves the zone through the first wall it meets: |k| = |G|^2/(2 e.G);
+        # the walls come in pairs +-G, so |e.G| over one of each pair
+        reach = np.abs(e @ self._walls)
+        out = reach[..., 0].copy()
+        for j in range(1, reach.shape[-1]):  # a few walls: faster than a reduction over the last axis
+            np.maximum(out, reach[..., j], out=out)
+        return 2 * np.pi * out
 
     def neighbours(self, phi):
         """``(n, x, r, (w, w', w''))``: the neighbours inside the support at spacing ``phi``
@@ -147,21 +168,38 @@ class LatticeDispersion:
 
     def _check(self, K_value, phi_value, direction):
         e = unit_direction(direction, self.dimension)
-        Kv, ph = validate.resolution(K_value, phi_value, nyquist=self._nyquist(e))
-        shape = np.broadcast_shapes(Kv.shape, ph.shape, e.shape[:-1])
-        points = float(np.sum(self.lattice.neighbour_number(float(np.min(ph))))) * float(np.prod(shape) or 1)
+        nyquist = self._nyquist(e)
+        Kv, ph = validate.wavelength(K_value), validate.spacing(phi_value)  # each in its own shape
+        try:
+            shape = np.broadcast_shapes(Kv.shape, ph.shape, e.shape[:-1])
+            short = np.any(Kv < nyquist * ph * (1 - 4 * np.finfo(float).eps))  # as validate.resolution
+        except ValueError:
+            raise DomainError(
+                f"K, phi and direction cannot be broadcast together (shapes {Kv.shape}, {ph.shape} "
+                f"and {e.shape[:-1]} + ({self.dimension},))"
+            ) from None
+        if short:
+            validate.resolution(K_value, phi_value, nyquist=nyquist)  # raises its one-line error
+        points = self.lattice.neighbour_number(float(np.min(ph))) * float(np.prod(shape) or 1)
         validate.check_memory(points * 8 * (self.dimension + 4), "the lattice sums", "use fewer points or a larger phi")
+        if ph.ndim == 0 and Kv.shape == shape and e.shape[:-1] == shape:
+            return Kv, ph, e  # nothing to broadcast
+        if ph.ndim == 0:
+            return np.broadcast_to(Kv, shape), ph, np.broadcast_to(e, shape + (self.dimension,))
         return (np.broadcast_to(Kv, shape), np.broadcast_to(ph, shape), np.broadcast_to(e, shape + (self.dimension,)))
 
     def multiplier(self, K_value, phi_value, direction=None, precision=None):
         """``M(K, phi)`` along ``direction``: float64 (broadcasting over ``K``, ``phi`` and a
         stack of directions), or mpmath at ``precision`` digits."""
         Kv, ph, e = self._check(K_value, phi_value, direction)
+        if precision is None and ph.ndim == 0:  # one spacing (the common call): no masks, no copies
+            m = self._multiplier_float(Kv.reshape(-1), float(ph), e.reshape(-1, self.dimension))
+            return python_value(m.reshape(Kv.shape))
         if precision is not None:
             dps = validate.precision(precision)
             out = np.empty(Kv.shape, dtype=object)
             for idx in np.ndindex(Kv.shape):
-                out[idx] = self._multiplier_mp(float(Kv[idx]), float(ph[idx]), e[idx], dps)
+                out[idx] = self._multiplier_mp(float(Kv[idx]), float(ph[idx] if ph.ndim else ph), e[idx], dps)
             return out if out.ndim else out[()]
         out = np.empty(Kv.shape)
         for phi in np.unique(ph):
@@ -169,7 +207,123 @@ class LatticeDispersion:
             out[sel] = self._multiplier_float(Kv[sel], float(phi), e[sel])
         return python_value(out)
 
+    @functools.lru_cache(maxsize=32)
+    def _tables(self, phi):
+        """Per stage the mirror-folded table at this spacing (:mod:`symsph.numeric.folded`),
+        with the grid's ``phi s_j``; ``None`` when the lattice has no mirror-symmetric grid."""
+        grid = self.lattice.grid
+        if grid is None:
+            return None
+        if not self.lattice.grid_mirrors:
+            return None
+        n, x, r, (w0, w1, w2) = self._points(phi)
+        g = n @ grid[1]
+        tables = []
+        for i, stage in enumerate(self.stages):
+            if i and stage == self.stages[0]:
+                tables.append(tables[0])
+                continue
+            c = np.broadcast_to(stage.functions["radial_numpy"](r, self.dimension, w0, w1, w2), r.shape)
+            if stage.rank == 0:
+                tables.append(folded.EvenTable(g, c))
+            else:
+                tables.append(folded.OddTable(g, c[:, None] * x / r[:, None]))
+        scale = phi * np.array([float(s) for s in grid[0]])
+        return tables, scale
+
     def _multiplier_float(self, Kv, phi, e):
+        folded_tables = self._tables(phi)
+        if folded_tables is None:
+            return self._multiplier_direct(Kv, phi, e)
+        tables, scale = folded_tables
+        V = self._volume * phi**self.dimension
+        t = e * (2 * np.pi / Kv)[:, None]
+        t *= scale
+        symbols = []
+        for i, (stage, table) in enumerate(zip(self.stages, tables)):
+            if i and stage == self.stages[0]:  # nested div grad: the same vector stage twice
+                symbols.append(symbols[0])
+            elif stage.rank == 0:
+                symbols.append(V * table.sin2(t) + self._constant(stage, phi))
+            else:
+                symbols.append(V * table.sin(t))
+        return self._compose(symbols) / (-((2 * np.pi / Kv) ** 2))
+
+    def error(self, K_value, phi_value, direction=None):
+        """``B = M - 1`` without cancellation (float64, broadcasting like :meth:`multiplier`).
+
+        The symbol's leading part (``k^T Q k`` of a scalar stage, ``mu k`` of a vector stage)
+        is summed once per spacing at 30 digits, where the lattice's point group makes it
+        isotropic (square, hexagonal and the cubic lattices), and only the remainder
+        (``sin^2(theta/2) - theta^2/4``, ``theta - sin theta``, the products over axes) is
+        summed in floats, each term without cancellation; so ``B`` keeps its relative
+        accuracy at long waves, where ``multiplier(...) - 1`` has none left.  On a lattice
+        without those symmetries, and for a product of two scalar stages, it is
+        ``multiplier - 1``."""
+        Kv, ph, e = self._check(K_value, phi_value, direction)
+        if ph.ndim == 0:
+            out = self._error_float(Kv.reshape(-1), float(ph), e.reshape(-1, self.dimension))
+            return python_value(out.reshape(Kv.shape))
+        out = np.empty(Kv.shape)
+        for phi in np.unique(ph):
+            sel = ph == phi
+            out[sel] = self._error_float(Kv[sel], float(phi), e[sel])
+        return python_value(out)
+
+    @property
+    def _isotropic_moments(self):
+        d, order = self.dimension, self.lattice.point_group_order
+        return (d == 2 and order in (8, 12)) or (d == 3 and order in (24, 48))
+
+    def _error_float(self, Kv, phi, e):
+        folded_tables = self._tables(phi)
+        ranks = [s.rank for s in self.stages]
+        if folded_tables is None or not self._isotropic_moments or ranks == [0, 0]:
+            return self._multiplier_float(Kv, phi, e) - 1
+        tables, scale = folded_tables
+        V = self._volume * phi**self.dimension
+        k = e * (2 * np.pi / Kv)[:, None]
+        k2 = np.sum(k**2, axis=1)
+        t = k * scale
+        if ranks == [0]:
+            stage = self.stages[0]
+            # lambda + k^2 = C + k^2 (1 + m) + V rho: every part without cancellation
+            total = self._constant(stage, phi) + k2 * self._moments(phi)[0] + V * tables[0].sin2_remainder(t)
+            return -total / k2
+        mu_out, mu_in, excess = self._moments(phi)
+        eps = [V * table.sin_remainder(t) for table in tables]
+        eps_in, eps_out = eps[0], eps[-1]
+        # g = k mu - eps per stage: g_out . g_in - k^2, term by term
+        total = k2 * excess - np.sum(k * (mu_out * eps_in + mu_in * eps_out), axis=1) + np.sum(eps_in * eps_out, axis=1)
+        return total / k2
+
+    @functools.lru_cache(maxsize=32)
+    def _moments(self, phi):
+        """The stages' leading moments at 30 digits (isotropic lattices): ``(1 + m,)`` for a
+        scalar stage (``m = V sum c |x|^2/(4 d)``), or ``(mu_out, mu_in, mu_out mu_in - 1)``
+        for two vector stages (``mu = V sum c |x|/d``), as floats."""
+        n, _, _, _ = self._points(phi)
+        with mpmath.workdps(30):
+            ph = mpmath.mpf(phi)
+            V = mpmath.mpf(sp.N(self.lattice.volume, 40)) * ph**self.dimension
+            shells = [(rr, count) for rr, count in self._shells(n, ph) if rr < 1]
+            values = []
+            for stage in self.stages:
+                f = stage.functions["radial_mpmath"]
+                power = 2 if stage.rank == 0 else 1
+                total = mpmath.mpf(0)
+                for rr, count in shells:
+                    w = [self.kernel.radial_mp(rr, j) for j in range(3)]
+                    total += count * f(rr, self.dimension, *w) * rr**power
+                values.append(V * total / self.dimension)
+            if self.stages[0].rank == 0:
+                return (float(1 + values[0] / 4),)
+            mu_in, mu_out = values[0], values[-1]
+            return float(mu_out), float(mu_in), float(mu_out * mu_in - 1)
+
+    def _multiplier_direct(self, Kv, phi, e):
+        """The lattice sum term by term (every neighbour, every wave): the reference the
+        folded tables are checked against, and the path for a lattice without a grid."""
         n, x, r, (w0, w1, w2) = self._points(phi)
         V = float(self.lattice.volume) * phi**self.dimension
         k = (2 * np.pi / Kv)[:, None] * e  # (m, d)
@@ -194,10 +348,12 @@ class LatticeDispersion:
         one would cost the direct form all but a few digits of ``M`` at long waves.  The
         theta-free part depends on ``|x|`` only, so it is summed once per shell of equal
         ``|x|^2 = n^T G n`` (``G`` the lattice's Gram matrix, rational on the built-in lattices)."""
-        if stage.constant == 0 and stage.self_value == 0:
-            return 0.0
         key = (id(stage), phi)
-        if key not in self._constants:
+        if key in self._constants:
+            return self._constants[key]
+        if stage.constant == 0 and stage.self_value == 0:
+            self._constants[key] = 0.0
+        else:
             n, _, _, _ = self._points(phi)
             with mpmath.workdps(30):
                 f = stage.functions["constant_mpmath"]
@@ -271,7 +427,8 @@ class LatticeDispersion:
                 lam = -sum(a * b for a, b in zip(*symbols))
             k2 = sum(c * c for c in kvec)
             out = lam / (-k2)
-        return +out
+        with mpmath.workdps(dps):  # rounded to the digits asked for, not the global precision
+            return +out
 
     def continuum(self, K_value, precision=None):
         """``M_0(K) = lim_{phi -> 0} M``: the lattice sums replaced by integrals over the
@@ -337,7 +494,8 @@ class LatticeDispersion:
             else:
                 lam = -symbols[0] * symbols[1]  # both along k: (-i g_out) (-i g_in)
             out = lam / (-(k**2))
-        return +out
+        with mpmath.workdps(dps):  # rounded to the digits asked for, not the global precision
+            return +out
 
     def anisotropy(self, K_value, phi_value, samples=None):
         """``(M_min, M_max, direction_min, direction_max)`` over directions at one ``(K, phi)``:

@@ -244,7 +244,7 @@ def _zone(scheme, kernel, lattice, phi, max_levels):
     dim = d.dimension
     B = 2 * np.pi * np.linalg.inv(d.lattice.matrix).T / phi  # reciprocal vectors, 1/h
     poly = _Poly(phi * (n @ d.lattice.matrix), c, c0)
-    G = np.array([m @ B for m in itertools.product((-2, -1, 0, 1, 2), repeat=dim)])
+    G = np.vstack([np.zeros(dim), d.lattice.reciprocal_vectors(2) / phi])  # k + G: the first-zone image
     ball = 0.0 if structural else _origin_ball(poly)
     critical = [] if structural else _critical_balls(poly, B)
     rounding = _ROUNDING * poly.scale

@@ -128,6 +128,8 @@ def real_array(value, name):
 
 def spacing(phi, name="phi", *, phi_min=PHI_MIN):
     """``phi = dx/h`` as a float64 array in ``[phi_min, 1]``."""
+    if type(phi) is float and phi_min <= phi <= 1:  # the common scalar call, without the array checks
+        return np.asarray(phi)
     ph = real_array(phi, name)
     bad = (ph <= 0) | (ph > 1)
     if bad.any():

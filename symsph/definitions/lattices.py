@@ -31,6 +31,8 @@ V_d h^d / V``, the particles in the support ball of radius ``h``) and
 
 from __future__ import annotations
 
+import functools
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,20 +82,24 @@ class Lattice:
         """``d``."""
         return len(self.vectors)
 
-    @property
+    @functools.cached_property
     def volume(self):
         """The volume per particle in units of ``dx^d`` (exact)."""
         return sp.nsimplify(sp.Abs(sp.Matrix(self.vectors).det()))
 
-    @property
+    @functools.cached_property
     def matrix(self):
-        """The primitive vectors as the rows of a float64 array."""
-        return np.array([[float(c) for c in v] for v in self.vectors])
+        """The primitive vectors as the rows of a float64 array (read-only)."""
+        out = np.array([[float(c) for c in v] for v in self.vectors])
+        out.flags.writeable = False
+        return out
 
-    @property
+    @functools.cached_property
     def reciprocal(self):
-        """The reciprocal lattice's primitive vectors ``b_j`` (rows, ``a_i . b_j = 2 pi delta_ij``)."""
-        return 2 * np.pi * np.linalg.inv(self.matrix).T
+        """The reciprocal lattice's primitive vectors ``b_j`` (rows, ``a_i . b_j = 2 pi delta_ij``; read-only)."""
+        out = 2 * np.pi * np.linalg.inv(self.matrix).T
+        out.flags.writeable = False
+        return out
 
     def points(self, radius):
         """The lattice points ``x`` with ``0 < |x| < radius`` (rows, float64, units of ``dx``)."""
@@ -111,6 +117,109 @@ class Lattice:
         keep = (r > 0) & (r < radius)
         return x[keep]
 
+    @functools.cached_property
+    def grid(self):
+        """The Cartesian grid that holds the lattice, ``(spacings, T)``, or ``None``.
+
+        ``spacings[j]`` (exact) is the largest length such that every particle's ``j``-th
+        coordinate is an integer multiple of it, and ``T`` (an integer array) gives a
+        particle's grid coordinates ``g = n @ T`` from its integer lattice coordinates
+        ``n``: ``(1/2, sqrt(3)/2)`` on the hexagonal lattice (every other grid point is a
+        particle), ``1/sqrt(3)`` and ``1/sqrt(2)`` on bcc and fcc (half the cube side).
+        ``None`` when a column of the primitive vectors has irrational ratios (no grid).
+        The fast lattice sums (:mod:`symsph.numeric.folded`) fold over this grid's mirrors.
+
+        >>> lattice("hexagonal").grid[0]
+        (1/2, sqrt(3)/2)
+        """
+        spacings, columns = [], []
+        for j in range(self.dimension):
+            column = [sp.nsimplify(v[j]) for v in self.vectors]
+            nonzero = [c for c in column if c != 0]
+            ratios = [sp.nsimplify(c / nonzero[0]) for c in nonzero]
+            if not all(q.is_rational for q in ratios):
+                return None
+            unit = nonzero[0] * sp.gcd_list([sp.Rational(q) for q in ratios])
+            spacings.append(sp.nsimplify(abs(unit)))
+            columns.append([int(sp.nsimplify(c / abs(unit))) for c in column])
+        return tuple(spacings), np.array(columns, dtype=np.int64).T
+
+    @functools.cached_property
+    def _grid_membership(self):
+        """``(s, adj, det)``: the grid spacings as floats and the integer adjugate and
+        determinant of ``T``, so that ``g`` is a particle iff ``g @ adj = 0 (mod det)``."""
+        spacings, T = self.grid
+        M = sp.Matrix(T.tolist())
+        adj = np.array(M.adjugate().tolist(), dtype=np.int64)
+        return np.array([float(v) for v in spacings]), adj, int(M.det())
+
+    def grid_points(self, radius):
+        """``(g, n)``: the particles with ``0 < |x| < radius`` (units of ``dx``) as grid
+        coordinates ``g`` and lattice coordinates ``n`` (integer rows, ``g = n @ T``),
+        enumerated on the grid (:attr:`grid`; not for a lattice without one).  A particle's
+        mirror images are listed with it whenever the lattice has the mirror."""
+        radius = validate.real(radius, "radius", lo=0, lo_open=True, hi=1e4)
+        s, adj, det = self._grid_membership
+        bounds = np.floor(radius / s).astype(int)
+        validate.check_memory(float(np.prod(2 * bounds + 1)) * 2, "the lattice points", "use a smaller radius")
+        axes = [np.arange(-b, b + 1) for b in bounds]
+        r2 = np.zeros((1,) * self.dimension)
+        for j, a in enumerate(axes):  # |x|^2 on the box, axis by axis (no index arrays yet)
+            shape = [1] * self.dimension
+            shape[j] = len(a)
+            r2 = r2 + ((a * s[j]) ** 2).reshape(shape)
+        inside = (r2 < radius**2) & (r2 > 0)
+        g = np.stack([a[i] for a, i in zip(axes, np.nonzero(inside))], axis=1).astype(np.int64)
+        scaled = g[:, :1] * adj[0]  # g @ adj by columns (NumPy's integer matmul has no BLAS)
+        for j in range(1, self.dimension):
+            scaled += g[:, j : j + 1] * adj[j]
+        if det == 1:
+            return g, scaled
+        member = np.all(scaled % det == 0, axis=1)
+        return g[member], scaled[member] // det
+
+    @functools.cached_property
+    def grid_mirrors(self):
+        """Whether the particles are symmetric under every axis mirror of :attr:`grid` (all
+        built-in lattices): checked on a ball of radius 4, enough for a Bravais lattice,
+        whose point set is mirror-symmetric as soon as its primitive cell's images are."""
+        if self.grid is None:
+            return False
+        g, _ = self.grid_points(4.0)
+        present = set(map(tuple, g.tolist()))
+        for j in range(self.dimension):
+            flipped = g.copy()
+            flipped[:, j] *= -1
+            if any(tuple(row) not in present for row in flipped.tolist()):
+                return False
+        return True
+
+    def reciprocal_vectors(self, extent=2):
+        """The reciprocal lattice vectors ``m . b`` with ``0 < max |m_i| <= extent`` (rows,
+        units of ``1/dx``): the walls of the Brillouin zone are among those with ``extent = 1``
+        on the built-in lattices, ``2`` covers any reduced basis."""
+        B = self.reciprocal
+        steps = range(-extent, extent + 1)
+        return np.array([m @ B for m in itertools.product(steps, repeat=self.dimension) if any(m)], dtype=float)
+
+    @functools.cached_property
+    def zone_walls(self):
+        """The reciprocal vectors whose bisecting planes bound the first Brillouin zone
+        (rows, units of ``1/dx``, read-only): 4 on the square lattice, 6 hexagonal and
+        cubic, 12 bcc (its zone is fcc's), 14 fcc.  ``G`` is a wall when ``G/2`` is no
+        closer to another reciprocal vector than to ``0`` and ``G``."""
+        G = self.reciprocal_vectors(2)
+        half = G / 2
+        dist = np.linalg.norm(half[:, None, :] - G[None, :, :], axis=2)  # to every G' (G among them)
+        own = np.linalg.norm(half, axis=1)
+        tol = 1e-9 * float(np.max(own))
+        # G/2 is equidistant from 0 and G; a wall has no third reciprocal vector as near
+        # (the square's (1, 1) is not one: its midpoint is the zone's corner, shared by four)
+        crowded = np.sum(dist < own[:, None] + tol, axis=1) > 1
+        out = G[~crowded].copy()
+        out.flags.writeable = False
+        return out
+
     @property
     def coordination(self):
         """The number of nearest neighbours (2, 4, 6, 6, 8, 12)."""
@@ -120,8 +229,12 @@ class Lattice:
     def neighbour_number(self, phi):
         """``N_H = V_d h^d / V``: the particles a support ball of radius ``h`` holds on
         average, at ``phi = dx/h`` (a float)."""
-        ph = float(validate.spacing(phi))
-        return float(unit_ball_volume(self.dimension)) / (float(self.volume) * ph**self.dimension)
+        ph = phi if isinstance(phi, float) and 0 < phi <= 1 else float(validate.spacing(phi))
+        return self._ball_over_volume / ph**self.dimension
+
+    @functools.cached_property
+    def _ball_over_volume(self):
+        return float(unit_ball_volume(self.dimension)) / float(self.volume)
 
     def phi_for_neighbour_number(self, n_h):
         """The inverse of :meth:`neighbour_number`: ``phi`` for ``N_H`` particles per support ball."""

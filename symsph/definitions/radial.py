@@ -33,6 +33,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from ..core import cache
 from ..core.errors import DomainError, KernelError
 from ..core.symbols import q
 from ._integrals import integrate_q
@@ -125,23 +126,52 @@ def _shape(kern, d):
     return [tuple(p) for p in kern.pieces], False
 
 
-@functools.lru_cache(maxsize=128)
-def _member(name, key, d):
-    kern = get_kernel(name) if key is None else key[1]
-    pieces, normalised = _shape(kern, d)
-    # the shape scaled to 1 at the origin (the 1D constant divides out), then normalised in d dimensions
+#: the modules whose code a member's normalisation depends on (its disk-cache key)
+RADIAL_DEPEND = ("symsph.definitions.radial", "symsph.definitions._integrals", "symsph.definitions.kernels")
+
+
+def _normalisation(kern, d):
+    """``(peak, total, constant, slope)``: the shape's value at the origin, the integral of
+    the peak-scaled shape over ``d``-space, its inverse ``C_d``, and ``w'(0)`` of the
+    normalised member (simplified; ``None`` where they do not exist)."""
+    pieces, _ = _shape(kern, d)
     peak = sp.simplify(pieces[0][2].subs(q, 0))
     if peak == 0:
-        raise KernelError(f"kernel {kern.name!r} vanishes at the origin")
+        return peak, None, None, None
     shape = [(a, b, e / peak) for a, b, e in pieces]
-    if normalised:
-        return RadialKernel(kern.name, d, tuple(pieces), peak)
     total = sp.simplify(
         sphere_area(d) * sum(integrate_q(e * q ** (d - 1), sp.Rational(a), sp.Rational(b)) for a, b, e in shape)
     )
     if not total.is_positive:
-        raise KernelError(f"kernel {kern.name!r}: its {d}-dimensional integral is {total}, not positive")
+        return peak, total, None, None
     constant = sp.simplify(1 / total)
+    return peak, total, constant, sp.simplify(constant * sp.diff(shape[0][2], q).subs(q, 0))
+
+
+@functools.lru_cache(maxsize=128)
+def _member(name, key, d):
+    kern = get_kernel(name) if key is None else key[1]
+    pieces, normalised = _shape(kern, d)
+    if normalised:  # the 1D kernel as declared (normalised in 1D already)
+        peak = sp.simplify(pieces[0][2].subs(q, 0))
+        if peak == 0:
+            raise KernelError(f"kernel {kern.name!r} vanishes at the origin")
+        return RadialKernel(kern.name, d, tuple(pieces), peak)
+    # the shape scaled to 1 at the origin (the 1D constant divides out), then normalised in
+    # d dimensions: the simplifications are the slow part, so they are kept in the disk cache
+    peak, total, constant, slope = cache.cached(
+        "radial-normalisation", (kern.name, kern.content_key, d), lambda: _normalisation(kern, d), RADIAL_DEPEND
+    )
+    if peak == 0:
+        raise KernelError(f"kernel {kern.name!r} vanishes at the origin")
+    if constant is None:
+        raise KernelError(f"kernel {kern.name!r}: its {d}-dimensional integral is {total}, not positive")
+    if slope != 0:
+        raise KernelError(
+            f"kernel {kern.name!r}: w'(0) = {slope} is not 0, so its {d}-dimensional "
+            "Laplacian (d - 1) w'/r is singular at the origin"
+        )
+    shape = [(a, b, e / peak) for a, b, e in pieces]
     # not expanded: (1 - q)^4 (1 + 4q) keeps its digits near the edge, its expansion does not
     return RadialKernel(kern.name, d, tuple((a, b, constant * e) for a, b, e in shape), constant)
 
@@ -155,15 +185,7 @@ def member(kernel, d):
         raise DomainError(f"dimension must be 1, 2 or 3, got {d!r}")
     kern = get_kernel(kernel)
     key = None if isinstance(kernel, str) else (kern.content_key, kern)
-    m = _member(kern.name, key, d)
-    if d > 1:
-        slope = sp.diff(m.pieces[0][2], q).subs(q, 0)
-        if sp.simplify(slope) != 0:
-            raise KernelError(
-                f"kernel {kern.name!r}: w'(0) = {slope} is not 0, so its {d}-dimensional "
-                "Laplacian (d - 1) w'/r is singular at the origin"
-            )
-    return m
+    return _member(kern.name, key, d)  # d > 1: checked smooth at the origin there
 
 
 def validate_normalised(m):

@@ -77,7 +77,8 @@ class StageSymbol:
     def functions(self):
         """The summands compiled for numpy and mpmath, ``f(r, theta, V, d, w0, w1, w2)``:
         ``varying`` (numpy), the whole even or odd part (mpmath), ``constant`` (mpmath)
-        and the self term ``(V, d, w2(0))``."""
+        and the self term ``(V, d, w2(0))``; ``radial_numpy`` and ``radial_mpmath`` are
+        :attr:`radial_factor` in ``(r, d, w0, w1, w2)``."""
         args = (r, theta, V, d, W0, W1, W2)
         expr = self.even if self.rank == 0 else self.odd
         return {
@@ -85,6 +86,8 @@ class StageSymbol:
             "mpmath": sp.lambdify(args, expr, "mpmath"),
             "constant_mpmath": sp.lambdify(args, self.constant, "mpmath"),
             "self_mpmath": sp.lambdify((V, d, W2), self.self_value, "mpmath"),
+            "radial_numpy": sp.lambdify((r, d, W0, W1, W2), self.radial_factor, "numpy"),
+            "radial_mpmath": sp.lambdify((r, d, W0, W1, W2), self.radial_factor, "mpmath"),
         }
 
 

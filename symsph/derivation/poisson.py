@@ -55,6 +55,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..core import cache
 from ..core.symbols import q
 from ..definitions._integrals import integrate_q, taylor_at_zero
 from ..definitions.radial import sphere_area
@@ -302,9 +303,32 @@ def _orders(key, scheme, kernel):
     )
 
 
+#: the modules whose code the lattice orders depend on (their disk-cache key)
+LATTICE_ORDERS_DEPEND = (
+    "symsph.derivation.poisson",
+    "symsph.derivation.fourier_nd",
+    "symsph.definitions.radial",
+    "symsph.definitions.vector_schemes",
+    "symsph.definitions._integrals",
+    "symsph.definitions.kernels",
+)
+
+
 def lattice_orders(scheme, kernel):
     """The :class:`LatticeOrders` of a :class:`~symsph.definitions.vector_schemes.VectorScheme`
     with a :class:`~symsph.definitions.radial.RadialKernel` (its dimension is the lattice's;
-    the orders do not depend on which lattice of that dimension).  Memoised."""
+    the orders do not depend on which lattice of that dimension).  Memoised, and kept in the
+    disk cache (:mod:`symsph.core.cache`) keyed by the declarations and this code."""
     key = (scheme.content_key, kernel.name, kernel.dimension, tuple(map(sp.srepr, (e for _, _, e in kernel.pieces))))
-    return _orders(key, scheme, kernel)
+    return _cached_orders(key, scheme, kernel)
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_orders(key, scheme, kernel):
+    return cache.cached(
+        "lattice-orders",
+        key,
+        lambda: _orders(key, scheme, kernel),
+        LATTICE_ORDERS_DEPEND,
+        label=f"lattice-orders:{scheme.name}/{kernel.name}/{kernel.dimension}D",
+    )

@@ -13,6 +13,7 @@
  * logical shape (a, b, c) is indexed [(i * b + j) * c + k].
  */
 
+#define _GNU_SOURCE /* sincos */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -740,4 +741,117 @@ void symsph_small_lattice(int64_t npts, const double *Ks, const double *phis, co
                     term_lam, term_kind, term_nu, term_w, term_roff, term_count, rvals, nlam, mono_first,
                     mono_c, mono_exp, M_out + i, B_out + i);
     }
+}
+
+/* ---- lattice sums folded over a Cartesian grid's mirrors (symsph.numeric.folded) ----------
+ * npts folded points with grid coordinates g[p*d + j] >= 0 and weights w; per wave t[i*d + j]
+ * (t_j = phi s_j k_j).  The per-axis tables are built once per wave (sum of the axes' lengths,
+ * at most FOLD_MAX), then every point costs a few multiplications: the short-table path that
+ * the BLAS contraction cannot beat (its per-call overhead is larger than the sum). */
+#define FOLD_MAX 4096
+#define FOLD_RESTART 4
+
+typedef struct {
+    int64_t d, npts;
+    const double *t, *w;
+    const int64_t *g, *shape;
+    double *out;
+} fold_args;
+
+/* out[i] = sum_p w_p (1 - prod_j (1 - u_j(g_pj)))/2, u = 2 sin^2(g t/2), nested so that no
+ * 1 - cos is formed: 1 - prod (1 - u) = u_0 + (1 - u_0)(u_1 + (1 - u_1) u_2). */
+static void folded_sin2_range(int64_t lo, int64_t hi, const void *ctx)
+{
+    const fold_args *a = (const fold_args *)ctx;
+    const int64_t d = a->d, npts = a->npts, *g = a->g, *shape = a->shape;
+    const double *t = a->t, *w = a->w;
+    double *out = a->out;
+    double u[FOLD_MAX];
+    int64_t off[3] = {0, 0, 0};
+    for (int64_t j = 1; j < d; j++) off[j] = off[j - 1] + shape[j - 1];
+    for (int64_t i = lo; i < hi; i++) {
+        for (int64_t j = 0; j < d; j++) {
+            /* sin(n t/2) by rotation from one sincos, restarted from sincos(n t/2) every
+             * FOLD_RESTART steps: a rotation step adds an ulp, so every value is within a few
+             * ulps (as sin of a rounded k.x is), and relative at long waves (no 1 - cos) */
+            double half = 0.5 * t[i * d + j], s1, c1, sn = 0.0, cn = 1.0;
+            sincos(half, &s1, &c1);
+            for (int64_t n = 0; n < shape[j]; n++) {
+                if (n % FOLD_RESTART == 0 && n) sincos(n * half, &sn, &cn);
+                u[off[j] + n] = 2.0 * sn * sn;
+                double next = sn * c1 + cn * s1;
+                cn = cn * c1 - sn * s1;
+                sn = next;
+            }
+        }
+        /* compensated (Neumaier) summation: the weights change sign and the terms cancel to
+         * a small M at waves shorter than the kernel, where a plain running sum of a few
+         * thousand terms would lose three digits more than the pairwise sum of the BLAS path */
+        double acc = 0.0, comp = 0.0;
+        for (int64_t p = 0; p < npts; p++) {
+            const int64_t *gp = g + p * d;
+            double v = u[off[d - 1] + gp[d - 1]];
+            for (int64_t j = d - 2; j >= 0; j--) {
+                double uj = u[off[j] + gp[j]];
+                v = uj + (1.0 - uj) * v;
+            }
+            double term = w[p] * v, sum = acc + term;
+            comp += fabs(acc) >= fabs(term) ? (acc - sum) + term : (term - sum) + acc;
+            acc = sum;
+        }
+        out[i] = 0.5 * (acc + comp);
+    }
+}
+
+void symsph_folded_sin2(int64_t nw, int64_t d, const double *t, int64_t npts, const int64_t *g, const double *w,
+                        const int64_t *shape, double *out)
+{
+    fold_args a = {d, npts, t, w, g, shape, out};
+    folded_sin2_range(0, nw, &a); /* one thread: creating one costs more than these sums */
+}
+
+/* out[i*d + a] = sum_p b[p*d + a] sin(g_pa t_a) prod_{j != a} cos(g_pj t_j). */
+static void folded_sin_range(int64_t lo, int64_t hi, const void *ctx)
+{
+    const fold_args *args = (const fold_args *)ctx;
+    const int64_t d = args->d, npts = args->npts, *g = args->g, *shape = args->shape;
+    const double *t = args->t, *b = args->w;
+    double *out = args->out;
+    double c[FOLD_MAX], s[FOLD_MAX];
+    int64_t off[3] = {0, 0, 0};
+    for (int64_t j = 1; j < d; j++) off[j] = off[j - 1] + shape[j - 1];
+    for (int64_t i = lo; i < hi; i++) {
+        for (int64_t j = 0; j < d; j++) {
+            double angle = t[i * d + j], s1, c1, sn = 0.0, cn = 1.0;
+            sincos(angle, &s1, &c1);
+            for (int64_t n = 0; n < shape[j]; n++) { /* by rotation, restarted, as above */
+                if (n % FOLD_RESTART == 0 && n) sincos(n * angle, &sn, &cn);
+                c[off[j] + n] = cn;
+                s[off[j] + n] = sn;
+                double next = sn * c1 + cn * s1;
+                cn = cn * c1 - sn * s1;
+                sn = next;
+            }
+        }
+        double acc[3] = {0.0, 0.0, 0.0}, comp[3] = {0.0, 0.0, 0.0};
+        for (int64_t p = 0; p < npts; p++) {
+            const int64_t *gp = g + p * d;
+            const double *bp = b + p * d;
+            for (int64_t a = 0; a < d; a++) {
+                double v = bp[a];
+                for (int64_t j = 0; j < d; j++) v *= (j == a) ? s[off[j] + gp[j]] : c[off[j] + gp[j]];
+                double sum = acc[a] + v; /* compensated, as above */
+                comp[a] += fabs(acc[a]) >= fabs(v) ? (acc[a] - sum) + v : (v - sum) + acc[a];
+                acc[a] = sum;
+            }
+        }
+        for (int64_t a = 0; a < d; a++) out[i * d + a] = acc[a] + comp[a];
+    }
+}
+
+void symsph_folded_sin(int64_t nw, int64_t d, const double *t, int64_t npts, const int64_t *g, const double *b,
+                       const int64_t *shape, double *out)
+{
+    fold_args a = {d, npts, t, b, g, shape, out};
+    folded_sin_range(0, nw, &a);
 }

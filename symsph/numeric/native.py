@@ -39,6 +39,9 @@ __all__ = [
     "lattice_correction_integer",
     "moment_correction",
     "small_lattice",
+    "folded_sin2",
+    "folded_sin",
+    "FOLD_MAX",
     "derivative_polynomials",
     "POLY_ORDERS",
     "NMAX",
@@ -46,6 +49,8 @@ __all__ = [
 ]
 
 POLY_ORDERS = 25
+#: the longest sum of the axes' lengths the folded C sums take (``FOLD_MAX`` in ``_kernels.c``)
+FOLD_MAX = 4096
 NMAX = 160
 FOURIER_N = 6
 #: no fused multiply-add contraction: results must not depend on the build
@@ -170,6 +175,8 @@ _SIGNATURES = {
         _D,
         _D,
     ],
+    "symsph_folded_sin2": [_i64, _i64, _D, _i64, _I, _D, _I, _D],
+    "symsph_folded_sin": [_i64, _i64, _D, _i64, _I, _D, _I, _D],
     "symsph_small_lattice": [
         _i64,
         _D,
@@ -639,3 +646,20 @@ def derivative_polynomials(order):
     for i, r in enumerate(rows):
         table[i, : len(r)] = r[: order + 2]
     return table
+
+
+def folded_sin2(t, g, w, shape):
+    """``sum_p w_p sin^2(theta_p/2)`` per row of ``t`` over folded grid points ``g`` (C; see
+    :mod:`symsph.numeric.folded`)."""
+    t, g, w, shape = _f(t), _i(g), _f(w), _i(shape)
+    out = np.empty(len(t))
+    library().symsph_folded_sin2(len(t), t.shape[1], _ptr(t), len(w), _ptr(g), _ptr(w), _ptr(shape), _ptr(out))
+    return out
+
+
+def folded_sin(t, g, b, shape):
+    """``sum_p b_p sin(g_a t_a) prod_{j != a} cos(g_j t_j)`` per row of ``t`` and axis ``a`` (C)."""
+    t, g, b, shape = _f(t), _i(g), _f(b), _i(shape)
+    out = np.empty(t.shape)
+    library().symsph_folded_sin(len(t), t.shape[1], _ptr(t), len(b), _ptr(g), _ptr(b), _ptr(shape), _ptr(out))
+    return out

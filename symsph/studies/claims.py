@@ -235,6 +235,38 @@ def _report_timing():
     )
 
 
+@claim("lattice-sums-speed")
+def _lattice_sums_speed():
+    d = _results("lattice_sums.json")
+    rows = d["rows"]
+
+    def ratios(select):
+        return [r["ratio_compiled_over_symsph_warm"] for r in rows if select(r)]
+
+    big2 = ratios(lambda r: r["h_over_dx"] == 100)
+    big3 = ratios(lambda r: r["h_over_dx"] == 30 and r["lattice"] in ("cubic", "bcc", "fcc"))
+    mid = ratios(lambda r: r["h_over_dx"] >= 5)
+    small = ratios(lambda r: r["h_over_dx"] == 2)
+    largest = max(rows, key=lambda r: r["table_bytes"])
+    errors = [r["max_scaled_error_vs_mpmath30"] for r in rows if r["max_scaled_error_vs_mpmath30"] is not None]
+    checks = [r["seconds_argument_checks"] for r in rows if r["h_over_dx"] == 2]
+    return (
+        f"Speed (`benchmarks/lattice_sums.py` on {_machine(d)}, `benchmarks/results/lattice_sums.json`; "
+        f"{d['waves']} random wave vectors per spacing, `{d['kernel']}`, difference and nested forms, "
+        "against the term-by-term sum compiled with numba and parallel over the waves, every term "
+        f"computed): at 2D `h/dx = 100` symsph is {_g(min(big2), 2)} to {_g(max(big2), 2)} times faster, "
+        f"at 3D `h/dx = 30` {_g(min(big3), 3)} to {_g(max(big3), 3)} times, and from `h/dx = 5` on at "
+        f"least {_g(min(mid), 2)} times faster everywhere. At `h/dx = 2` (8 to 50 neighbours) it can "
+        f"be slower, down to {_g(min(small), 2)} times the anchor's speed: there the argument checks of "
+        f"a call ({_g(1e3 * min(checks), 2)} to {_g(1e3 * max(checks), 2)} ms) outweigh the sum itself. "
+        "The folded tables hold at most "
+        f"{_g(largest['table_bytes'] / 1e6, 2)} MB ({largest['lattice']}, {largest['scheme']}, "
+        f"`h/dx = {largest['h_over_dx']}`). Accuracy: the largest error against 30-digit sums, "
+        f"`|M - M_30|/max(|M_30|, 1e-4)`, is {_g(max(errors), 2)} at the spacings with at most "
+        "2000 neighbours."
+    )
+
+
 def render(name):
     """The Markdown of claim ``name``, computed now."""
     return CLAIMS[name]()

@@ -50,8 +50,12 @@ def pyplot():
 
 def scene_figure(kind, params, payload):
     """The figure of one scene output (``adr_curve``, ``error_map``, ``stability_map``,
-    ``sound_curve`` or ``sound_spurious``)."""
+    ``anisotropy``, ``zone_map``, ``sound_curve`` or ``sound_spurious``)."""
     plt = pyplot()
+    if kind == "anisotropy":
+        return anisotropy_figure(plt, payload)
+    if kind == "zone_map":
+        return zone_map_figure(plt, payload)
     if kind == "adr_curve":
         fig, ax = plt.subplots(figsize=(5, 3.6))
         for label, r in payload.items():
@@ -189,4 +193,65 @@ def _sound_spurious(plt, params, payload):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=5)
     fig.tight_layout()
+    return fig
+
+
+def anisotropy_figure(plt, payload):
+    """``M`` over directions, one panel per (scheme, kernel): polar curves per ``K`` on a 2D
+    lattice; on a 3D lattice ``M`` along the axis, face and body diagonals against ``K``."""
+    n = len(payload)
+    first = next(iter(payload.values()))
+    polar = "angle" in first
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig = plt.figure(figsize=(2.6 * cols, 2.7 * rows))
+    for i, (label, r) in enumerate(payload.items()):
+        ax = fig.add_subplot(rows, cols, i + 1, projection="polar" if polar else None)
+        if polar:
+            theta = np.append(r["angle"], r["angle"][0])
+            for c in r["curves"]:
+                ax.plot(theta, np.append(c["M"], c["M"][0]), lw=0.9, label=f"$K={c['K']:g}$")
+            ax.set_rlabel_position(22.5)
+            ax.tick_params(labelsize=6)
+        else:
+            K = [c["K"] for c in r["curves"]]
+            for j, e in enumerate(r["directions"]):
+                name = "(" + ",".join(str(int(v)) for v in e) + ")"
+                ax.semilogx(K, [c["M"][j] for c in r["curves"]], "o-", ms=3, lw=0.8, label=name)
+            ax.set_xlabel("$K$")
+            ax.set_ylabel("$M$")
+        ax.set_title(label, fontsize=7)
+        if i == 0:
+            ax.legend(fontsize=6, loc="lower left", bbox_to_anchor=(-0.25, -0.3) if polar else None)
+    fig.tight_layout()
+    return fig
+
+
+def zone_map_figure(plt, payload):
+    """``M`` over the Brillouin zone (``k dx`` in the plane ``k_z = 0``), one panel per
+    (scheme, kernel), one colour scale; the contour ``M = 0`` where ``M`` changes sign."""
+    n = len(payload)
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.5 * cols + 0.8, 2.4 * rows), squeeze=False)
+    lo = min(r["M_min"] for r in payload.values())
+    # M = 1 is exact: the scale stops a little above it (the direct form's M grows without
+    # bound at long waves, K^2 phi^beta, and would flatten every other panel's colours)
+    hi = min(max(r["M_max"] for r in payload.values()), 1.25)
+    clipped = max(r["M_max"] for r in payload.values()) > hi
+    im = None
+    for ax, (label, r) in zip(axes.ravel(), payload.items()):
+        M = grid(r["M"])
+        k = np.array(r["k_dx"])
+        im = ax.pcolormesh(k, k, M, shading="auto", vmin=min(lo, 0.0), vmax=hi, cmap="viridis", rasterized=True)
+        if np.nanmin(M) < 0 < np.nanmax(M):
+            ax.contour(k, k, np.ma.masked_invalid(M), levels=[0.0], colors="red", linewidths=0.8)
+        ax.set_aspect("equal")
+        ax.set_title(label, fontsize=7)
+        ax.set_xlabel(r"$k_x\,\Delta x$")
+        ax.tick_params(labelsize=6)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    axes[0][0].set_ylabel(r"$k_y\,\Delta x$")
+    fig.colorbar(im, ax=list(axes.ravel()[:n]), label="$M$", extend="max" if clipped else "neither")
     return fig

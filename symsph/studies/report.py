@@ -22,7 +22,10 @@ The sections:
 6. verification: ADR against particle simulation, practical orders, work-precision;
 7. sound waves (:mod:`symsph.studies.report_sound`): derived relations, orders, stability,
    error curves, simulation agreement, the dissipation models compared;
-8. the derived results held against the seed's claims.
+8. two and three dimensions (:mod:`symsph.studies.report_lattices`): the lattices, the orders
+   by Poisson summation, anisotropy, the multiplier over the Brillouin zone and its certified
+   sign, the fast evaluators' benchmark;
+9. the derived results held against the seed's claims.
 """
 
 from __future__ import annotations
@@ -942,6 +945,7 @@ def build_report(
     from ..core import cache
     from ..definitions.kernels import kernel
     from .scenes import output_folder, run_scene
+    from .report_lattices import section_lattices
     from .report_sound import section_sound
     from ..definitions.schemes import SCHEMES, scheme
 
@@ -978,6 +982,7 @@ def build_report(
             _section_stability(figs, data, records, used_schemes),
             _section_verification(figs, data, root, progress),
             section_sound(figs, data),
+            section_lattices(figs, data, root),
             _section_claims(records, used_schemes),
         ]
         from .. import __version__

@@ -33,6 +33,22 @@ sound_finite_amplitude  a standing wave of finite amplitude against a spectral s
                         nonlinear PDE, and the linear theory's prediction of that error
 ======================  =====================================================================
 
+On a 2D or 3D lattice (``[select] lattice = "square"``, any of :data:`symsph.LATTICES`;
+default ``"line"``, the 1D analysis) the Laplacian kinds ``orders`` (the Poisson-summation
+orders, :meth:`~symsph.analysis.lattice_dispersion.LatticeDispersion.order_phi`),
+``adr_curve`` (``B`` along ``phi``, with an optional ``direction``) and ``stability`` (the
+certificate over the Brillouin zone, :func:`symsph.zone_stability`, at each ``phi``) run
+there, and two kinds exist only there:
+
+======================  =====================================================================
+kind                    what it computes (2D and 3D lattices)
+======================  =====================================================================
+anisotropy              ``M`` over directions at each ``K`` of a list, one ``phi``: the circle
+                        (2D) or the axes and diagonals (3D), with the extremes
+zone_map                ``M`` over the Brillouin zone at one ``phi`` (the plane ``k_z = 0``
+                        in 3D), ``null`` outside the first zone
+======================  =====================================================================
+
 ``lattice`` derives the scheme's lattice multiplier (Fourier substitution) with the
 kernel substituted, ``evaluator`` builds the float evaluators of ``M``, ``expansion`` is
 the Euler--Maclaurin analysis (orders, leading terms), ``stability`` the certified scan,
@@ -94,6 +110,8 @@ __all__ = [
     "SOUND_SCENE_DEPEND",
     "SOUND_KINDS",
     "KERNEL_KINDS",
+    "LATTICE_KINDS",
+    "MULTI_D_KINDS",
 ]
 
 STEPS = ("lattice", "evaluator", "expansion", "stability", "simulation")
@@ -103,6 +121,7 @@ LIMITS = {
     "map_points": 1_000_000,  # K points x phi points of one map
     "curve_points": 1_000_000,
     "stability_points": 20_000,  # spacings of one stability output (each a certified scan)
+    "zone_stability_points": 50,  # the same on a 2D or 3D lattice (a certificate over the zone each)
     "cheapest_N_max": 100_000,  # 1/phi_min of the validated range
     "json_bytes": 100 * 2**20,  # estimated size of one output file
 }
@@ -154,6 +173,19 @@ SCENE_DEPEND = (
 )
 
 
+#: what a lattice scene's blocks depend on besides :data:`SCENE_DEPEND`
+LATTICE_SCENE_DEPEND = (
+    "symsph.analysis.lattice_dispersion",
+    "symsph.analysis.lattice_stability",
+    "symsph.derivation.fourier_nd",
+    "symsph.derivation.poisson",
+    "symsph.definitions.lattices",
+    "symsph.definitions.radial",
+    "symsph.definitions.vector_schemes",
+    "symsph.numeric.folded",
+)
+
+
 class SceneError(SymsphError):
     """An invalid scene file: the message names the file, the key and the reason."""
 
@@ -163,7 +195,7 @@ _NUMBER = (int, float)
 _RANGE_KEYS = {"min": _NUMBER, "max": _NUMBER, "points": int}
 _KIND_KEYS = {
     "orders": {"file": str, "stability": bool},
-    "adr_curve": {"file": str, "K": _NUMBER, "phi": dict, "integer_phi": bool},
+    "adr_curve": {"file": str, "K": _NUMBER, "phi": dict, "integer_phi": bool, "direction": list},
     "error_map": {"file": str, "K": dict, "phi": dict},
     "cheapest": {"file": str, "K": (int, float, list), "target": _NUMBER, "N_max": int},
     "stability": {"file": str, "phi": (list, dict)},
@@ -183,7 +215,13 @@ _KIND_KEYS = {
     "sound_spurious": {"file": str, "K": dict, "phi": list, "alpha": _NUMBER, "delta": _NUMBER},
     "sound_simulation": {"file": str, "points": list},
     "sound_finite_amplitude": {"file": str, "K": list, "phi": _NUMBER, "amplitude": _NUMBER, "periods": _NUMBER},
+    "anisotropy": {"file": str, "K": list, "phi": _NUMBER, "samples": int},
+    "zone_map": {"file": str, "phi": _NUMBER, "points": int},
 }
+#: the kinds a 2D or 3D lattice scene may ask for (the others are one-dimensional analyses)
+LATTICE_KINDS = ("orders", "adr_curve", "stability", "anisotropy", "zone_map")
+#: the kinds only a 2D or 3D lattice has
+MULTI_D_KINDS = ("anisotropy", "zone_map")
 #: kinds computed per formulation x kernel, and per kernel
 SOUND_KINDS = ("sound_curve", "sound_orders", "sound_stability", "sound_simulation", "sound_finite_amplitude")
 KERNEL_KINDS = ("sound_cheapest", "sound_spurious")
@@ -202,6 +240,8 @@ _REQUIRED = {
     "sound_spurious": {"file", "K", "phi"},
     "sound_simulation": {"file", "points"},
     "sound_finite_amplitude": {"file", "K", "phi"},
+    "anisotropy": {"file", "K", "phi"},
+    "zone_map": {"file", "phi"},
 }
 _EXTENSIONS = {
     "orders": (".json", ".txt"),
@@ -218,6 +258,8 @@ _EXTENSIONS = {
     "sound_spurious": (".json", ".pdf", ".png"),
     "sound_simulation": (".json",),
     "sound_finite_amplitude": (".json",),
+    "anisotropy": (".json", ".pdf", ".png"),
+    "zone_map": (".json", ".pdf", ".png"),
 }
 OUTPUT_KINDS = tuple(_KIND_KEYS)
 
@@ -251,6 +293,7 @@ class Scene:
     kernels: tuple
     outputs: tuple
     formulations: tuple = ()
+    lattice: str = "line"
 
     @property
     def stem(self):
@@ -416,8 +459,9 @@ def load_scene(path):
     from ..analysis.sound import CATALOGUE
 
     for key in sel:
-        if key not in ("schemes", "kernels", "formulations"):
-            raise _err(path, f"select.{key}", "unknown key (allowed: schemes, kernels, formulations)")
+        if key not in ("schemes", "kernels", "formulations", "lattice"):
+            raise _err(path, f"select.{key}", "unknown key (allowed: schemes, kernels, formulations, lattice)")
+    lattice_name = _lattice_name(path, sel.get("lattice", "line"))
     outs = data.get("output")
     if not isinstance(outs, list) or not outs:
         raise _err(path, "output", "need at least one [[output]] block")
@@ -439,6 +483,7 @@ def load_scene(path):
             if v not in valid:
                 raise _err(path, f"select.{key}", f"unknown {key[:-1]} {v!r} (valid: {', '.join(valid)})")
         names[key] = tuple(dict.fromkeys(value))
+    _check_lattice_selection(path, lattice_name, kinds, names["kernels"])
     pairs = max(len(names["schemes"]), len(names["formulations"]), 1) * len(names["kernels"])
     outputs, files = [], set()
     for i, block in enumerate(outs):
@@ -467,7 +512,10 @@ def load_scene(path):
         if fname in files:
             raise _err(path, f"{where}.file", f"{fname!r} is written by another output")
         files.add(fname)
-        _validate_values(path, where, kind, block, pairs)
+        if lattice_name == "line":
+            _validate_values(path, where, kind, block, pairs)
+        else:
+            _validate_lattice_values(path, where, kind, block, pairs, lattice_name)
         outputs.append(Output(kind, fname, {k: v for k, v in block.items() if k not in ("kind", "file")}))
     return Scene(
         path,
@@ -476,7 +524,87 @@ def load_scene(path):
         names["kernels"],
         tuple(outputs),
         names["formulations"],
+        lattice_name,
     )
+
+
+def _lattice_name(path, value):
+    from ..definitions.lattices import LATTICES
+
+    if not isinstance(value, str) or value not in LATTICES:
+        raise _err(path, "select.lattice", f"must be one of {', '.join(LATTICES)}, got {value!r}")
+    return value
+
+
+def _check_lattice_selection(path, lattice_name, kinds, kernels):
+    """The kinds and kernels a lattice scene may have (refused in one line before any work)."""
+    from ..core.errors import KernelError
+    from ..definitions.lattices import lattice
+    from ..definitions.radial import member
+
+    if lattice_name == "line":
+        for kind in sorted(kinds & set(MULTI_D_KINDS)):
+            raise _err(path, "select.lattice", f"kind {kind!r} needs a 2D or 3D lattice (lattice = 'square', ...)")
+        return
+    for kind in sorted(kinds - set(LATTICE_KINDS)):
+        raise _err(
+            path,
+            "select.lattice",
+            f"kind {kind!r} is a one-dimensional analysis; on the {lattice_name} lattice a scene "
+            f"may ask for {', '.join(LATTICE_KINDS)}",
+        )
+    d = lattice(lattice_name).dimension
+    for k in kernels:
+        try:
+            member(k, d)
+        except KernelError as exc:
+            raise _err(path, "select.kernels", str(exc)) from None
+
+
+def _validate_lattice_values(path, where, kind, block, pairs, lattice_name):
+    from ..definitions.lattices import lattice
+
+    dim = lattice(lattice_name).dimension
+    if kind == "adr_curve":
+        _check_phi_range(path, f"{where}.phi", block["phi"])
+        _check_K(path, f"{where}.K", block["K"])
+        _check_points(path, f"{where}.phi.points", block["phi"]["points"], "curve_points", "the curve")
+        _check_direction(path, f"{where}.direction", block.get("direction"), dim)
+        _check_output_size(path, where, 2 * block["phi"]["points"], pairs)
+    elif kind == "stability":
+        _check_spacings(path, where, block["phi"])
+        n = block["phi"]["points"] if isinstance(block["phi"], dict) else len(block["phi"])
+        if n > LIMITS["zone_stability_points"]:
+            raise _err(
+                path,
+                f"{where}.phi",
+                f"{n} spacings: at most {LIMITS['zone_stability_points']} on a lattice "
+                "(each is a certificate over the Brillouin zone, seconds in 3D)",
+            )
+    elif kind == "orders" and block.get("stability"):
+        raise _err(path, f"{where}.stability", "on a lattice, ask for kind 'stability' with the spacings")
+    elif kind == "anisotropy":
+        _check_phi(path, f"{where}.phi", block["phi"])
+        _check_wavelengths(path, where, block["K"])
+        samples = block.get("samples", 360)
+        if not 8 <= samples <= 10_000:
+            raise _err(path, f"{where}.samples", "must lie in [8, 10000]")
+        _check_output_size(path, where, samples * len(block["K"]), pairs)
+    elif kind == "zone_map":
+        _check_phi(path, f"{where}.phi", block["phi"])
+        n = block.get("points", 121)
+        if not 8 <= n <= 1000:
+            raise _err(path, f"{where}.points", "must lie in [8, 1000] (points per axis)")
+        _check_output_size(path, where, n * n, pairs)
+
+
+def _check_direction(path, key, direction, dim):
+    if direction is None:
+        return
+    if len(direction) != dim or not all(_is(v, _NUMBER) and math.isfinite(v) for v in direction):
+        raise _err(path, key, f"must be {dim} finite numbers")
+    if not any(direction):
+        raise _err(path, key, "must not be the zero vector")
 
 
 def _validate_values(path, where, kind, block, pairs):
@@ -941,8 +1069,112 @@ def _through_block_cache(step, key, depend, label, run):
     return data, steps, hits
 
 
-def _run_block(path, scheme, kern, outputs):
+def _compute_lattice(out, scheme, kobj, d):
+    """The data of one output for one (scheme, kernel) on a 2D or 3D lattice (``d`` its
+    :class:`~symsph.analysis.lattice_dispersion.LatticeDispersion`)."""
+    from ..analysis.lattice_stability import zone_stability
+    from .records import lattice_record
+
+    p = out.params
+    if out.kind == "orders":
+        return lattice_record(scheme, kobj.name, d.lattice.name, d.orders)
+    if out.kind == "adr_curve":
+        phis = _grid(p["phi"])
+        direction = p.get("direction")
+        if p.get("integer_phi", False):
+            phis = 1.0 / np.unique(np.round(1.0 / phis).astype(int))[::-1]
+        B = np.asarray(d.error(np.full_like(phis, float(p["K"])), phis, direction))
+        return {"phi": phis.tolist(), "B": B.tolist(), "K": float(p["K"]), "direction": direction}
+    if out.kind == "stability":
+        phis = _grid(p["phi"]) if isinstance(p["phi"], dict) else np.asarray(p["phi"], dtype=float)
+        rows = []
+        for ph in phis:
+            z = zone_stability(scheme, kobj, d.lattice, float(ph))
+            row = {k: v for k, v in z.to_dict().items() if k not in ("scheme", "kernel", "lattice")}
+            row["dt_coefficient_rk4"] = z.dt_coefficient("rk4") if z.verdict == "stable" else None
+            rows.append(row)
+        return {"phi": phis.tolist(), "rows": rows, "stable_at_these_phi": all(r["verdict"] == "stable" for r in rows)}
+    if out.kind == "anisotropy":
+        phi = float(p["phi"])
+        samples = int(p.get("samples", 360))
+        if d.dimension == 2:
+            angle = np.linspace(0, 2 * np.pi, samples, endpoint=False)
+            dirs = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        else:
+            dirs = np.array([[1, 0, 0], [1, 1, 0], [1, 1, 1]], dtype=float)
+        curves = []
+        for Kv in p["K"]:
+            M = np.asarray(d.multiplier(np.full(len(dirs), float(Kv)), phi, dirs))
+            lo, hi, e_lo, e_hi = d.anisotropy(float(Kv), phi)
+            curves.append(
+                {
+                    "K": float(Kv),
+                    "M": M.tolist(),
+                    "M_min": lo,
+                    "M_max": hi,
+                    "direction_min": np.asarray(e_lo).tolist(),
+                    "direction_max": np.asarray(e_hi).tolist(),
+                }
+            )
+        key = "angle" if d.dimension == 2 else "directions"
+        return {"phi": phi, key: angle.tolist() if d.dimension == 2 else dirs.tolist(), "curves": curves}
+    if out.kind == "zone_map":
+        phi = float(p["phi"])
+        n = int(p.get("points", 121))
+        # a square window (k in units of 1/dx) holding the zone's cut by the plane k_z = 0:
+        # the zone's edge along each in-plane direction e is |k| = 1/max_G |2 e.G|/|G|^2
+        walls = d.lattice.zone_walls
+        angle = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+        e = np.zeros((720, d.dimension))
+        e[:, 0], e[:, 1] = np.cos(angle), np.sin(angle)
+        edge = 1 / np.max(np.abs(e @ walls.T) * 2 / np.sum(walls**2, axis=1), axis=1)
+        k_max = 1.02 * float(np.max(edge * np.maximum(np.abs(e[:, 0]), np.abs(e[:, 1]))))
+        axis = np.linspace(-k_max, k_max, n)
+        kx, ky = np.meshgrid(axis, axis)
+        k = np.zeros((n * n, d.dimension))
+        k[:, 0], k[:, 1] = kx.ravel(), ky.ravel()
+        norm = np.linalg.norm(k, axis=1)
+        # inside the first zone, and off the origin (where M is the long-wave limit, K -> infinity)
+        inside = np.all(k @ walls.T <= 0.5 * np.sum(walls**2, axis=1) * (1 - 1e-12), axis=1) & (norm > 1e-6 * k_max)
+        M = np.full(n * n, np.nan)
+        # K = lambda/h = 2 pi/(|k| h) with |k| in 1/dx: K = 2 pi phi/|k dx|
+        M[inside] = np.asarray(d.multiplier(2 * np.pi * phi / norm[inside], phi, k[inside]))
+        grid_M = M.reshape(n, n)
+        return {
+            "phi": phi,
+            "k_dx": axis.tolist(),
+            "M": [[None if not math.isfinite(v) else v for v in row] for row in grid_M.tolist()],
+            "M_min": float(np.nanmin(M)),
+            "M_max": float(np.nanmax(M)),
+            "negative_fraction": float(np.mean(M[inside] < 0)),
+        }
+    raise AssertionError(out.kind)
+
+
+def _run_lattice_block(path, scheme, kern, outputs, lattice_name):
+    from ..analysis.dispersion import dispersion
+    from ..definitions.kernels import kernel as get_kernel
+
+    with cache.ledger() as log:
+        kobj = get_kernel(kern)
+        d = dispersion(scheme, kobj, lattice=lattice_name)
+        cache.note(f"lattice:{scheme}/{kern}@{lattice_name}", True)
+        data = {}
+        for i, out in enumerate(outputs):
+            try:
+                data[i] = _compute_lattice(out, scheme, kobj, d)
+            except SymsphError as exc:
+                raise SceneError(
+                    f"{path}: output[{i}] ({out.kind}, {scheme} x {kern} on {lattice_name}): {exc}"
+                ) from None
+    computed = list(dict.fromkeys(log.computed))
+    return data, computed, [step for step in dict.fromkeys(log.cached) if step not in computed]
+
+
+def _run_block(path, scheme, kern, outputs, lattice="line"):
     """Everything one (scheme, kernel) needs for ``outputs``: ``(data, steps, cached)``."""
+    if lattice != "line":
+        return _run_lattice_block(path, scheme, kern, outputs, lattice)
     from ..analysis.dispersion import dispersion, orders
     from ..definitions.kernels import kernel as get_kernel
     from .records import record
@@ -974,28 +1206,29 @@ def _run_block(path, scheme, kern, outputs):
     return data, computed, [step for step in dict.fromkeys(log.cached) if step not in computed]
 
 
-def _block_key(pair, outputs):
+def _block_key(pair, outputs, lattice="line"):
     from ..definitions.kernels import kernel as get_kernel
+    from ..definitions.lattices import lattice as get_lattice
     from ..definitions.schemes import scheme as get_scheme
+    from ..definitions.vector_schemes import vector_scheme
 
-    sch, kern = get_scheme(pair[0]), get_kernel(pair[1])
-    return (
-        sch.name,
-        sch.content_key,
-        kern.name,
-        kern.content_key,
-        repr([(o.kind, sorted(o.params.items())) for o in outputs]),
-    )
+    kern = get_kernel(pair[1])
+    key = [kern.name, kern.content_key, repr([(o.kind, sorted(o.params.items())) for o in outputs])]
+    if lattice == "line":  # the 1D key as before (its cached blocks stay valid)
+        sch = get_scheme(pair[0])
+        return (sch.name, sch.content_key, *key)
+    lat, vs = get_lattice(lattice), vector_scheme(pair[0])
+    return (vs.name, vs.content_key, *key, lat.name, repr(lat.vectors))
 
 
-def _cached_block(path, scheme, kern, outputs):
+def _cached_block(path, scheme, kern, outputs, lattice="line"):
     """A block from the block cache, or computed (and stored) when missing."""
     return _through_block_cache(
         "scene-block",
-        _block_key((scheme, kern), outputs),
-        SCENE_DEPEND,
-        f"block:{scheme}/{kern}",
-        lambda: _run_block(path, scheme, kern, outputs),
+        _block_key((scheme, kern), outputs, lattice),
+        SCENE_DEPEND if lattice == "line" else SCENE_DEPEND + LATTICE_SCENE_DEPEND,
+        f"block:{scheme}/{kern}" + ("" if lattice == "line" else f"@{lattice}"),
+        lambda: _run_block(path, scheme, kern, outputs, lattice),
     )
 
 
@@ -1146,7 +1379,11 @@ def run_scene(scene, out=None, jobs=1, progress=None, scheduler=None):
     # scene keeps their cache; indices stay those of scene.outputs
     lap_outputs = tuple(o if not o.kind.startswith("sound_") else None for o in scene.outputs)
     work = [
-        (_cached_block, (scene.path, s, k, tuple(o for o in lap_outputs if o is not None)), ("lap", s, k))
+        (
+            _cached_block,
+            (scene.path, s, k, tuple(o for o in lap_outputs if o is not None), scene.lattice),
+            ("lap", s, k),
+        )
         for s, k in pairs
     ]
     work += [(_cached_sound_block, (scene.path, f, k, scene.outputs), ("sound", f, k)) for f, k in sound_pairs]
