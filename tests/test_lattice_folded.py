@@ -139,3 +139,39 @@ def test_the_error_is_the_multiplier_minus_one_without_the_symmetries():
     assert isinstance(square.error(20.0, 0.2), float) and square.error(np.ones((2, 3)) * 20, 0.2).shape == (2, 3)
     # where nothing cancels, the two agree to rounding
     assert square.error(5.0, 0.3) == pytest.approx(square.multiplier(5.0, 0.3) - 1, rel=1e-13)
+
+
+@pytest.mark.parametrize("lattice", LATTICES_ND)
+def test_the_compiled_common_call_is_the_checked_path(lattice):
+    """One float phi, a 1-D array of K and one direction per wave (or one for all) run in one
+    compiled pass; it gives the checked path's numbers and leaves every refusal to it."""
+    from symsph.core.errors import DomainError
+
+    rng = np.random.default_rng(5)
+    for scheme in symsph.SCHEMES:
+        d = symsph.dispersion(scheme, "wendland_c4", lattice=lattice)
+        phi = 0.5
+        raw = rng.normal(size=(50, d.dimension))
+        e = unit_direction(raw, d.dimension)
+        K = np.exp(rng.uniform(np.log(1.05 * d.nyquist(e) * phi), np.log(1e6)))
+        fused = d._fused(K, phi, raw)
+        assert fused is not None  # every built-in form has the compiled pass at this spacing
+        checked = d._multiplier_float(K, phi, e)
+        # the same sums; only the direction's normalisation is rounded differently (a few ulps)
+        assert np.allclose(fused, checked, rtol=1e-14, atol=0), scheme
+        along = np.maximum(K, 1.05 * d.nyquist() * phi)  # the default direction: the first axis
+        assert np.allclose(
+            d.multiplier(along, phi), d._multiplier_float(along, phi, np.tile(d._axis, (50, 1))), rtol=1e-14
+        )
+        short, zero, nan = K.copy(), raw.copy(), K.copy()
+        short[7] = 0.9 * d.nyquist(e[7]) * phi
+        zero[3] = 0.0
+        nan[11] = np.nan
+        for args, text in (
+            ((short, phi, raw), "resolvable limit"),
+            ((K, phi, zero), "zero vector"),
+            ((nan, phi, raw), "finite"),
+        ):
+            assert d._fused(*args) is None
+            with pytest.raises(DomainError, match=text):
+                d.multiplier(*args)

@@ -97,7 +97,9 @@ def test_lattice_blocks_are_cached_and_keyed_by_the_lattice(tmp_path):
     assert warm.steps == [] and all("@square" in c for c in warm.cached)
     assert (tmp_path / "a" / "zone.json").read_bytes() == (tmp_path / "b" / "zone.json").read_bytes()
     hexagonal = run_scene(write(tmp_path, SQUARE.replace('"square"', '"hexagonal"'), "h.toml"), tmp_path / "c")
-    assert hexagonal.steps  # another lattice is another block
+    # another lattice is another block (computed here, or cached under its own key)
+    blocks = [label for label in hexagonal.steps + hexagonal.cached if label.startswith(("block:", "lattice:"))]
+    assert blocks and all(label.endswith("@hexagonal") for label in blocks)
     a = json.loads((tmp_path / "a" / "orders.json").read_text())
     c = json.loads((tmp_path / "c" / "orders.json").read_text())
     assert [r["lattice"] for r in c] == ["hexagonal"] * 2

@@ -48,7 +48,7 @@ from ..definitions.radial import member
 from ..definitions.vector_schemes import vector_scheme
 from ..derivation.fourier_nd import derive
 from ..derivation.poisson import lattice_orders
-from ..numeric import folded
+from ..numeric import folded, native
 
 __all__ = ["LatticeDispersion", "unit_direction"]
 
@@ -89,7 +89,8 @@ class LatticeDispersion:
         self._volume = float(self.lattice.volume)
         walls = self.lattice.zone_walls
         half = walls[[i for i, G in enumerate(walls) if tuple(G) > tuple(-G)]]  # one of each pair +-G
-        self._walls = (2 * half / np.sum(half**2, axis=1)[:, None]).T  # columns 2 G/|G|^2
+        self._walls = np.ascontiguousarray((2 * half / np.sum(half**2, axis=1)[:, None]).T)  # columns 2 G/|G|^2
+        self._axis = np.eye(self.dimension)[0]
 
     @property
     def orders(self):
@@ -191,6 +192,10 @@ class LatticeDispersion:
     def multiplier(self, K_value, phi_value, direction=None, precision=None):
         """``M(K, phi)`` along ``direction``: float64 (broadcasting over ``K``, ``phi`` and a
         stack of directions), or mpmath at ``precision`` digits."""
+        if precision is None:
+            fast = self._fused(K_value, phi_value, direction)
+            if fast is not None:
+                return fast
         Kv, ph, e = self._check(K_value, phi_value, direction)
         if precision is None and ph.ndim == 0:  # one spacing (the common call): no masks, no copies
             m = self._multiplier_float(Kv.reshape(-1), float(ph), e.reshape(-1, self.dimension))
@@ -206,6 +211,50 @@ class LatticeDispersion:
             sel = ph == phi
             out[sel] = self._multiplier_float(Kv[sel], float(phi), e[sel])
         return python_value(out)
+
+    def _fused(self, K_value, phi_value, direction):
+        """The common call in one compiled pass (:func:`symsph.numeric.native.folded_multiplier`:
+        checks, ``t`` and the sum per wave), or ``None`` for every other call: a float
+        ``phi``, a 1-D float64 array of ``K`` and ``direction`` ``None``, one float64 vector
+        or one row per wave, on a small folded table.  Invalid input also gives ``None``, so
+        that the checked path reports it."""
+        if type(phi_value) is not float or not validate.PHI_MIN <= phi_value <= 1:
+            return None
+        if not (isinstance(K_value, np.ndarray) and K_value.dtype == np.float64 and K_value.ndim == 1):
+            return None
+        if direction is None:
+            e = self._axis
+        elif (
+            isinstance(direction, np.ndarray)
+            and direction.dtype == np.float64
+            and direction.shape in ((self.dimension,), (K_value.size, self.dimension))
+        ):
+            e = direction
+        else:
+            return None
+        call = self._fused_call(phi_value)
+        if call is None:
+            return None
+        M, bad = native.folded_multiplier(call, K_value, e)
+        return M if bad < 0 else None
+
+    @functools.lru_cache(maxsize=32)
+    def _fused_call(self, phi):
+        folded_tables = self._tables(phi)
+        if folded_tables is None:
+            return None
+        tables, scale = folded_tables
+        ranks = [s.rank for s in self.stages]
+        if tables[0].points is None:
+            return None
+        if ranks == [0]:
+            mode, constant = 0, self._constant(self.stages[0], phi)
+        elif ranks == [1, 1] and self.stages[1] == self.stages[0]:
+            mode, constant = 1, 0.0
+        else:
+            return None
+        V = self._volume * phi**self.dimension
+        return native.FoldedCall(mode, self._walls, phi, scale, V, constant, validate.K_MAX, *tables[0].points)
 
     @functools.lru_cache(maxsize=32)
     def _tables(self, phi):

@@ -855,3 +855,98 @@ void symsph_folded_sin(int64_t nw, int64_t d, const double *t, int64_t npts, con
     fold_args a = {d, npts, t, b, g, shape, out};
     folded_sin_range(0, nw, &a);
 }
+
+/* ---- the whole float multiplier of a small folded lattice sum, per wave ------------------
+ * For the common call (one spacing, a stack of waves) with a small folded table: the
+ * direction's normalisation, the zone check (K >= K_min(direction)), t = phi s k, the sum
+ * and the composition in one pass, so that a call costs little more than its sums.
+ * mode 0: one scalar stage, M = -(C + V S)/|k|^2 with S = sum w (1 - prod(1 - u))/2;
+ * mode 1: the same vector stage twice (div grad), M = |V g|^2/|k|^2.
+ * Returns -1, or the index of the first wave that is not valid (non-finite or zero
+ * direction, K outside (0, k_max], K below the zone's edge): the caller then takes the
+ * checked path, which names the problem. */
+int64_t symsph_folded_multiplier(int64_t nw, int64_t d, const double *K, const double *e, int64_t e_stride,
+                                 int64_t nwalls, const double *walls, double phi, const double *scale,
+                                 int64_t mode, double V, double constant, double k_max, int64_t npts,
+                                 const int64_t *g, const double *w, const int64_t *shape, double *out)
+{
+    double u[FOLD_MAX], c[FOLD_MAX], s[FOLD_MAX];
+    int64_t off[3] = {0, 0, 0};
+    for (int64_t j = 1; j < d; j++) off[j] = off[j - 1] + shape[j - 1];
+    const double eps4 = 4.0 * 2.220446049250313e-16;
+    for (int64_t i = 0; i < nw; i++) {
+        const double *ei = e + i * e_stride;
+        double n2 = 0.0;
+        for (int64_t j = 0; j < d; j++) n2 += ei[j] * ei[j];
+        if (!(n2 > 0.0) || !(n2 < INFINITY) || !(K[i] > 0.0) || !(K[i] <= k_max)) return i;
+        double inv = 1.0 / sqrt(n2), reach = 0.0, t[3];
+        double k2 = (TWO_PI / K[i]) * (TWO_PI / K[i]); /* |k|^2, as the checked path divides by */
+        for (int64_t m = 0; m < nwalls; m++) {
+            double p = 0.0;
+            for (int64_t j = 0; j < d; j++) p += ei[j] * inv * walls[j * nwalls + m];
+            if (fabs(p) > reach) reach = fabs(p);
+        }
+        if (K[i] < TWO_PI * reach * phi * (1.0 - eps4)) return i;
+        for (int64_t j = 0; j < d; j++) {
+            t[j] = TWO_PI / K[i] * (ei[j] * inv) * scale[j];
+        }
+        if (mode == 0) {
+            for (int64_t j = 0; j < d; j++) {
+                double half = 0.5 * t[j], s1, c1, sn = 0.0, cn = 1.0;
+                sincos(half, &s1, &c1);
+                for (int64_t n = 0; n < shape[j]; n++) {
+                    if (n % FOLD_RESTART == 0 && n) sincos(n * half, &sn, &cn);
+                    u[off[j] + n] = 2.0 * sn * sn;
+                    double next = sn * c1 + cn * s1;
+                    cn = cn * c1 - sn * s1;
+                    sn = next;
+                }
+            }
+            double acc = 0.0, comp = 0.0;
+            for (int64_t p = 0; p < npts; p++) {
+                const int64_t *gp = g + p * d;
+                double v = u[off[d - 1] + gp[d - 1]];
+                for (int64_t j = d - 2; j >= 0; j--) {
+                    double uj = u[off[j] + gp[j]];
+                    v = uj + (1.0 - uj) * v;
+                }
+                double term = w[p] * v, sum = acc + term;
+                comp += fabs(acc) >= fabs(term) ? (acc - sum) + term : (term - sum) + acc;
+                acc = sum;
+            }
+            out[i] = -(constant + V * 0.5 * (acc + comp)) / k2;
+        } else {
+            for (int64_t j = 0; j < d; j++) {
+                double s1, c1, sn = 0.0, cn = 1.0;
+                sincos(t[j], &s1, &c1);
+                for (int64_t n = 0; n < shape[j]; n++) {
+                    if (n % FOLD_RESTART == 0 && n) sincos(n * t[j], &sn, &cn);
+                    c[off[j] + n] = cn;
+                    s[off[j] + n] = sn;
+                    double next = sn * c1 + cn * s1;
+                    cn = cn * c1 - sn * s1;
+                    sn = next;
+                }
+            }
+            double acc[3] = {0.0, 0.0, 0.0}, comp[3] = {0.0, 0.0, 0.0};
+            for (int64_t p = 0; p < npts; p++) {
+                const int64_t *gp = g + p * d;
+                const double *bp = w + p * d;
+                for (int64_t a = 0; a < d; a++) {
+                    double v = bp[a];
+                    for (int64_t j = 0; j < d; j++) v *= (j == a) ? s[off[j] + gp[j]] : c[off[j] + gp[j]];
+                    double sum = acc[a] + v;
+                    comp[a] += fabs(acc[a]) >= fabs(v) ? (acc[a] - sum) + v : (v - sum) + acc[a];
+                    acc[a] = sum;
+                }
+            }
+            double gg = 0.0;
+            for (int64_t a = 0; a < d; a++) {
+                double ga = V * (acc[a] + comp[a]);
+                gg += ga * ga;
+            }
+            out[i] = gg / k2;
+        }
+    }
+    return -1;
+}

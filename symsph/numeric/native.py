@@ -41,6 +41,7 @@ __all__ = [
     "small_lattice",
     "folded_sin2",
     "folded_sin",
+    "folded_multiplier",
     "FOLD_MAX",
     "derivative_polynomials",
     "POLY_ORDERS",
@@ -177,6 +178,26 @@ _SIGNATURES = {
     ],
     "symsph_folded_sin2": [_i64, _i64, _D, _i64, _I, _D, _I, _D],
     "symsph_folded_sin": [_i64, _i64, _D, _i64, _I, _D, _I, _D],
+    "symsph_folded_multiplier": [
+        _i64,
+        _i64,
+        _D,
+        _D,
+        _i64,
+        _i64,
+        _D,
+        _dbl,
+        _D,
+        _i64,
+        _dbl,
+        _dbl,
+        _dbl,
+        _i64,
+        _I,
+        _D,
+        _I,
+        _D,
+    ],
     "symsph_small_lattice": [
         _i64,
         _D,
@@ -293,11 +314,15 @@ def library():
         for name, args in _SIGNATURES.items():
             fn = getattr(lib, name)
             fn.argtypes = args
-            fn.restype = None
+            fn.restype = _RESTYPES.get(name)
         tables = _tables()
         lib.symsph_init_tables(*[_ptr(t) for t in tables])
         _lib = lib
     return _lib
+
+
+#: the kernels that return a value (the others write into their output arrays)
+_RESTYPES = {"symsph_folded_multiplier": ctypes.c_int64}
 
 
 def _ptr(arr):
@@ -663,3 +688,52 @@ def folded_sin(t, g, b, shape):
     out = np.empty(t.shape)
     library().symsph_folded_sin(len(t), t.shape[1], _ptr(t), len(b), _ptr(g), _ptr(b), _ptr(shape), _ptr(out))
     return out
+
+
+class FoldedCall:
+    """The C arguments of one small folded multiplier, prepared once per (dispersion, spacing)
+    (their ctypes pointers included), for :func:`folded_multiplier`."""
+
+    def __init__(self, mode, walls, phi, scale, V, constant, k_max, g, w, shape):
+        self.mode, self.phi, self.V, self.constant, self.k_max = (
+            int(mode),
+            float(phi),
+            float(V),
+            float(constant),
+            float(k_max),
+        )
+        self._keep = (_f(walls), _f(scale), _i(g), _f(w), _i(shape))
+        walls, scale, g, w, shape = self._keep
+        self.d, self.nwalls, self.npts = len(scale), walls.shape[1], len(g)
+        self._ptrs = (_ptr(walls), _ptr(scale), _ptr(g), _ptr(w), _ptr(shape))
+
+
+def folded_multiplier(call, K, e):
+    """``(M, bad)``: the multiplier for waves ``K`` (1-D) along the rows of ``e`` (or one
+    direction for all), and the index of the first invalid wave (``-1`` when all are valid)."""
+    K = _f(K)
+    e = _f(e)
+    stride = 0 if e.ndim == 1 else call.d
+    out = np.empty(K.size)
+    walls, scale, g, w, shape = call._ptrs
+    bad = library().symsph_folded_multiplier(
+        K.size,
+        call.d,
+        _ptr(K),
+        _ptr(e),
+        stride,
+        call.nwalls,
+        walls,
+        call.phi,
+        scale,
+        call.mode,
+        call.V,
+        call.constant,
+        call.k_max,
+        call.npts,
+        g,
+        w,
+        shape,
+        _ptr(out),
+    )
+    return out, int(bad)

@@ -256,10 +256,17 @@ def _lattice_sums_speed():
         "against the term-by-term sum compiled with numba and parallel over the waves, every term "
         f"computed): at 2D `h/dx = 100` symsph is {_g(min(big2), 2)} to {_g(max(big2), 2)} times faster, "
         f"at 3D `h/dx = 30` {_g(min(big3), 3)} to {_g(max(big3), 3)} times, and from `h/dx = 5` on at "
-        f"least {_g(min(mid), 2)} times faster everywhere. At `h/dx = 2` (8 to 50 neighbours) it can "
-        f"be slower, down to {_g(min(small), 2)} times the anchor's speed: there the argument checks of "
-        f"a call ({_g(1e3 * min(checks), 2)} to {_g(1e3 * max(checks), 2)} ms) outweigh the sum itself. "
-        "The folded tables hold at most "
+        f"least {_g(min(mid), 2)} times faster everywhere. "
+        + (
+            f"At `h/dx = 2` (8 to 50 neighbours) it is at least as fast, {_g(min(small), 2)} times the "
+            "anchor's speed in the slowest case (the common call, one `phi` and a stack of waves, runs its "
+            "checks and sums in one compiled pass). "
+            if min(small) >= 1
+            else f"At `h/dx = 2` (8 to 50 neighbours) it can be slower, down to {_g(min(small), 2)} times the "
+            f"anchor's speed: there the argument checks of a call ({_g(1e3 * min(checks), 2)} to "
+            f"{_g(1e3 * max(checks), 2)} ms) outweigh the sum itself. "
+        )
+        + "The folded tables hold at most "
         f"{_g(largest['table_bytes'] / 1e6, 2)} MB ({largest['lattice']}, {largest['scheme']}, "
         f"`h/dx = {largest['h_over_dx']}`). Accuracy: the largest error against 30-digit sums, "
         f"`|M - M_30|/max(|M_30|, 1e-4)`, is {_g(max(errors), 2)} at the spacings with at most "
